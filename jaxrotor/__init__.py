@@ -1,0 +1,25 @@
+"""jaxrotor: differentiable rotordynamics of geared and multi-shaft rotor trains, in JAX.
+
+Importing jaxrotor enables float64 in JAX (``jax_enable_x64``): rotor models put stiffnesses of
+1e9 N/m next to masses of 1 kg, and float32 gives wrong answers for them. All quantities are SI.
+"""
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+from . import units as units  # noqa: E402
+from .assembly import Matrices as Matrices  # noqa: E402
+from .assembly import assemble as assemble  # noqa: E402
+from .assembly import dynamic_stiffness as dynamic_stiffness  # noqa: E402
+from .components import STEEL as STEEL  # noqa: E402
+from .components import Bearing as Bearing  # noqa: E402
+from .components import Disk as Disk  # noqa: E402
+from .components import GearMesh as GearMesh  # noqa: E402
+from .components import InterShaftBearing as InterShaftBearing  # noqa: E402
+from .components import Material as Material  # noqa: E402
+from .components import Shaft as Shaft  # noqa: E402
+from .system import DOF_NAMES as DOF_NAMES  # noqa: E402
+from .system import System as System  # noqa: E402
+
+__version__ = "0.1.0"

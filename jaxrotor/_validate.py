@@ -1,0 +1,91 @@
+"""Input validation shared by the model objects.
+
+Everything here runs on concrete user input, before tracing. Each error names the object, the
+field and the fix. Traced values (inside jit/grad/vmap) are passed through unchecked: structural
+checks have already run when the object was first built from concrete values.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import numpy as np
+
+
+def is_traced(x: Any) -> bool:
+    return isinstance(x, jax.core.Tracer)
+
+
+def float_array(value: Any, field: str, owner: str, *, shape: tuple[int, ...] | None = None):
+    """Return ``value`` as a float64 array, or raise ``ValueError`` naming ``owner.field``.
+
+    Rejects float32/float16 input (jaxrotor computes in float64: stiffnesses of 1e9 N/m beside
+    masses of 1 kg lose their low digits in float32), non-numeric input, non-finite values and a
+    wrong shape. JAX arrays are kept as JAX arrays (so parameters stay differentiable).
+    """
+    if is_traced(value):
+        return value
+    if isinstance(value, jax.Array):
+        if value.dtype != np.float64:
+            _bad_dtype(value.dtype, field, owner)
+        arr = value
+        host = np.asarray(value)
+    else:
+        if isinstance(value, np.ndarray | np.floating) and value.dtype != np.float64:
+            if np.issubdtype(value.dtype, np.floating):
+                _bad_dtype(value.dtype, field, owner)
+        try:
+            host = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"{owner}: field '{field}' must be a real number or array of numbers, got "
+                f"{value!r}."
+            ) from None
+        arr = host
+    if not np.all(np.isfinite(host)):
+        raise ValueError(
+            f"{owner}: field '{field}' contains non-finite values ({host}); give finite numbers."
+        )
+    if shape is not None and host.shape != shape:
+        raise ValueError(
+            f"{owner}: field '{field}' must have shape {shape}, got {host.shape}."
+        )
+    return arr
+
+
+def _bad_dtype(dtype: Any, field: str, owner: str) -> None:
+    raise ValueError(
+        f"{owner}: field '{field}' is {dtype}; jaxrotor computes in float64. Pass float64 values "
+        f"(e.g. numpy.asarray(x, dtype=numpy.float64)) — float32 gives wrong answers for "
+        f"stiffnesses of 1e9 N/m next to masses of 1 kg."
+    )
+
+
+def positive(value: Any, field: str, owner: str, *, allow_zero: bool = False, unit: str = ""):
+    """``float_array`` plus a check that every entry is > 0 (or >= 0)."""
+    arr = float_array(value, field, owner)
+    if is_traced(arr):
+        return arr
+    host = np.asarray(arr)
+    bad = host < 0 if allow_zero else host <= 0
+    if np.any(bad):
+        where = np.flatnonzero(np.atleast_1d(bad))
+        rel = ">= 0" if allow_zero else "> 0"
+        raise ValueError(
+            f"{owner}: field '{field}' must be {rel}{(' ' + unit) if unit else ''}; entries "
+            f"{where.tolist()} are {np.atleast_1d(host)[where].tolist()}. Give a {rel} value."
+        )
+    return arr
+
+
+def node_index(node: Any, n_nodes: int, field: str, owner: str, shaft: str) -> int:
+    """Check a node number against the nodes 0..n_nodes-1 of a shaft."""
+    if isinstance(node, bool) or not isinstance(node, int | np.integer):
+        raise ValueError(f"{owner}: field '{field}' must be an integer node number, got {node!r}.")
+    if not 0 <= int(node) < n_nodes:
+        raise ValueError(
+            f"{owner}: {field}={node} is outside shaft '{shaft}' (nodes 0..{n_nodes - 1}). "
+            f"Nodes are numbered from 0 at the shaft's first element end."
+        )
+    return int(node)
