@@ -1,0 +1,1 @@
+"""Shipped example models (each module builds a ``jaxrotor.model.Model``)."""
