@@ -1,0 +1,95 @@
+"""Command line: ``jaxrotor run MODEL --out DIR``, ``jaxrotor demo``, ``jaxrotor examples``.
+
+MODEL is a TOML model file (see docs/model-format.md) or the name of a shipped example. Speeds on
+the command line are in rpm (driver); everything is converted to SI here, at the edge.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+
+from . import units
+
+
+def _load(model: str):
+    from .examples import EXAMPLES, load_example
+
+    if model in EXAMPLES:
+        return load_example(model)
+    path = pathlib.Path(model)
+    if not path.exists():
+        raise SystemExit(
+            f"jaxrotor: {model!r} is neither a model file nor an example; examples: "
+            f"{', '.join(sorted(EXAMPLES))}."
+        )
+    from .io.toml import load
+
+    return load(path)
+
+
+def _speed_range(args, model):
+    if args.speed_range is None:
+        return None
+    lo, hi = args.speed_range
+    if not (0 <= lo < hi):
+        raise SystemExit(f"jaxrotor: --speed-range needs 0 <= LO < HI (rpm), got {lo} {hi}.")
+    return float(units.rpm_to_rad_s(lo)), float(units.rpm_to_rad_s(hi))
+
+
+def _run(args) -> int:
+    from .report import analyse, stderr_progress, write_report
+
+    try:
+        model = _load(args.model)
+    except ValueError as err:
+        print(f"jaxrotor: cannot load {args.model!r}:\n{err}", file=sys.stderr)
+        return 2
+    out = pathlib.Path(args.out) / (model.name if args.subfolder else "")
+    if args.n_speeds < 2:
+        print("jaxrotor: --n-speeds must be at least 2.", file=sys.stderr)
+        return 2
+    try:
+        res = analyse(model, n_speeds=args.n_speeds, speed_range=_speed_range(args, model),
+                      progress=stderr_progress)
+    except ValueError as err:
+        print(f"jaxrotor: {err}", file=sys.stderr)
+        return 2
+    write_report(res, out, progress=stderr_progress)
+    print(f"report written to {out}/report.html")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="jaxrotor", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="analyse a model file or example and write a report")
+    run.add_argument("model", help="TOML model file or example name")
+    run.add_argument("--out", default="out", help="output folder (default: out)")
+    run.add_argument("--speed-range", nargs=2, type=float, metavar=("LO", "HI"),
+                     help="driver speed range in rpm (default: the model's)")
+    run.add_argument("--n-speeds", type=int, default=600, help="speeds in the sweep")
+    run.add_argument("--no-subfolder", dest="subfolder", action="store_false",
+                     help="write into --out itself, not --out/<model name>")
+
+    demo = sub.add_parser("demo", help="the turbo-chiller analysis -> OUT/turbo-chiller/")
+    demo.add_argument("--out", default="out")
+    demo.add_argument("--n-speeds", type=int, default=600)
+
+    sub.add_parser("examples", help="list the shipped examples")
+
+    args = parser.parse_args(argv)
+    if args.command == "examples":
+        from .examples import EXAMPLES
+
+        print("\n".join(sorted(EXAMPLES)))
+        return 0
+    if args.command == "demo":
+        args.model, args.speed_range, args.subfolder = "turbo-chiller", None, True
+    return _run(args)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,179 @@
+"""Figures (matplotlib, imported lazily: ``import jaxrotor`` does not load matplotlib).
+
+Engineering units on the axes: driver speed in rpm, amplitudes in µm peak-to-peak, frequencies
+in cpm. Each function returns a ``matplotlib.figure.Figure``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from . import units
+
+
+def _plt():
+    import matplotlib
+
+    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
+        try:
+            matplotlib.use("Agg")
+        except Exception:  # pragma: no cover - an interactive backend already in use
+            pass
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def close(fig) -> None:
+    _plt().close(fig)
+
+
+def response_curves(res, shaft: str):
+    """p-p response against driver speed at the probes of one shaft, coupled vs uncoupled."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    rpm = units.rad_s_to_rpm(res.speeds)
+    for i, p in enumerate(p for p in res.model.probes if p.shaft == shaft):
+        col = f"C{i}"
+        ax.plot(rpm, units.m_to_um(res.pp[p.name]), color=col, label=f"{p.name} (coupled)")
+        ax.plot(rpm, units.m_to_um(res.pp_uncoupled[p.name]), color=col, ls="--", lw=1,
+                label=f"{p.name} (uncoupled)")
+    ax.set(xlabel="driver speed (rpm)", ylabel="peak-to-peak (µm)", yscale="log",
+           title=f"Unbalance response, shaft '{shaft}': coupled vs uncoupled")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def cross_response(res):
+    """Each probe's response to the unbalances of the OTHER shafts alone, with the torsional
+    resonances marked where the other shaft's running frequency meets them (seed Fig. 8)."""
+    plt = _plt()
+    shafts = [s.name for s in res.model.system.shafts]
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    rpm = units.rad_s_to_rpm(res.speeds)
+    i = 0
+    for p in res.model.probes:
+        own = shafts.index(p.shaft)
+        for k, name in enumerate(shafts):
+            if k == own:
+                continue
+            ax.plot(rpm, units.m_to_um(res.pp_harmonic[p.name][:, k]), color=f"C{i % 10}",
+                    label=f"{p.name} <- '{name}' unbalance")
+            i += 1
+    for k, name in enumerate(shafts):
+        for f in res.torsional_hz.get("coupled", [])[:2]:
+            x = 60.0 * f / abs(res.ratios[k])
+            if rpm[0] <= x <= rpm[-1]:
+                ax.axvline(x, color="k", ls=":", lw=1)
+                ax.annotate(f"torsional {units.hz_to_cpm(f):.0f} cpm\n('{name}' 1x)", (x, 1.0),
+                            xycoords=("data", "axes fraction"), va="top", fontsize=7)
+    ax.set(xlabel="driver speed (rpm)", ylabel="peak-to-peak (µm)", yscale="log",
+           title="Cross-shaft response: each probe excited by the other shafts' unbalances")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def orbit_grid(res, n_revolutions: int | None = None, samples_per_rev: int = 200):
+    """Orbits at the rated speed with the exact r_max circle and the Eq. (26) circle."""
+    plt = _plt()
+    probes = res.model.probes
+    ncol = min(4, len(probes))
+    nrow = int(np.ceil(len(probes) / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(3.2 * ncol, 3.2 * nrow), squeeze=False)
+    ratio = abs(res.ratios[1] / res.ratios[0]) if len(res.ratios) > 1 else 1.0
+    revs = n_revolutions or min(res.period_revolutions, 50)
+    th1 = 2 * np.pi * np.arange(revs * samples_per_rev) / samples_per_rev
+    ang = np.linspace(0, 2 * np.pi, 200)
+    for ax, p in zip(axes.flat, probes, strict=False):
+        c = res.rated_coefficients[p.name]
+        q = np.zeros((th1.size, 2))
+        for k in range(c.shape[0]):
+            th = th1 * abs(res.ratios[k] / res.ratios[0])
+            q += np.stack([np.cos(th), np.sin(th)], -1) @ c[k].T
+        ax.plot(units.m_to_um(q[:, 0]), units.m_to_um(q[:, 1]), lw=0.6)
+        r = units.m_to_um(res.rated[p.name]["exact_max_radius"])
+        ax.plot(r * np.cos(ang), r * np.sin(ang), "k--", lw=0.8, label="exact r_max")
+        if "eq26_max_radius" in res.rated[p.name]:
+            r26 = units.m_to_um(res.rated[p.name]["eq26_max_radius"])
+            ax.plot(r26 * np.cos(ang), r26 * np.sin(ang), "r:", lw=0.8, label="Eq. (26)")
+        ax.set_aspect("equal")
+        ax.set_title(p.name, fontsize=9)
+        ax.set_xlabel("horizontal (µm)", fontsize=7)
+        ax.set_ylabel("vertical (µm)", fontsize=7)
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[len(probes):]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=6)
+    fig.suptitle(f"Orbits at the rated speed ({revs} driver revolutions, ratio {ratio:.5f})",
+                 fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def campbell_diagram(camp, shaft_names, criticals=()):
+    """Damped natural frequencies (cpm) against driver speed, whirl and torsion marked, with the
+    1x running-speed line of every shaft."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 5))
+    rpm = units.rad_s_to_rpm(camp.speeds)
+    f = units.rad_s_to_rpm(camp.frequencies)  # rad/s -> cpm
+    for j in range(f.shape[1]):
+        tors = np.nanmean(camp.torsional_share[:, j]) > 0.5
+        for sel, style in ((camp.whirl[:, j] > 0, "^"), (camp.whirl[:, j] < 0, "v")):
+            ax.plot(rpm[sel], f[sel, j], style, ms=3, color="C3" if tors else "C0")
+        ax.plot(rpm, f[:, j], color="0.7", lw=0.5, zorder=0)
+    for k, name in enumerate(shaft_names):
+        ax.plot(rpm, abs(camp.speed_ratios[k]) * rpm, "k--" if k == 0 else "k-.", lw=1,
+                label=f"1x '{name}'")
+    for c in criticals:
+        ax.plot(units.rad_s_to_rpm(c.speed), units.rad_s_to_rpm(c.shaft_speed), "ko", mfc="none")
+    ax.plot([], [], "^", color="C0", label="forward (lateral)")
+    ax.plot([], [], "v", color="C0", label="backward (lateral)")
+    ax.plot([], [], "^", color="C3", label="torsional")
+    top = np.nanmax(f) if np.isfinite(np.nanmax(f)) else 1.0
+    ax.set(xlabel="driver speed (rpm)", ylabel="natural frequency (cpm)",
+           ylim=(0, min(top, 1.2 * abs(camp.speed_ratios).max() * rpm[-1])),
+           title="Campbell diagram")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def eq26_vs_exact(res):
+    """Eq. (26) p-p over the exact p-p against speed at each probe (1 = exact; always >= 1)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 4))
+    rpm = units.rad_s_to_rpm(res.speeds)
+    for i, p in enumerate(res.model.probes):
+        if p.name in res.eq26_pp:
+            ax.plot(rpm, 100 * (res.eq26_pp[p.name] / res.pp[p.name] - 1), color=f"C{i}",
+                    label=p.name)
+    ax.set(xlabel="driver speed (rpm)", ylabel="Eq. (26) overshoot (%)",
+           title="Closed form Eq. (26) against the exact maximum radius")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def report_figures(res) -> dict[str, Any]:
+    shafts = [s.name for s in res.model.system.shafts]
+    figs = {}
+    for s in shafts:
+        if any(p.shaft == s for p in res.model.probes):
+            figs[f"response_{s}"] = response_curves(res, s)
+    if len(shafts) > 1:
+        figs["cross_response"] = cross_response(res)
+    figs["orbits_rated"] = orbit_grid(res)
+    figs["campbell"] = campbell_diagram(res.campbell, shafts, res.criticals)
+    if res.eq26_pp:
+        figs["eq26_vs_exact"] = eq26_vs_exact(res)
+    return figs
+

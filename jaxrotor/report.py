@@ -1,0 +1,327 @@
+"""The main job: analyse a ``Model`` over its speed range and write a report folder.
+
+``analyse`` computes (numbers only); ``write_report`` writes ``summary.json``, CSV response curves,
+PNG figures and a one-page ``report.html`` (figures embedded) plus ``report.md``.
+
+What is computed, for every probe of the model:
+
+* the coupled and uncoupled (gear meshes removed) unbalance response over the speed grid: the
+  exact peak-to-peak orbit size ``2 r_max`` and each harmonic's own p-p (``2 s1`` of its
+  coefficient matrix, i.e. the response to that shaft's unbalances alone — seed Fig. 8);
+* at the rated speed: the exact maximum and minimum radii, the paper's Eq. (26) values and the
+  paper's "full numerical approach" (time sampling along the real trajectory) at 10, 100 and 1000
+  samples per driver revolution, over one driver revolution and over the full period of the speed
+  ratio (seed Table 3);
+* torsional natural frequencies (coupled model and torsion-only), the Campbell diagram and the
+  undamped critical speeds in the range.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import fractions
+import json
+import pathlib
+import sys
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from . import orbits, units
+from .harmonic import unbalance_response
+from .modal import campbell, critical_speeds, torsional_frequencies
+from .model import Model
+
+SAMPLES_PER_REV = (10, 100, 1000)
+
+
+@dataclasses.dataclass
+class Results:
+    """Everything ``write_report`` needs (numpy arrays, SI units)."""
+
+    model: Model
+    speeds: np.ndarray  # driving speeds (rad/s)
+    ratios: np.ndarray  # signed speed ratios
+    pp: dict[str, np.ndarray]  # exact p-p (m), coupled
+    pp_uncoupled: dict[str, np.ndarray]
+    pp_harmonic: dict[str, np.ndarray]  # (n_speeds, n_h) p-p of each harmonic alone (m)
+    eq26_pp: dict[str, np.ndarray]  # 2 x Eq. (26) r_max over the grid (m)
+    rated: dict[str, dict[str, Any]]  # per probe, values at the rated speed
+    rated_coefficients: dict[str, np.ndarray]  # (n_h, 2, 2) at the rated speed
+    torsional_hz: dict[str, list[float]]
+    campbell: Any
+    criticals: list[Any]
+    period_revolutions: int
+
+
+def _period(ratio: float, max_den: int = 1000) -> int:
+    """Driver revolutions after which a two-harmonic orbit repeats (denominator of the ratio)."""
+    return fractions.Fraction(abs(ratio)).limit_denominator(max_den).denominator
+
+
+def analyse(model: Model, *, n_speeds: int = 600, speed_range: tuple[float, float] | None = None,
+            n_campbell: int = 41, progress: Callable[[str], None] | None = None) -> Results:
+    """Run the standard analysis of ``model`` (see the module docstring)."""
+    say = progress or (lambda msg: None)
+    lo, hi = speed_range or model.speed_range or (0.0, 0.0)
+    if not 0 <= lo < hi:
+        raise ValueError(
+            f"speed range: need 0 <= lo < hi (rad/s), got ({lo}, {hi}); give the model a "
+            f"speed_range or pass one (CLI: --speed-range LO HI in rpm)."
+        )
+    if n_speeds < 2:
+        raise ValueError(f"n_speeds: need at least 2 speeds, got {n_speeds}.")
+    rated = model.rated_speed if model.rated_speed is not None else hi
+    system = model.system
+    speeds = np.linspace(lo, hi, n_speeds)
+    say(f"[1/5] coupled unbalance response, {n_speeds} speeds x {len(system.shafts)} harmonics "
+        f"({system.n_dof} DOFs; the first call compiles)")
+    resp = unbalance_response(system, model.unbalances, speeds)
+    say("[2/5] uncoupled response (gear meshes removed)")
+    resp_u = unbalance_response(system, model.unbalances, speeds, coupled=False)
+    pp, ppu, pph, eq26 = {}, {}, {}, {}
+    for p in model.probes:
+        c = np.asarray(resp.coefficients(p.shaft, p.node))
+        pp[p.name] = np.asarray(resp.peak_to_peak(p.shaft, p.node))
+        ppu[p.name] = np.asarray(resp_u.peak_to_peak(p.shaft, p.node))
+        pph[p.name] = 2 * np.linalg.svd(c, compute_uv=False)[..., 0]
+        if c.shape[1] == 2:
+            eq26[p.name] = 2 * np.asarray(orbits.closed_form_radii(c[:, 0], c[:, 1]).r_max)
+    say("[3/5] orbits at the rated speed: exact radii, Eq. (26), time sampling")
+    r_resp = unbalance_response(system, model.unbalances, np.array([rated]))
+    ratios = np.asarray(resp.ratios)
+    period = _period(ratios[1] / ratios[0]) if len(ratios) == 2 else 1
+    rated_out, rated_coef = {}, {}
+    for p in model.probes:
+        c = np.asarray(r_resp.coefficients(p.shaft, p.node))[0]
+        rated_coef[p.name] = c
+        rated_out[p.name] = _rated_values(c, ratios, period)
+    say("[4/5] torsional natural frequencies, Campbell diagram, critical speeds")
+    tors = {
+        "coupled": (np.asarray(torsional_frequencies(system, rated, lateral="coupled"))
+                    / (2 * np.pi)).tolist(),
+        "torsion_only": (np.asarray(torsional_frequencies(system, rated, lateral="fixed"))
+                         / (2 * np.pi)).tolist(),
+    }
+    camp = campbell(system, np.linspace(lo, hi, n_campbell), n_modes=16)
+    crit = critical_speeds(system, (lo, hi), n_grid=n_campbell, n_modes=16)
+    return Results(model, speeds, ratios, pp, ppu, pph, eq26, rated_out, rated_coef, tors, camp,
+                   crit, period)
+
+
+def _rated_values(c: np.ndarray, ratios: np.ndarray, period: int) -> dict[str, Any]:
+    out: dict[str, Any] = {"exact_max_radius": float(orbits.max_radius_multi(c))}
+    if c.shape[0] != 2:
+        return out
+    a, b = c[0], c[1]
+    cf = orbits.closed_form_radii(a, b)
+    out["exact_min_radius"] = float(orbits.min_radius(a, b))
+    out["eq26_max_radius"] = float(cf.r_max)
+    out["eq26_min_radius"] = float(cf.r_min) if bool(cf.r_min_real) else None
+    ratio = float(abs(ratios[1] / ratios[0]))
+    for revs, key in ((1, "one_revolution"), (period, "full_period")):
+        sampled = {}
+        for n in SAMPLES_PER_REV:
+            sampled[str(n)] = float(orbits.sampled_max_radius(a, b, ratio, n, revs))
+        out[f"sampled_max_radius_{key}"] = sampled
+    out["sampled_revolutions"] = {"one_revolution": 1, "full_period": period}
+    return out
+
+
+# --------------------------------------------------------------------------- writing
+def write_report(res: Results, out_dir: str | pathlib.Path,
+                 progress: Callable[[str], None] | None = None) -> pathlib.Path:
+    """Write summary.json, response CSVs, PNG figures, report.md and report.html."""
+    from . import plot  # matplotlib only here
+
+    say = progress or (lambda msg: None)
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    say(f"[5/5] writing the report to {out}/")
+    summary = summary_dict(res)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    _write_csv(res, out / "response.csv")
+    figs = plot.report_figures(res)
+    names = []
+    for name, fig in figs.items():
+        fig.savefig(out / f"{name}.png", dpi=110)
+        names.append(name)
+        plot.close(fig)
+    md = _markdown(res, summary, names)
+    (out / "report.md").write_text(md)
+    (out / "report.html").write_text(_html(md, out, names))
+    return out
+
+
+def summary_dict(res: Results) -> dict[str, Any]:
+    um, rpm = units.m_to_um, units.rad_s_to_rpm
+    m = res.model
+    probes = {}
+    for p in m.probes:
+        i = int(np.argmax(res.pp[p.name]))
+        rv = {k: (float(um(v)) if isinstance(v, float) else v) for k, v in res.rated[p.name].items()}
+        for k in list(rv):
+            if k.startswith("sampled_max_radius"):
+                rv[k + "_um"] = {n: float(um(x)) for n, x in rv.pop(k).items()}
+            elif k.endswith("radius"):
+                rv[k + "_um"] = rv.pop(k)
+        probes[p.name] = {
+            "shaft": p.shaft, "node": p.node,
+            "max_peak_to_peak_um": float(um(res.pp[p.name][i])),
+            "at_driver_rpm": float(rpm(res.speeds[i])),
+            "max_peak_to_peak_uncoupled_um": float(um(res.pp_uncoupled[p.name].max())),
+            "rated": rv,
+        }
+    return {
+        "model": m.name,
+        "description": m.description,
+        "speed_range_rpm": [float(rpm(res.speeds[0])), float(rpm(res.speeds[-1]))],
+        "n_speeds": int(res.speeds.size),
+        "rated_driver_rpm": float(rpm(m.rated_speed if m.rated_speed is not None
+                                      else res.speeds[-1])),
+        "speed_ratios": res.ratios.tolist(),
+        "torsional_natural_frequencies_cpm": {
+            k: [units.hz_to_cpm(f) for f in v] for k, v in res.torsional_hz.items()},
+        "critical_speeds": [
+            {"driver_rpm": float(rpm(c.speed)), "shaft": c.shaft, "whirl": c.whirl,
+             "torsional_share": c.torsional_share} for c in res.criticals],
+        "probes": probes,
+        "assumptions": list(m.assumptions),
+    }
+
+
+def _write_csv(res: Results, path: pathlib.Path) -> None:
+    names = [p.name for p in res.model.probes]
+    n_h = len(res.ratios)
+    shafts = [s.name for s in res.model.system.shafts]
+    cols = ["driver_rpm"]
+    data = [units.rad_s_to_rpm(res.speeds)]
+    for n in names:
+        cols += [f"{n} p-p coupled [um]", f"{n} p-p uncoupled [um]"]
+        data += [units.m_to_um(res.pp[n]), units.m_to_um(res.pp_uncoupled[n])]
+        for k in range(n_h):
+            cols.append(f"{n} p-p {shafts[k]} harmonic [um]")
+            data.append(units.m_to_um(res.pp_harmonic[n][:, k]))
+    arr = np.column_stack(data)
+    header = ",".join(f'"{c}"' for c in cols)
+    np.savetxt(path, arr, delimiter=",", header=header, comments="", fmt="%.10g")
+
+
+def _table3(res: Results) -> list[list[str]]:
+    rows = []
+    for p in res.model.probes:
+        rv = res.rated[p.name]
+        if "eq26_max_radius" not in rv:
+            continue
+        ex, e26 = rv["exact_max_radius"], rv["eq26_max_radius"]
+        row = [p.name, f"{units.m_to_um(2 * ex):.4f}", f"{100 * (e26 - ex) / ex:.4f}"]
+        for key in ("one_revolution", "full_period"):
+            s = rv[f"sampled_max_radius_{key}"]
+            row += [f"{100 * (e26 - s[str(n)]) / s[str(n)]:.4f}" for n in SAMPLES_PER_REV]
+        rows.append(row)
+    return rows
+
+
+def _markdown(res: Results, summary: dict[str, Any], figs: list[str]) -> str:
+    m = res.model
+    rpm = units.rad_s_to_rpm
+    shafts = m.system.shafts
+    lines = [f"# jaxrotor report: {m.name}", "", m.description, "", "## Model", ""]
+    lines.append(f"- {len(shafts)} shafts, {m.system.n_dof} DOFs; speed ratios "
+                 + ", ".join(f"{s.name} {r:+.6f}" for s, r in zip(shafts, res.ratios,
+                                                                  strict=True)))
+    lines.append(f"- speed range {rpm(res.speeds[0]):.0f}-{rpm(res.speeds[-1]):.0f} rpm "
+                 f"(driver), {res.speeds.size} speeds; rated {summary['rated_driver_rpm']:.0f} rpm")
+    lines.append(f"- unbalances: " + "; ".join(
+        f"{units.kgm_to_gmm(float(u.magnitude)):.4g} g mm at {u.shaft} node {u.node}, "
+        f"{units.rad_to_deg(float(u.angle)):.1f} deg" for u in m.unbalances))
+    if m.assumptions:
+        lines += ["", "### Assumptions", ""] + [f"- {a}" for a in m.assumptions]
+    lines += ["", "## Torsional natural frequencies", ""]
+    for k, v in summary["torsional_natural_frequencies_cpm"].items():
+        lines.append(f"- {k.replace('_', ' ')}: " + ", ".join(f"{x:.0f} cpm" for x in v))
+    lines += ["", "## Peak responses over the speed range", "",
+              "| probe | max p-p coupled (µm) | at driver rpm | max p-p uncoupled (µm) |",
+              "|---|---|---|---|"]
+    for name, pr in summary["probes"].items():
+        lines.append(f"| {name} | {pr['max_peak_to_peak_um']:.4f} | {pr['at_driver_rpm']:.0f} | "
+                     f"{pr['max_peak_to_peak_uncoupled_um']:.4f} |")
+    t3 = _table3(res)
+    if t3:
+        n = res.period_revolutions
+        lines += ["", f"## Eq. (26) against the exact maximum and time sampling at "
+                      f"{summary['rated_driver_rpm']:.0f} rpm (seed Table 3)", "",
+                  "Errors in percent, (Eq. 26 - reference) / reference. The sampled reference "
+                  "follows the real trajectory at 10/100/1000 samples per driver revolution, "
+                  f"over 1 revolution and over the full period of the speed ratio ({n} "
+                  "revolutions).", "",
+                  "| probe | exact p-p (µm) | vs exact | 1 rev: 10 | 100 | 1000 | "
+                  f"{n} revs: 10 | 100 | 1000 |", "|---" * 9 + "|"]
+        lines += ["| " + " | ".join(r) + " |" for r in t3]
+        lines += ["", "Eq. (26) is an upper bound on the true maximum radius "
+                      "(= sqrt(s1(A)^2 + s1(B)^2 + 2 s1(A^T B))): its error against the exact "
+                      "value is never negative, and it is zero only where one harmonic dominates "
+                      "or both are circular. Time sampling converges to the exact value from "
+                      "below as samples and revolutions grow, so the paper's percentages measure "
+                      "the sampling deficit plus the Eq. (26) overshoot; where both harmonics are "
+                      "comparable the overshoot stays as a floor, as in the paper's "
+                      "pinion-side bearing row."]
+    lines += ["", "## Figures", ""] + [f"![{f}]({f}.png)" for f in figs]
+    lines.append("")
+    return "\n".join(lines)
+
+
+def _html(md: str, out: pathlib.Path, figs: list[str]) -> str:
+    """A self-contained HTML page from the Markdown subset written above (figures embedded)."""
+    import base64
+    import html
+
+    body, in_table, in_list = [], False, False
+    for line in md.splitlines():
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            if all(set(c) <= {"-"} for c in cells):
+                continue
+            if not in_table:
+                body.append("<table>")
+                in_table = True
+                body.append("<tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in cells) + "</tr>")
+            else:
+                body.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in cells) + "</tr>")
+            continue
+        if in_table:
+            body.append("</table>")
+            in_table = False
+        if line.startswith("- "):
+            if not in_list:
+                body.append("<ul>")
+                in_list = True
+            body.append(f"<li>{html.escape(line[2:])}</li>")
+            continue
+        if in_list:
+            body.append("</ul>")
+            in_list = False
+        if line.startswith("!["):
+            name = line[line.index("(") + 1 : line.index(")")]
+            data = base64.b64encode((out / name).read_bytes()).decode()
+            body.append(f'<figure><img src="data:image/png;base64,{data}" alt="{name}">'
+                        f"<figcaption>{html.escape(name)}</figcaption></figure>")
+        elif line.startswith("#"):
+            level = len(line) - len(line.lstrip("#"))
+            body.append(f"<h{level}>{html.escape(line.lstrip('#').strip())}</h{level}>")
+        elif line.strip():
+            body.append(f"<p>{html.escape(line)}</p>")
+    if in_table:
+        body.append("</table>")
+    if in_list:
+        body.append("</ul>")
+    style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
+             "table{border-collapse:collapse}td,th{border:1px solid #aaa;padding:2px 6px;"
+             "text-align:right}img{max-width:100%}")
+    return (f"<!doctype html><html><head><meta charset='utf-8'><title>jaxrotor report</title>"
+            f"<style>{style}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")
+
+
+def stderr_progress(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
