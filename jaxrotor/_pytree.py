@@ -20,11 +20,18 @@ import jax
 T = TypeVar("T")
 
 
-def pytree_dataclass(*, meta: tuple[str, ...] = ()) -> Callable[[type[T]], type[T]]:
-    """Class decorator: frozen dataclass + pytree with static ``meta`` fields."""
+def pytree_dataclass(
+    *, meta: tuple[str, ...] = (), eq: bool = False
+) -> Callable[[type[T]], type[T]]:
+    """Class decorator: frozen dataclass + pytree with static ``meta`` fields.
+
+    ``eq=True`` gives value equality and hashing: use it for classes that hold only static,
+    hashable fields and serve as static data of other pytrees (so that two systems built from
+    the same topology share compiled code). Classes with array leaves keep identity equality.
+    """
 
     def wrap(cls: type[T]) -> type[T]:
-        cls = dataclasses.dataclass(frozen=True, eq=False, repr=True)(cls)
+        cls = dataclasses.dataclass(frozen=True, eq=eq, repr=True)(cls)
         names = [f.name for f in dataclasses.fields(cls)]
         unknown = set(meta) - set(names)
         if unknown:

@@ -32,9 +32,12 @@ def float_array(value: Any, field: str, owner: str, *, shape: tuple[int, ...] | 
         arr = value
         host = np.asarray(value)
     else:
-        if isinstance(value, np.ndarray | np.floating) and value.dtype != np.float64:
-            if np.issubdtype(value.dtype, np.floating):
-                _bad_dtype(value.dtype, field, owner)
+        try:
+            raw = np.asarray(value)
+        except (TypeError, ValueError):
+            raw = None
+        if raw is not None and np.issubdtype(raw.dtype, np.floating) and raw.dtype != np.float64:
+            _bad_dtype(raw.dtype, field, owner)
         try:
             host = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError):

@@ -28,7 +28,7 @@ _DOF_ALIASES = {"u": 0, "x": 0, "v": 1, "y": 1, "theta_x": 2, "tx": 2, "theta_y"
                 "theta_z": 4, "tz": 4}
 
 
-@pytree_dataclass(meta=("shaft_names", "n_nodes", "offsets", "spin", "plan"))
+@pytree_dataclass(meta=("shaft_names", "n_nodes", "offsets", "spin", "plan"), eq=True)
 class Topology:
     """Static structure derived from a system (hashable; part of the jit cache key).
 

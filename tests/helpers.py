@@ -1,0 +1,340 @@
+"""Shared builders, closed-form references and small linear-algebra tools for the jaxrotor tests.
+
+Closed forms are from /work/shared/docs/physics-notes.md, section 5 (each formula is written out
+here so a test can recompute the printed numbers). Builders are cached (``functools.cache``) so
+that every test file reuses the same systems and ``jr.assemble`` compiles once per structure.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import scipy.linalg
+
+import jaxrotor as jr
+
+# ------------------------------------------------------------------ verification shaft (notes 5.3)
+E_SS = 200e9  # Pa
+NU_SS = 0.3
+G_SS = E_SS / (2.0 * (1.0 + NU_SS))  # = E/2.6
+RHO_SS = 7850.0  # kg/m^3
+D_SS = 0.1  # m
+L_SS = 1.0  # m
+SS_MATERIAL = jr.Material(rho=RHO_SS, E=E_SS, G=G_SS)
+
+#: Beam theories of the tests and the Shaft switches that select them.
+THEORIES = {
+    "euler_bernoulli": dict(shear=False, rotary_inertia=False),
+    "rayleigh": dict(shear=False),
+    "timoshenko": dict(),
+}
+
+
+def section(d_outer: float, d_inner: float = 0.0) -> tuple[float, float, float]:
+    """Area, second moment and polar moment of a circular tube (independent numpy formulas)."""
+    area = np.pi / 4.0 * (d_outer**2 - d_inner**2)
+    inertia = np.pi / 64.0 * (d_outer**4 - d_inner**4)
+    return area, inertia, np.pi / 32.0 * (d_outer**4 - d_inner**4)
+
+
+def cowper_solid(nu: float) -> float:
+    """Cowper's shear coefficient of a solid circle, 6(1+nu)/(7+6nu)."""
+    return 6.0 * (1.0 + nu) / (7.0 + 6.0 * nu)
+
+
+def ss_closed_form(theory: str, n: int) -> float:
+    """Mode-n frequency (Hz) of the simply supported verification shaft (notes 5.3)."""
+    area, inertia, _ = section(D_SS)
+    k = n * np.pi / L_SS
+    E, G, rho = E_SS, G_SS, RHO_SS
+    if theory == "euler_bernoulli":
+        w = k**2 * np.sqrt(E * inertia / (rho * area))
+    elif theory == "rayleigh":
+        w = np.sqrt(E * inertia * k**4 / (rho * area + rho * inertia * k**2))
+    elif theory == "timoshenko":
+        kappa = cowper_solid(NU_SS)
+        a = rho**2 * inertia / (kappa * G)
+        b = -(rho * area + rho * inertia * k**2 * (1.0 + E / (kappa * G)))
+        c = E * inertia * k**4
+        w2 = (-b - np.sqrt(b * b - 4.0 * a * c)) / (2.0 * a)  # the smaller root
+        w = np.sqrt(w2)
+    else:
+        raise KeyError(theory)
+    return w / (2.0 * np.pi)
+
+
+def spinning_rayleigh_closed_form(n: int, spin: float) -> tuple[float, float]:
+    """(forward, backward) frequencies (Hz) of the SS Rayleigh shaft spinning at ``spin`` rad/s.
+
+    Roots w > 0 of (rho A + rho I k^2) w^2 -+ 2 rho I k^2 Omega w - E I k^4 = 0 (notes 5.4).
+    """
+    area, inertia, _ = section(D_SS)
+    k = n * np.pi / L_SS
+    a = RHO_SS * area + RHO_SS * inertia * k**2
+    b = 2.0 * RHO_SS * inertia * k**2 * spin
+    c = E_SS * inertia * k**4
+    root = np.sqrt(b * b + 4.0 * a * c)
+    return (b + root) / (2.0 * a) / (2.0 * np.pi), (-b + root) / (2.0 * a) / (2.0 * np.pi)
+
+
+def free_free_torsion_closed_form(n: int) -> float:
+    """f_n = (n / 2L) sqrt(G / rho) (Hz) of the verification shaft (notes 5.5)."""
+    return n / (2.0 * L_SS) * np.sqrt(G_SS / RHO_SS)
+
+
+def torsion_discrete_linear(n: int, n_elements: int) -> float:
+    """Exact frequency (Hz) of free-free torsion mode n for ``n_elements`` equal linear elements
+    with consistent mass: w^2 = (6 c^2/h^2) (1 - cos kh)/(2 + cos kh), k = n pi/L, c^2 = G/rho
+    (the nodal values cos(k z_j) satisfy the FE equations, free ends included)."""
+    h = L_SS / n_elements
+    kh = n * np.pi / L_SS * h
+    w2 = 6.0 * G_SS / RHO_SS / h**2 * (1.0 - np.cos(kh)) / (2.0 + np.cos(kh))
+    return np.sqrt(w2) / (2.0 * np.pi)
+
+
+def geared_two_inertia_closed_form(J1, J2, k1, k2, ratio, mesh_stiffness=None, rb1=None):
+    """First torsional frequency (rad/s) of J1 -k1- gear | gear -k2- J2 (notes 5.6).
+
+    Referred to shaft 1: J2' = n^2 J2, k2' = n^2 k2, k_e = (1/k1 + 1/(k_m r_b1^2) + 1/k2')^-1,
+    w = sqrt(k_e (J1 + J2')/(J1 J2')); ``mesh_stiffness=None`` is the rigid mesh.
+    """
+    j2r, k2r = ratio**2 * J2, ratio**2 * k2
+    flex = 0.0 if mesh_stiffness is None else 1.0 / (mesh_stiffness * rb1**2)
+    ke = 1.0 / (1.0 / k1 + flex + 1.0 / k2r)
+    return np.sqrt(ke * (J1 + j2r) / (J1 * j2r))
+
+
+# ------------------------------------------------------------------ builders
+def uniform_shaft(
+    n_elements: int,
+    *,
+    name: str = "shaft",
+    length: float = L_SS,
+    diameter: float = D_SS,
+    material: jr.Material = SS_MATERIAL,
+    **kwargs,
+) -> jr.Shaft:
+    """A uniform solid shaft of ``n_elements`` equal elements."""
+    return jr.Shaft(
+        name,
+        lengths=np.full(n_elements, length / n_elements),
+        outer_diameters=np.full(n_elements, diameter),
+        material=material,
+        **kwargs,
+    )
+
+
+@functools.cache
+def ss_model(theory: str, n_elements: int, speed_ratio: float | None = None):
+    """(system, Matrices at zero speed) of the free verification shaft; one compile each."""
+    shaft = uniform_shaft(n_elements, speed_ratio=speed_ratio, **THEORIES[theory])
+    system = jr.System(shafts=[shaft])
+    return system, jr.assemble(system, 0.0)
+
+
+#: Data of the geared test rig (two shafts, disks, speed-table bearings, a damped spur mesh).
+RIG_RATIO = 3.46345
+RIG_RB1 = 0.1
+RIG_RB2 = RIG_RB1 / RIG_RATIO
+RIG_KM = 5e8
+RIG_CM = 2e3
+RIG_DRIVER_TABLE = dict(  # driver node 0, unclamped, speeds of the driver (rad/s)
+    speeds=[0.0, 2000.0, 6000.0],
+    kxx=[1.0e7, 2.0e7, 4.0e7],
+    kxy=[1.0e6, 3.0e6, -2.0e6],
+    kyx=[-1.0e6, 0.5e6, 2.5e6],
+    kyy=[1.5e7, 2.5e7, 3.0e7],
+    cxx=[1.0e3, 2.0e3, 3.0e3],
+    cxy=[10.0, 20.0, 40.0],
+    cyx=[-10.0, -5.0, 0.0],
+    cyy=[1.2e3, 2.2e3, 3.2e3],
+)
+RIG_CLAMPED_TABLE = dict(  # driver node 4, clamp=True, table 100..200 rad/s only
+    speeds=[100.0, 200.0],
+    kxx=[3.0e7, 5.0e7],
+    kyy=[2.0e7, 6.0e7],
+    kxy=[1.0e5, 3.0e5],
+    kyx=[0.0, 0.0],
+    cxx=[500.0, 700.0],
+    cyy=[400.0, 800.0],
+    cxy=[0.0, 0.0],
+    cyx=[0.0, 0.0],
+)
+RIG_DRIVEN_TABLE = dict(  # driven node 0, unclamped, speeds of the DRIVEN shaft (rad/s)
+    speeds=[0.0, 1000.0, 3000.0, 6000.0],
+    kxx=[5.0e6, 6.0e6, 8.0e6, 1.2e7],
+    kxy=[0.0, 1.0e5, 2.0e5, 4.0e5],
+    kyx=[0.0, -1.0e5, -3.0e5, -2.0e5],
+    kyy=[4.0e6, 5.0e6, 9.0e6, 1.0e7],
+    cxx=[300.0, 400.0, 500.0, 900.0],
+    cxy=[0.0, 1.0, 2.0, 3.0],
+    cyx=[0.0, -1.0, -2.0, -6.0],
+    cyy=[200.0, 300.0, 700.0, 800.0],
+)
+
+
+def rig(
+    *,
+    driver_speed_ratio: float | None = None,
+    stiffness: float = RIG_KM,
+    driver_diameter: float = 0.05,
+) -> jr.System:
+    """Geared two-shaft rig: driver (4 elements, gear at node 3), driven (3 elements, gear at
+    node 1), a disk on each shaft, tabulated bearings (one clamped) and a constant bearing."""
+    steel = jr.Material(rho=7850.0, E=200e9, G=200e9 / 2.6)
+    driver = jr.Shaft(
+        "driver",
+        lengths=[0.1] * 4,
+        outer_diameters=[driver_diameter] * 4,
+        material=steel,
+        speed_ratio=driver_speed_ratio,
+    )
+    driven = jr.Shaft("driven", lengths=[0.06] * 3, outer_diameters=[0.03] * 3, material=steel)
+    return jr.System(
+        shafts=[driver, driven],
+        disks=[
+            jr.Disk("driver", 2, mass=5.0, Ip=0.02, It=0.011),
+            jr.Disk("driven", 3, mass=0.8, Ip=1.5e-3, It=9e-4),
+        ],
+        bearings=[
+            jr.Bearing("driver", 0, **RIG_DRIVER_TABLE),
+            jr.Bearing("driver", 4, clamp=True, **RIG_CLAMPED_TABLE),
+            jr.Bearing("driven", 0, **RIG_DRIVEN_TABLE),
+            jr.Bearing(
+                "driven",
+                3,
+                kxx=2e6,
+                kyy=3e6,
+                kxy=1e4,
+                kyx=-2e4,
+                cxx=50.0,
+                cyy=60.0,
+                cxy=1.0,
+                cyx=2.0,
+            ),
+        ],
+        gears=[
+            jr.GearMesh(
+                "driver",
+                3,
+                "driven",
+                1,
+                driving_base_radius=RIG_RB1,
+                driven_base_radius=RIG_RB2,
+                stiffness=stiffness,
+                damping=RIG_CM,
+            )
+        ],
+    )
+
+
+@functools.cache
+def cached_rig(driver_speed_ratio: float | None = None) -> jr.System:
+    return rig(driver_speed_ratio=driver_speed_ratio)
+
+
+# ------------------------------------------------------------------ pytree and matrix tools
+def replace_leaf(tree, path: str, value):
+    """Copy of ``tree`` with the leaf at key path ``path`` (e.g. '.gears[0].stiffness') replaced.
+
+    Works on the flattened pytree, so the static structure (and so the jit cache entry) is kept;
+    ``value`` may be a tracer. ``value`` may be a callable applied to the old leaf.
+    """
+    found = []
+
+    def swap(p, leaf):
+        if jax.tree_util.keystr(p) != path:
+            return leaf
+        found.append(path)
+        new = value(leaf) if callable(value) else value
+        return jnp.asarray(new, dtype=jnp.float64)
+
+    out = jax.tree_util.tree_map_with_path(swap, tree)
+    if not found:
+        raise KeyError(f"no leaf at {path!r}")
+    return out
+
+
+def scale_leaves(tree, prefix: str, factor: float):
+    """Copy of ``tree`` with every leaf whose key path starts with ``prefix`` times ``factor``."""
+    return jax.tree_util.tree_map_with_path(
+        lambda p, x: x * factor if jax.tree_util.keystr(p).startswith(prefix) else x, tree
+    )
+
+
+def sub(a, idx):
+    """a[idx][:, idx] as a numpy array."""
+    a = np.asarray(a)
+    return a[np.ix_(idx, idx)]
+
+
+def plane_xz_dofs(system: jr.System, shaft: str, pinned_nodes=()) -> list[int]:
+    """Global indices of [u, theta_y] of every node (bending in the X-Z plane), minus pinned u."""
+    n = system.shaft_nodes(shaft)
+    out = []
+    for node in range(n):
+        if node not in pinned_nodes:
+            out.append(system.dof(shaft, node, "u"))
+        out.append(system.dof(shaft, node, "theta_y"))
+    return out
+
+
+def plane_yz_dofs(system: jr.System, shaft: str, pinned_nodes=()) -> list[int]:
+    """Global indices of [v, theta_x] of every node (bending in the Y-Z plane), minus pinned v."""
+    n = system.shaft_nodes(shaft)
+    out = []
+    for node in range(n):
+        if node not in pinned_nodes:
+            out.append(system.dof(shaft, node, "v"))
+        out.append(system.dof(shaft, node, "theta_x"))
+    return out
+
+
+def frequencies_hz(K, M) -> np.ndarray:
+    """Undamped natural frequencies (Hz, ascending) of K x = w^2 M x (scipy, symmetric)."""
+    w2 = scipy.linalg.eigh(np.asarray(K), np.asarray(M), eigvals_only=True)
+    return np.sign(w2) * np.sqrt(np.abs(w2)) / (2.0 * np.pi)
+
+
+def state_space_modes(M, K, D):
+    """Eigenvalues lam (Im > 0, ascending Im) and displacement eigenvectors of
+    M q'' + D q' + K q = 0, from the first-order form with scipy.linalg.eig."""
+    M, K, D = (np.asarray(x) for x in (M, K, D))
+    n = M.shape[0]
+    a = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
+    lam, vec = scipy.linalg.eig(a)
+    keep = lam.imag > 0
+    lam, vec = lam[keep], vec[:n, keep]
+    order = np.argsort(lam.imag)
+    return lam[order], vec[:, order]
+
+
+def rigid_body_vectors(z: np.ndarray) -> dict[str, np.ndarray]:
+    """Rigid-body DOF vectors of nodes at axial positions z (5 DOFs per node, theta_y = du/dz):
+    translations 'u', 'v'; rotation about Y ('rot_y': u = a z, theta_y = a); rotation about X
+    ('rot_x': v = -a z, theta_x = a); twist 'twist' (theta_z = a); all with a = 1."""
+    n = len(z)
+    out = {k: np.zeros(5 * n) for k in ("u", "v", "rot_x", "rot_y", "twist")}
+    for j, zj in enumerate(z):
+        o = 5 * j
+        out["u"][o] = 1.0
+        out["v"][o + 1] = 1.0
+        out["rot_y"][o], out["rot_y"][o + 3] = zj, 1.0
+        out["rot_x"][o + 1], out["rot_x"][o + 2] = -zj, 1.0
+        out["twist"][o + 4] = 1.0
+    return out
+
+
+def null_space(K, rtol: float = 1e-10) -> np.ndarray:
+    """Orthonormal basis of the eigenvectors of symmetric K with |lambda| < rtol max|lambda|."""
+    w, v = np.linalg.eigh(np.asarray(K))
+    return v[:, np.abs(w) < rtol * np.abs(w).max()]
+
+
+def subspace_residual(basis: np.ndarray, vectors: np.ndarray) -> float:
+    """Largest relative distance of the columns of ``vectors`` from span(basis) (orthonormal)."""
+    r = vectors - basis @ (basis.T @ vectors)
+    return float((np.linalg.norm(r, axis=0) / np.linalg.norm(vectors, axis=0)).max())
