@@ -1,29 +1,59 @@
 """Modal analysis: damped eigenvalues and mode shapes, Campbell data, critical speeds, torsion.
 
-State space at driving speed Omega, with ``M = L L^T`` (Cholesky) and ``y = L^T q``::
+Equation of motion at driving speed Omega (see ``jaxrotor.assembly``)::
 
-    d/dt [y, y'] = [[0, I], [-L^-1 K L^-T, -L^-1 (C + G) L^-T]] [y, y']
+    M q'' + D q' + K q = 0,        D = C + G(Omega)   (D = G(Omega) when ``damped=False``)
 
-Eigenvalues ``lambda = -zeta w_n + i w_d`` come in conjugate pairs; a mode is reported once, with
-``w_d > 0``, and its shape ``phi = L^-T y`` is scaled so that its largest entry is 1 (real). The
-free motion is ``q(t) = Re(phi e^{lambda t})``.
+Eigen-solve (one speed). The first-order pencil on ``z = [q, q']`` is ``A z = lambda E z`` with
+``A = [[0, I], [-K, -D]]``, ``E = [[I, 0], [0, M]]``. It is solved in shift-invert form about a
+real shift ``s > 0``: with ``P = K + s D + s^2 M`` (LU-factorised once),
+``B = (A - s E)^-1 E`` has eigenvalues ``nu = 1 / (lambda - s)``, so ``lambda = s + 1/nu`` and the
+eigenvectors are ``z = [phi, lambda phi]``. The shift is the model's reference frequency
+``s = sqrt(min_i K_ii / M_ii)`` (an element-level frequency, far above the rotor modes but
+below the stiff-bearing and tiny-inertia frequencies that a Cholesky state matrix
+``[[0, I], [-M^-1/2 K M^-1/2, ...]]`` is scaled by): eigenvalue errors scale with s, not with
+the largest eigenvalue of the model (1e-11 relative on a Jeffcott rotor whose near-massless
+shaft has modes at 1e9 rad/s, where a Cholesky state matrix and the old ``1e-7 |lambda|_max``
+threshold lost the rotor modes altogether). ``P`` is non-singular for a passive system
+(``Re(x^H P x) >= s^2 x^H M x > 0``). The double zero root of the rigid-body twist of each
+gear-connected group of shafts is moved to ``+-2 s`` beforehand (``_shift_rigid``, exact).
 
-Labels, per mode:
+Selection. Roots come in conjugate pairs; a mode is reported once, with ``Im(lambda) > tol``
+(the ``w_d > 0`` member). Roots with ``|Im(lambda)| <= tol`` do not oscillate: rigid-body zero
+roots and the two real roots of each overdamped mode. They are not modes, but ``Modes.real_roots``
+lists them so that a real positive root (divergence) is not hidden. ``tol`` is ``min_frequency``
+if given, else ``1e-6 s`` (a free lateral rigid-body mode, not moved, scatters by about
+``sqrt(eps) s``). The free motion of a mode is
+``q(t) = Re(phi e^{lambda t})``; shapes are scaled so that the largest entry is 1 (real).
 
-* ``torsional_share``: share of the modal kinetic energy ``Re(phi^H M phi)`` in the twist DOFs
-  ``theta_z`` (M has no lateral-torsional coupling, so shares add to 1); a mode is "torsional"
-  when the share exceeds 0.5, "lateral" otherwise.
-* ``forward_share``: at each node the lateral motion ``(U, V)`` splits into a forward circle
-  ``|U + iV|/2`` (turning from +X to +Y) and a backward circle ``|U - iV|/2``. Forward and
-  backward are judged against each node's own shaft spin (a counter-rotating driven shaft whirls
-  forward when it turns about -Z). ``forward_share`` = forward energy / (forward + backward);
-  ``whirl`` = +1 (forward) if it exceeds 0.5, -1 otherwise.
+Labels, per mode (kinetic-energy shares; ``M`` is block-diagonal per shaft and has no
+lateral-torsional coupling, so the shares below add up exactly):
 
-Reference: Friswell, Penny, Garvey & Lees, "Dynamics of Rotating Machines", CUP 2010, ch. 3 and 6.
+* ``torsional_share``: share of ``Re(phi^H M phi)`` in the twist DOFs ``theta_z``; a mode is
+  "torsional" when it exceeds 0.5.
+* ``forward_share``: the lateral part of ``phi`` splits node by node into a forward part, whose
+  translation ``(U, V)`` and slope ``(theta_y, -theta_x)`` turn from +X to +Y
+  (``U_f = (U + iV)/2``, ``V_f = -i U_f``), and a backward part (the rest). For a rotor whose mass
+  is axisymmetric (shaft and disk matrices are), the two parts are M-orthogonal, so
+  ``E_lat = E_f + E_b`` exactly, whatever the bearings. Each shaft is judged against its OWN spin:
+  on a shaft turning about -Z (a counter-rotating driven shaft, or ``speed_ratio < 0``) the
+  global backward part is its forward whirl. ``forward_share = E_forward / E_lat``;
+  ``whirl`` = +1 if it exceeds 0.5, -1 if not, and 0 for a mode with no lateral motion
+  (lateral share below 1e-9: a pure torsional mode has no whirl direction).
+
+Campbell tracking (``campbell(..., track=True)``): consecutive speeds are matched by the
+mass-weighted modal assurance criterion ``MAC_jk = |phi_j^H M psi_k|^2 / (phi_j^H M phi_j
+psi_k^H M psi_k)`` (greedy assignment of the largest MAC first); forward and backward modes of
+an axisymmetric rotor are M-orthogonal, so a forward branch keeps its column through a crossing.
+
+Reference: Friswell, Penny, Garvey & Lees, "Dynamics of Rotating Machines", CUP 2010, ch. 3 and
+6 (state space, whirl, Campbell diagrams); Tisseur & Meerbergen, "The quadratic eigenvalue
+problem", SIAM Review 43 (2001) 235-286 (linearisation, shift-invert).
 """
 
 from __future__ import annotations
 
+import warnings
 from typing import NamedTuple
 
 import jax
@@ -33,20 +63,274 @@ import numpy as np
 from .assembly import assemble_unjitted, check_speed_range
 from .system import DOFS_PER_NODE, System
 
+_RIGID_TOL = 1e-6  # default oscillation threshold, in units of the reference frequency s
+_NO_LATERAL = 1e-9  # lateral energy share below which a mode has no whirl direction
 
+
+# ----------------------------------------------------------------------------- core (traced)
+def _reference_frequency(M, K):
+    """s = sqrt(min_i K_ii / M_ii) over the DOFs with stiffness (rad/s); 1 if there are none."""
+    kd, md = jnp.abs(jnp.diag(K)), jnp.diag(M)
+    ratio = jnp.where(kd > 0, kd / md, jnp.inf)
+    s2 = jnp.min(ratio)
+    return jnp.sqrt(jnp.where(jnp.isfinite(s2) & (s2 > 0), s2, 1.0))
+
+
+def _rigid_torsion(system: System):
+    """Rigid-body twist vectors R (n_dof, g), one per gear-connected group of shafts.
+
+    Turning every shaft of a group by its speed ratio (``theta_z = r_s`` on all its nodes) twists
+    no shaft and compresses no mesh (``r_b1 r_1 + r_b2 r_2 = 0``), and no bearing or gyroscopic
+    term acts on theta_z, so ``K R = K^T R = D R = D^T R = 0``: a double zero root per group.
+    """
+    n_shafts = len(system.shafts)
+    group = list(range(n_shafts))
+
+    def root(i):
+        while group[i] != i:
+            i = group[i]
+        return i
+
+    for g in system.gears:
+        a, b = root(system.shaft_index(g.driving_shaft)), root(system.shaft_index(g.driven_shaft))
+        group[max(a, b)] = min(a, b)
+    labels = sorted({root(i) for i in range(n_shafts)})
+    col = np.array([labels.index(root(i)) for i in range(n_shafts)])
+    nodes = np.asarray(system.topology.n_nodes)
+    owner = np.repeat(np.arange(n_shafts), nodes)  # shaft of each node
+    rows = np.arange(system.n_dof // DOFS_PER_NODE) * DOFS_PER_NODE + 4
+    ratios = system.speed_ratios()
+    return jnp.zeros((system.n_dof, len(labels))).at[rows, col[owner]].set(ratios[owner])
+
+
+def _shift_rigid(M, K, D, R, value):
+    """``K + value sum_g M r_g r_g^T M / (r_g^T M r_g)``: moves the double zero root of each
+    rigid-body vector r_g to ``lambda^2 = -value`` and leaves every other root unchanged.
+
+    Exact when ``K r = K^T r = D r = D^T r = 0`` (then ``r^T M phi = 0`` for every mode with
+    ``lambda != 0``, and the added term annihilates phi). Each r_g is checked in the graph and only
+    shifted where it is a null vector (to rounding), so a future component acting on theta_z
+    switches the shift off instead of changing the physics. Returns (K', mask of shifted groups).
+    """
+    MR = M @ R
+    norm = jnp.sum(R * MR, axis=0)
+
+    def null(A):  # A r = A^T r = 0 to rounding: |A r| <= 1e-10 |A| |r| row by row
+        bound = 1e-10 * (jnp.abs(A) @ jnp.abs(R))
+        bound_t = 1e-10 * (jnp.abs(A).T @ jnp.abs(R))
+        return jnp.all(jnp.abs(A @ R) <= bound, 0) & jnp.all(jnp.abs(A.T @ R) <= bound_t, 0)
+
+    ok = null(K) & null(D) & (norm > 0)
+    w = jnp.where(ok, value / jnp.where(norm > 0, norm, 1.0), 0.0)
+    return K + (MR * w) @ MR.T, ok
+
+
+def _eigen(M, K, D, R, vectors: bool):
+    """All 2n roots of ``lambda^2 M + lambda D + K`` (shift-invert), and phi (n, 2n) if asked.
+
+    Works in the time scale 1/s (``lambda = s mu``): ``P = K + s D + s^2 M`` and
+    ``B = [[X1, X2], [I + X1, X2]]`` with ``[X1, X2] = -P^-1 [s D + s^2 M, s^2 M]``, whose
+    eigenvalues are ``1/(mu - 1)``; every block of B is O(1) for the modes near s. The rigid-body
+    twist of each gear group (``R``) is first moved from the defective double root 0 to the
+    simple real roots ``+-2 s`` (``_shift_rigid``): a defective root scatters by the square root
+    of the rounding error, and by far more than ``1e-6 s`` when a node has tiny inertia. Returns
+    (lambda (2n,), phi, s, mask of shifted groups).
+    """
+    n = M.shape[0]
+    s = _reference_frequency(M, K)
+    K, shifted = _shift_rigid(M, K, D, R, -4.0 * s * s)
+    m_s, d_s = s * s * M, s * D
+    lu = jax.scipy.linalg.lu_factor(K + d_s + m_s)
+    x = -jax.scipy.linalg.lu_solve(lu, jnp.concatenate([d_s + m_s, m_s], axis=1))
+    top = jnp.concatenate([jnp.eye(n), jnp.zeros((n, n))], axis=1)
+    b = jnp.concatenate([x, top + x], axis=0)
+    if vectors:
+        nu, vec = jnp.linalg.eig(b)
+        phi = vec[:n]
+    else:
+        nu, phi = jnp.linalg.eigvals(b), None
+    tiny = jnp.finfo(jnp.float64).tiny
+    safe = jnp.where(jnp.abs(nu) > tiny, nu, tiny)
+    lam = s * (1.0 + 1.0 / safe)
+    return lam, phi, s, shifted
+
+
+def _select(lam, s, min_frequency, n_modes: int):
+    """Indices (n_modes,) of the oscillating roots (Im > tol) by ascending Im, and a validity mask.
+
+    ``min_frequency < 0`` means the default threshold ``_RIGID_TOL * s``.
+    """
+    tol = jnp.where(min_frequency >= 0, min_frequency, _RIGID_TOL * s)
+    osc = lam.imag > tol
+    order = jnp.argsort(jnp.where(osc, lam.imag, jnp.inf))[:n_modes]
+    return order, osc[order], tol
+
+
+def _dof_masks(system: System):
+    """(spin sign per DOF, twist mask) as numpy arrays (static topology)."""
+    nodes = np.asarray(system.topology.n_nodes)
+    spin = np.repeat(np.asarray(system.topology.spin, dtype=np.float64), nodes * DOFS_PER_NODE)
+    twist = np.tile(np.arange(DOFS_PER_NODE) == 4, system.n_dof // DOFS_PER_NODE)
+    return spin, twist
+
+
+def _forward_part(phi):
+    """The forward-whirling part (global +Z sense) of the lateral motion of phi (n_dof, m)."""
+    p = phi.reshape(-1, DOFS_PER_NODE, phi.shape[-1])
+    u, v, tx, ty = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
+    uf = 0.5 * (u + 1j * v)
+    af = 0.5 * (ty - 1j * tx)  # slope pair (theta_y, -theta_x) turns like (u, v)
+    f = jnp.stack([uf, -1j * uf, 1j * af, af, jnp.zeros_like(uf)], axis=1)
+    return f.reshape(phi.shape)
+
+
+def _energy(M, phi):
+    """Per-DOF kinetic-energy density Re(conj(phi) * (M phi)), shape (n_dof, m)."""
+    return jnp.real(jnp.conj(phi) * (M.astype(phi.dtype) @ phi))
+
+
+def _labels(system: System, M, phi):
+    """(torsional share, forward share (own-shaft sense), lateral share) of each column of phi."""
+    spin, twist = _dof_masks(system)
+    e = _energy(M, phi)
+    total = e.sum(0)
+    tors = jnp.where(twist[:, None], e, 0.0).sum(0) / total
+    lat_phi = jnp.where(twist[:, None], 0.0, phi)
+    fwd_phi = _forward_part(phi)
+    e_f, e_b = _energy(M, fwd_phi), _energy(M, lat_phi - fwd_phi)
+    plus = spin[:, None] > 0
+    own_f = jnp.where(plus, e_f, e_b).sum(0)
+    own_b = jnp.where(plus, e_b, e_f).sum(0)
+    lat = own_f + own_b
+    fshare = jnp.where(lat > 0, own_f / jnp.where(lat > 0, lat, 1.0), 0.5)
+    return tors, fshare, lat / total
+
+
+def _mac(M, a, b):
+    """Mass-weighted MAC between the columns of a (n, p) and b (n, q): shape (p, q)."""
+    Ma = M.astype(a.dtype) @ a
+    cross = jnp.abs(jnp.conj(Ma).T @ b) ** 2
+    ea = jnp.real(jnp.sum(jnp.conj(a) * Ma, axis=0))
+    eb = jnp.real(jnp.sum(jnp.conj(b) * (M.astype(b.dtype) @ b), axis=0))
+    return cross / (ea[:, None] * eb[None, :])
+
+
+def _matrices(system: System, speed, damped):
+    """M, K, D = G + damped C (``damped`` a traced 0/1 weight: one compile for both) and R."""
+    mats = assemble_unjitted(system, speed)
+    return mats.M, mats.K, mats.G + damped * mats.C, _rigid_torsion(system)
+
+
+def _modes_one(system: System, speed, min_frequency, damped):
+    """Every mode at one speed, labelled (traced); n_modes is applied by the caller."""
+    M, K, D, R = _matrices(system, speed, damped)
+    lam, phi, s, shifted = _eigen(M, K, D, R, vectors=True)
+    idx, valid, tol = _select(lam, s, min_frequency, M.shape[0])
+    phi = phi[:, idx]
+    tors, fshare, lat = _labels(system, M, phi)
+    return dict(
+        lam_all=lam,
+        tol=tol,
+        idx=idx,
+        valid=valid,
+        phi=phi,
+        tors=tors,
+        fshare=fshare,
+        lat=lat,
+        s=s,
+        shifted=shifted,
+    )
+
+
+_modes_jit = jax.jit(_modes_one)
+
+# Speed grids are evaluated in chunks of a fixed length, so that a system compiles once per
+# function whatever the grid length (Campbell grids, critical-speed grids and refinement steps).
+_CHUNK = 16
+
+
+def _campbell_chunk(system: System, speeds, carry, min_frequency, damped, *, n_modes: int):
+    """Labelled modes over a chunk of speeds: one ``lax.scan`` step per speed (only (n_modes,)
+    and (n_modes, n_modes) arrays per speed are kept, not a step's (2n)^2 eigenvectors).
+    ``carry`` = (shapes, validity) of the previous speed's modes, for the MAC with this speed's
+    (computed always: it is cheap, and tracked and untracked Campbell data share one compile)."""
+
+    def step(prev, speed):
+        M, K, D, R = _matrices(system, speed, damped)
+        lam, phi, s, _ = _eigen(M, K, D, R, vectors=True)
+        idx, valid, _ = _select(lam, s, min_frequency, n_modes)
+        phi = phi[:, idx]
+        tors, fshare, lat = _labels(system, M, phi)
+        prev_phi, prev_valid = prev
+        ok = prev_valid[:, None] & valid[None, :]
+        out = dict(
+            lam=lam[idx],
+            valid=valid,
+            tors=tors,
+            fshare=fshare,
+            lat=lat,
+            finite=jnp.all(jnp.isfinite(lam)),
+            mac=jnp.where(ok, jnp.nan_to_num(_mac(M, prev_phi, phi)), -1.0),
+        )
+        return (phi, valid), out
+
+    return jax.lax.scan(step, carry, speeds)
+
+
+_campbell_jit = jax.jit(_campbell_chunk, static_argnames=("n_modes",))
+
+
+def _frequency_chunk(system: System, speeds, damped, *, n_modes: int):
+    """The n_modes lowest oscillating frequencies Im(lambda) (NaN-padded) per speed; no vectors."""
+
+    def one(speed):
+        M, K, D, R = _matrices(system, speed, damped)
+        lam, _, s, _ = _eigen(M, K, D, R, vectors=False)
+        idx, valid, _ = _select(lam, s, -1.0, n_modes)
+        return jnp.where(valid, lam[idx].imag, jnp.nan), jnp.all(jnp.isfinite(lam))
+
+    return jax.lax.map(one, speeds)
+
+
+_frequency_jit = jax.jit(_frequency_chunk, static_argnames=("n_modes",))
+
+
+def _chunks(speeds: np.ndarray):
+    """(chunk of _CHUNK speeds padded with its last value, number of real entries)."""
+    for i in range(0, speeds.size, _CHUNK):
+        part = speeds[i : i + _CHUNK]
+        yield np.concatenate([part, np.full(_CHUNK - part.size, part[-1])]), part.size
+
+
+def _frequencies(system: System, speeds: np.ndarray, n_modes: int, damped: float) -> np.ndarray:
+    """Sorted frequencies (len(speeds), n_modes), chunk by chunk; raises if non-finite."""
+    out = []
+    for sp, k in _chunks(speeds):
+        f, finite = _frequency_jit(system, jnp.asarray(sp), jnp.asarray(damped), n_modes=n_modes)
+        if not np.all(np.asarray(finite)[:k]):
+            _raise_non_finite("critical_speeds", sp[:k][~np.asarray(finite)[:k]])
+        out.append(np.asarray(f)[:k])
+    return np.concatenate(out)
+
+
+# ----------------------------------------------------------------------------- modal
 class Modes(NamedTuple):
     """Modes at one speed, ordered by damped natural frequency (ascending).
 
     Attributes:
-      eigenvalues: complex (n,) ``lambda`` (1/s).
-      frequencies: damped natural frequencies ``Im(lambda)`` (rad/s).
-      natural_frequencies: undamped natural frequencies ``|lambda|`` (rad/s).
-      damping_ratios: ``-Re(lambda)/|lambda|``.
-      log_decrements: ``2 pi zeta / sqrt(1 - zeta^2)`` (API 684 stability measure).
-      shapes: complex (n_dof, n) mode shapes, columns scaled to a largest entry of 1.
-      torsional_share: (n,) kinetic-energy share in theta_z DOFs.
-      forward_share: (n,) share of the lateral motion whirling forward (own-shaft sense).
-      whirl: (n,) +1 forward, -1 backward.
+      eigenvalues: complex (m,) ``lambda`` (1/s), ``Im(lambda) > 0``.
+      frequencies: damped natural frequencies ``w_d = Im(lambda)`` (rad/s).
+      natural_frequencies: undamped natural frequencies ``w_n = |lambda|`` (rad/s).
+      damping_ratios: ``zeta = -Re(lambda)/|lambda|``.
+      log_decrements: ``delta = -2 pi Re(lambda)/Im(lambda) = 2 pi zeta / sqrt(1 - zeta^2)``
+        (API 684 stability measure; negative means unstable).
+      shapes: complex (n_dof, m) mode shapes, columns scaled to a largest entry of 1.
+      torsional_share: (m,) kinetic-energy share in the theta_z DOFs.
+      forward_share: (m,) share of the lateral kinetic energy whirling forward (own-shaft sense).
+      whirl: (m,) +1 forward, -1 backward, 0 no lateral motion.
+      real_roots: real parts of the non-oscillating roots (``|Im| <= tol``), ascending: rigid-body
+        zeros (two per rigid-body mode) and the two real roots of each overdamped mode. A value
+        clearly above 0 is a divergence instability.
     """
 
     eigenvalues: np.ndarray
@@ -58,6 +342,7 @@ class Modes(NamedTuple):
     torsional_share: np.ndarray
     forward_share: np.ndarray
     whirl: np.ndarray
+    real_roots: np.ndarray = np.zeros(0)
 
     @property
     def kinds(self) -> list[str]:
@@ -69,106 +354,136 @@ class Modes(NamedTuple):
         return self.frequencies / (2 * np.pi)
 
 
-def _spin_per_dof(system: System) -> np.ndarray:
-    spin = np.repeat(np.array(system.topology.spin, dtype=np.float64),
-                     np.array(system.topology.n_nodes))
-    return spin
+def _whirl(fshare, lat) -> np.ndarray:
+    w = np.where(np.asarray(fshare) > 0.5, 1, -1)
+    return np.where(np.asarray(lat) < _NO_LATERAL, 0, w)
 
 
-def _eig_one(system: System, speed, damped: bool, with_shapes: bool):
-    """Eigen-decomposition at one speed (traced)."""
-    mats = assemble_unjitted(system, speed)
-    n = system.n_dof
-    chol = jnp.linalg.cholesky(mats.M)
-    solve = lambda b: jax.scipy.linalg.solve_triangular(chol, b, lower=True)  # noqa: E731
-    kt = solve(solve(mats.K).T).T
-    cg = mats.G + (mats.C if damped else 0.0 * mats.C)
-    ct = solve(solve(cg).T).T
-    a = jnp.block([[jnp.zeros((n, n)), jnp.eye(n)], [-kt, -ct]])
-    lam, vec = jnp.linalg.eig(a)
-    # one of each conjugate pair: the n eigenvalues with the largest imaginary part
-    order = jnp.argsort(-lam.imag)[:n]
-    lam, y = lam[order], vec[:n, order]
-    phi = jax.scipy.linalg.solve_triangular(chol.T.astype(y.dtype), y, lower=False)
-    energy = jnp.real(jnp.conj(phi) * (mats.M.astype(phi.dtype) @ phi))  # (n_dof, n)
-    is_tz = np.tile(np.arange(DOFS_PER_NODE) == 4, n // DOFS_PER_NODE)
-    tors = energy[is_tz].sum(0) / energy.sum(0)
-    uu = phi[0::DOFS_PER_NODE]
-    vv = phi[1::DOFS_PER_NODE]
-    fwd = jnp.abs(uu + 1j * vv) ** 2
-    bwd = jnp.abs(uu - 1j * vv) ** 2
-    spin = jnp.asarray(_spin_per_dof(system))[:, None]
-    own_fwd = jnp.where(spin > 0, fwd, bwd).sum(0)
-    own_bwd = jnp.where(spin > 0, bwd, fwd).sum(0)
-    fshare = own_fwd / jnp.maximum(own_fwd + own_bwd, 1e-300)
-    return lam, (phi if with_shapes else None), tors, fshare
-
-
-_eig_jit = jax.jit(_eig_one, static_argnames=("damped", "with_shapes"))
-
-
-def _sweep(system, speeds, damped):
-    return jax.lax.map(lambda s: _eig_one(system, s, damped, False), speeds)
-
-
-_sweep_jit = jax.jit(_sweep, static_argnames=("damped",))
-
-
-def _select(lam, tors, fshare, phi=None, *, n_modes=None, min_frequency=None):
-    """Drop rigid-body and overdamped roots, sort by frequency, keep n_modes."""
+def _damping(lam):
     lam = np.asarray(lam)
-    scale = max(np.max(np.abs(lam)), 1.0)
-    tol = 1e-7 * scale if min_frequency is None else min_frequency
-    keep = np.flatnonzero(lam.imag > tol)
-    keep = keep[np.argsort(lam.imag[keep], kind="stable")]
-    if n_modes is not None:
-        keep = keep[:n_modes]
-    return keep
-
-
-def _modes_from(lam, phi, tors, fshare, keep) -> Modes:
-    lam = np.asarray(lam)[keep]
     wn = np.abs(lam)
-    zeta = -lam.real / wn
-    shapes = None
-    if phi is not None:
-        shapes = np.asarray(phi)[:, keep]
+    return wn, -lam.real / wn, -2 * np.pi * lam.real / lam.imag
+
+
+def _check_n_modes(n_modes, where: str) -> None:
+    if isinstance(n_modes, bool) or not isinstance(n_modes, int | np.integer) or n_modes < 1:
+        raise ValueError(f"{where}: n_modes must be a positive integer, got {n_modes!r}.")
+
+
+def _check_min_frequency(min_frequency, where: str) -> float:
+    if min_frequency is None:
+        return -1.0
+    mf = float(min_frequency)
+    if not np.isfinite(mf) or mf < 0:
+        raise ValueError(
+            f"{where}: min_frequency must be a finite number >= 0 rad/s (or None for "
+            f"the default rigid-body threshold), got {min_frequency!r}."
+        )
+    return mf
+
+
+def _raise_non_finite(where: str, speeds) -> None:
+    raise ValueError(
+        f"{where}: the eigen-solve returned non-finite eigenvalues at driving speed(s) "
+        f"{np.atleast_1d(speeds).tolist()} rad/s. The system matrices are not finite there: check "
+        f"the component parameters for NaN/inf and that the mass matrix is positive definite "
+        f"(every node needs mass or inertia in every DOF)."
+    )
+
+
+def _real_roots(lam, tol, s, shifted) -> np.ndarray:
+    """Non-oscillating roots; the rigid-body roots moved to +-2s are reported as exact zeros."""
+    real = lam.real[np.abs(lam.imag) <= tol]
+    for _ in range(int(np.sum(shifted))):
+        for target in (2 * s, -2 * s):
+            real = np.delete(real, np.argmin(np.abs(real - target)))
+    return np.sort(np.concatenate([real, np.zeros(2 * int(np.sum(shifted)))]))
+
+
+def modal(
+    system: System,
+    speed=0.0,
+    *,
+    n_modes: int | None = None,
+    damped: bool = True,
+    min_frequency: float | None = None,
+) -> Modes:
+    """Damped (or undamped, ``damped=False``: C dropped, gyroscopics kept) modes at a speed.
+
+    Args:
+      system: the rotor train.
+      speed: driving speed Omega (rad/s, >= 0).
+      n_modes: keep the n_modes lowest modes (default: all).
+      damped: include the damping matrix C.
+      min_frequency: roots with ``Im(lambda) <= min_frequency`` (rad/s) do not count as modes
+        (they go to ``Modes.real_roots`` when ``|Im| <= min_frequency``); default ``1e-6 s`` with
+        ``s = sqrt(min_i K_ii / M_ii)`` the model's reference frequency (module docstring).
+
+    Solves ``(lambda^2 M + lambda (C + G(Omega)) + K(Omega)) phi = 0`` in shift-invert state
+    space; see the module docstring for the selection of one root per conjugate pair and for the
+    energy labels.
+
+    Example (a 10 kg Jeffcott rotor on k = 1e6 N/m with zeta = 0.02, physics notes 5.1):
+      >>> import jaxrotor as jr
+      >>> light = jr.Material(rho=1e-6, E=200e9, G=79.3e9)
+      >>> shaft = jr.Shaft("j", lengths=[0.2], outer_diameters=[0.05], material=light,
+      ...                  rotary_inertia=False)
+      >>> c = 2 * 0.02 * (1e6 * 10) ** 0.5
+      >>> sys = jr.System(shafts=[shaft],
+      ...     disks=[jr.Disk("j", n, mass=5.0, Ip=0.0, It=0.0) for n in (0, 1)],
+      ...     bearings=[jr.Bearing("j", n, kxx=5e5, kyy=5e5, cxx=c / 2, cyy=c / 2)
+      ...               for n in (0, 1)])
+      >>> m = jr.modal(sys, 0.0, n_modes=2)
+      >>> [round(float(x), 3) for x in m.natural_frequencies], round(float(m.damping_ratios[0]), 4)
+      ([316.228, 316.228], 0.02)
+    """
+    if n_modes is not None:
+        _check_n_modes(n_modes, "modal")
+    mf = _check_min_frequency(min_frequency, "modal")
+    check_speed_range(system, speed)
+    r = _modes_jit(
+        system,
+        jnp.asarray(speed, jnp.float64),
+        jnp.asarray(mf),
+        jnp.asarray(1.0 if damped else 0.0),
+    )
+    r = jax.tree_util.tree_map(np.asarray, r)
+    if not np.all(np.isfinite(r["lam_all"])):
+        _raise_non_finite("modal", speed)
+    keep = np.flatnonzero(r["valid"])[:n_modes]
+    lam = r["lam_all"][r["idx"][keep]]
+    shapes = r["phi"][:, keep]
+    if shapes.shape[1]:
         big = np.argmax(np.abs(shapes), axis=0)
         shapes = shapes / shapes[big, np.arange(shapes.shape[1])]
-    fs = np.asarray(fshare)[keep]
+    wn, zeta, logdec = _damping(lam)
+    real_roots = _real_roots(r["lam_all"], r["tol"], r["s"], r["shifted"])
+    fs = r["fshare"][keep]
     return Modes(
         eigenvalues=lam,
         frequencies=lam.imag,
         natural_frequencies=wn,
         damping_ratios=zeta,
-        log_decrements=2 * np.pi * zeta / np.sqrt(np.clip(1 - zeta**2, 1e-300, None)),
+        log_decrements=logdec,
         shapes=shapes,
-        torsional_share=np.asarray(tors)[keep],
+        torsional_share=r["tors"][keep],
         forward_share=fs,
-        whirl=np.where(fs > 0.5, 1, -1),
+        whirl=_whirl(fs, r["lat"][keep]),
+        real_roots=real_roots,
     )
 
 
-def modal(system: System, speed=0.0, *, n_modes: int | None = None, damped: bool = True,
-          min_frequency: float | None = None) -> Modes:
-    """Damped (or undamped, ``damped=False``: C dropped, gyroscopics kept) modes at a speed.
-
-    Rigid-body and overdamped roots (no oscillation, ``Im(lambda) <= min_frequency`` rad/s) are
-    dropped; by default the threshold is 1e-7 of the largest eigenvalue magnitude.
-    """
-    check_speed_range(system, speed)
-    lam, phi, tors, fshare = _eig_jit(system, jnp.asarray(speed, jnp.float64), damped=damped,
-                                      with_shapes=True)
-    keep = _select(lam, tors, fshare, n_modes=n_modes, min_frequency=min_frequency)
-    return _modes_from(lam, phi, tors, fshare, keep)
-
-
+# ----------------------------------------------------------------------------- Campbell
 class Campbell(NamedTuple):
-    """Campbell data: modes tracked by frequency order at each speed.
+    """Campbell data over a grid of driving speeds.
 
-    Arrays have shape (n_speeds, n_modes); entries are NaN where a speed has fewer modes than
-    ``n_modes`` above the rigid-body threshold. ``speeds`` are driving speeds (rad/s) and
-    ``speed_ratios`` the signed shaft ratios, so shaft s runs at ``|speed_ratios[s]| speeds``.
+    Arrays have shape (n_speeds, n_modes). Without tracking, column j is the j-th lowest mode at
+    each speed; with ``track=True`` a column follows one branch by MAC. Entries are NaN (``whirl``
+    0) where a speed has no mode for that column (fewer oscillating modes than ``n_modes``).
+    ``speeds`` are driving speeds (rad/s) and ``speed_ratios`` the signed shaft ratios, so shaft s
+    runs at ``|speed_ratios[s]| speeds`` (its 1x line). ``mac`` (tracked only): the MAC of each
+    entry with the previous speed's entry in the same column (NaN in the first row and where a
+    column holds no mode, or a mode new to the column); ``None`` without tracking.
     """
 
     speeds: np.ndarray
@@ -179,29 +494,134 @@ class Campbell(NamedTuple):
     forward_share: np.ndarray
     whirl: np.ndarray
     speed_ratios: np.ndarray
+    mac: np.ndarray | None = None
 
 
-def campbell(system: System, speeds, *, n_modes: int = 12, damped: bool = True,
-             min_frequency: float | None = None) -> Campbell:
-    """Modes over a grid of driving speeds (rad/s), compiled once, mapped over the grid."""
+def _track(mac: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Greedy MAC assignment between consecutive speeds.
+
+    Args:
+      mac: (n_speeds, m, m) MAC of previous-speed mode k (rows) with mode j (columns), -1 where
+        either is not a mode.
+      valid: (n_speeds, m).
+
+    Returns:
+      ``order`` (n_speeds, m): the frequency index shown in each column; ``score`` (n_speeds, m):
+      the MAC behind each entry (NaN for none).
+    """
+    n_s, m = valid.shape
+    order = np.tile(np.arange(m), (n_s, 1))
+    score = np.full((n_s, m), np.nan)
+    for i in range(1, n_s):
+        col_of_prev = np.empty(m, dtype=int)
+        col_of_prev[order[i - 1]] = np.arange(m)
+        c = mac[i]
+        flat = np.argsort(-c, axis=None, kind="stable")
+        used_prev, used_cur = np.zeros(m, bool), np.zeros(m, bool)
+        row = np.full(m, -1)
+        for f in flat:
+            k, j = divmod(int(f), m)
+            if c[k, j] < 0:
+                break
+            if used_prev[k] or used_cur[j]:
+                continue
+            used_prev[k] = used_cur[j] = True
+            row[col_of_prev[k]] = j
+            score[i, col_of_prev[k]] = c[k, j]
+        free_cols = np.flatnonzero(row < 0)
+        row[free_cols] = np.flatnonzero(~used_cur)  # new or vanished modes, in frequency order
+        order[i] = row
+    return order, score
+
+
+def campbell(
+    system: System,
+    speeds,
+    *,
+    n_modes: int = 12,
+    damped: bool = True,
+    min_frequency: float | None = None,
+    track: bool = False,
+) -> Campbell:
+    """Modes over a grid of driving speeds (rad/s): a compiled ``lax.scan`` over the grid.
+
+    Args:
+      system: the rotor train.
+      speeds: driving speeds (rad/s, >= 0), any order (tracking follows the given order).
+      n_modes: modes per speed (the n_modes lowest oscillating modes).
+      damped: include C (``False``: undamped, gyroscopics kept).
+      min_frequency: oscillation threshold (rad/s), as in ``modal``.
+      track: reorder the columns so that each follows a branch by MAC between consecutive
+        speeds (module docstring) instead of frequency order. Branches may leave or enter the
+        window of the n_modes lowest modes; a column whose branch leaves hands over to the
+        entering one (its ``mac`` entry shows the break).
+
+    Peak memory: one speed's (2 n_dof)^2 eigenvectors plus ``n_speeds x n_modes`` results and
+    ``n_speeds x n_modes^2`` MAC values. The grid goes through in chunks of
+    ``_CHUNK`` speeds, so it compiles once per system structure and ``n_modes``, whatever the
+    grid length (``damped``, ``min_frequency`` and ``track`` do not recompile).
+
+    Example:
+      >>> import jaxrotor as jr, numpy as np
+      >>> shaft = jr.Shaft("rotor", lengths=[0.25] * 4, outer_diameters=[0.05] * 4)
+      >>> sys = jr.System(shafts=[shaft], bearings=[jr.Bearing("rotor", n, kxx=1e7, kyy=1e7)
+      ...                                           for n in (0, 4)])
+      >>> camp = jr.campbell(sys, np.linspace(0.0, 1000.0, 5), n_modes=4)
+      >>> camp.frequencies.shape, camp.speed_ratios.tolist()
+      ((5, 4), [1.0])
+    """
+    _check_n_modes(n_modes, "campbell")
+    mf = _check_min_frequency(min_frequency, "campbell")
     speeds = np.atleast_1d(np.asarray(speeds, dtype=np.float64))
+    if speeds.ndim != 1 or speeds.size == 0:
+        raise ValueError("campbell: speeds must be a non-empty 1-D grid of driving speeds (rad/s).")
     check_speed_range(system, speeds)
-    lam, _, tors, fshare = _sweep_jit(system, jnp.asarray(speeds), damped=damped)
-    shape = (speeds.size, n_modes)
-    out = {k: np.full(shape, np.nan) for k in ("f", "z", "d", "t", "fs")}
-    whirl = np.zeros(shape, dtype=int)
-    for i in range(speeds.size):
-        keep = _select(lam[i], tors[i], fshare[i], n_modes=n_modes, min_frequency=min_frequency)
-        m = _modes_from(lam[i], None, tors[i], fshare[i], keep)
-        k = len(keep)
-        out["f"][i, :k], out["z"][i, :k], out["d"][i, :k] = (
-            m.frequencies, m.damping_ratios, m.log_decrements)
-        out["t"][i, :k], out["fs"][i, :k], whirl[i, :k] = (
-            m.torsional_share, m.forward_share, m.whirl)
-    return Campbell(speeds, out["f"], out["z"], out["d"], out["t"], out["fs"], whirl,
-                    np.asarray(system.speed_ratios()))
+    m = min(int(n_modes), system.n_dof)
+    carry = (jnp.zeros((system.n_dof, m), jnp.complex128), jnp.zeros((m,), bool))
+    parts = []
+    for sp, k in _chunks(speeds):
+        carry, out = _campbell_jit(
+            system,
+            jnp.asarray(sp),
+            carry,
+            jnp.asarray(mf),
+            jnp.asarray(1.0 if damped else 0.0),
+            n_modes=m,
+        )
+        parts.append({key: np.asarray(v)[:k] for key, v in out.items()})
+        # the padded tail of the last chunk repeats its last speed; the carry is not used after
+    out = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+    if not np.all(out["finite"]):
+        _raise_non_finite("campbell", speeds[~out["finite"]])
+    valid = out["valid"]
+    lam = np.where(valid, out["lam"], np.nan + 1j * np.nan)
+    fields = {"tors": out["tors"], "fshare": out["fshare"], "lat": out["lat"]}
+    score = None
+    if track:
+        order, score = _track(out["mac"], valid)
+        take = lambda a: np.take_along_axis(a, order, axis=1)  # noqa: E731
+        lam, valid = take(lam), take(valid)
+        fields = {key: take(v) for key, v in fields.items()}
+    _, zeta, logdec = _damping(lam)
+    whirl = np.where(valid, _whirl(fields["fshare"], fields["lat"]), 0)
+    pad = int(n_modes) - m  # more modes asked than the model has DOFs
+    widen = lambda a, fill=np.nan: np.pad(  # noqa: E731
+        np.where(valid, a, fill), ((0, 0), (0, pad)), constant_values=fill
+    )
+    return Campbell(
+        speeds=speeds,
+        frequencies=widen(lam.imag),
+        damping_ratios=widen(zeta),
+        log_decrements=widen(logdec),
+        torsional_share=widen(fields["tors"]),
+        forward_share=widen(fields["fshare"]),
+        whirl=widen(whirl, 0),
+        speed_ratios=np.asarray(system.speed_ratios()),
+        mac=None if score is None else widen(score),
+    )
 
 
+# ----------------------------------------------------------------------------- critical speeds
 class CriticalSpeed(NamedTuple):
     """An undamped critical speed: driving speed where a natural frequency meets a 1x line."""
 
@@ -209,86 +629,198 @@ class CriticalSpeed(NamedTuple):
     shaft: str  # whose 1x excitation line is crossed
     shaft_speed: float  # that shaft's speed (rad/s) = natural frequency
     mode: int  # mode index (frequency order) at the crossing
-    whirl: int  # +1 forward, -1 backward
+    whirl: int  # +1 forward, -1 backward, 0 no lateral motion
     torsional_share: float
 
 
-def critical_speeds(system: System, speed_range, *, n_grid: int = 200, n_modes: int = 12,
-                    shafts: tuple[str, ...] | None = None, refine: int = 4) -> list[CriticalSpeed]:
+def _illinois(g, a, b, fa, fb, xtol: float, max_iter: int):
+    """Illinois (modified regula falsi) on all brackets [a, b] at once; g maps an array of
+    speeds to residuals in one batched evaluation. Returns (roots, converged)."""
+
+    def narrow(a, b):
+        return np.abs(b - a) <= xtol * np.maximum(np.abs(b), 1.0)
+
+    done = (fb == 0) | narrow(a, b)
+    for _ in range(max_iter):
+        live = np.flatnonzero(~done)
+        if live.size == 0:
+            break
+        al, bl, fal, fbl = a[live], b[live], fa[live], fb[live]
+        c = np.clip(bl - fbl * (bl - al) / (fbl - fal), np.minimum(al, bl), np.maximum(al, bl))
+        fc = g(c, live)
+        bad = ~np.isfinite(fc)
+        flip = np.sign(fc) * np.sign(fbl) < 0
+        a[live] = np.where(bad, al, np.where(flip, bl, al))
+        fa[live] = np.where(bad, fal, np.where(flip, fbl, 0.5 * fal))  # halve the stale end
+        b[live], fb[live] = np.where(bad, bl, c), np.where(bad, fbl, fc)
+        done[live] = bad | (fb[live] == 0) | narrow(a[live], b[live])
+    return b, (fb == 0) | narrow(a, b)
+
+
+def critical_speeds(
+    system: System,
+    speed_range,
+    *,
+    n_grid: int = 200,
+    n_modes: int = 12,
+    shafts: tuple[str, ...] | None = None,
+    refine: int = 50,
+    xtol: float = 1e-12,
+) -> list[CriticalSpeed]:
     """Undamped critical speeds in ``speed_range = (lo, hi)`` (driving speed, rad/s).
 
     For each shaft s (default: all), the critical speeds are the driving speeds Omega at which an
-    undamped natural frequency (gyroscopics and speed-dependent bearing stiffness included, damping
-    dropped) equals that shaft's running frequency ``|r_s| Omega`` (the intersections of the
-    Campbell diagram with the shaft's 1x line). Found by a grid search on the frequency-ordered
-    branches, refined by secant steps with fresh eigen-solves.
+    undamped natural frequency w_j(Omega) (gyroscopics and speed-dependent bearing stiffness
+    included, damping dropped) equals that shaft's running frequency ``|r_s| Omega``: the
+    intersections of the Campbell diagram with the shaft's 1x line, lateral and torsional
+    modes alike (``torsional_share`` tells them apart). The j-th lowest frequency is continuous in
+    Omega even where branches cross, so the sign changes of ``w_j(Omega) - |r_s| Omega`` on an
+    ``n_grid`` grid bracket every crossing (two crossings of one branch within a grid step can be
+    missed). All brackets are then refined together by the Illinois method (superlinear, never
+    leaves its bracket), each iteration one batched eigenvalue-only solve, until each bracket is
+    narrower than ``xtol`` (relative) or after ``refine`` iterations (a ``RuntimeWarning`` names
+    any crossing left unconverged). Whirl and torsional share come from ``modal`` at the root.
+
+    Example (a 4-element rotor with a central disk on stiff bearings; the gyroscopic stiffening
+    of the disk (Ip > It) keeps the second forward mode above the 1x line):
+      >>> import jaxrotor as jr
+      >>> shaft = jr.Shaft("rotor", lengths=[0.25] * 4, outer_diameters=[0.05] * 4)
+      >>> sys = jr.System(shafts=[shaft], disks=[jr.Disk("rotor", 2, mass=20.0, Ip=0.2, It=0.1)],
+      ...                 bearings=[jr.Bearing("rotor", n, kxx=1e8, kyy=1e8) for n in (0, 4)])
+      >>> [(round(c.speed, 3), c.whirl) for c in jr.critical_speeds(sys, (1.0, 2000.0))]
+      [(323.526, -1), (323.788, 1), (1360.453, -1)]
     """
     lo, hi = (float(x) for x in speed_range)
     if not 0 <= lo < hi:
-        raise ValueError(f"critical_speeds: speed_range must be (lo, hi) with 0 <= lo < hi, "
-                         f"got {speed_range}.")
-    grid = np.linspace(lo, hi, n_grid)
-    camp = campbell(system, grid, n_modes=n_modes, damped=False)
-    ratios = np.abs(camp.speed_ratios)
+        raise ValueError(
+            f"critical_speeds: speed_range must be (lo, hi) with 0 <= lo < hi, "
+            f"got {speed_range}."
+        )
+    _check_n_modes(n_modes, "critical_speeds")
+    if isinstance(n_grid, bool) or not isinstance(n_grid, int | np.integer) or n_grid < 2:
+        raise ValueError(f"critical_speeds: n_grid must be an integer >= 2, got {n_grid!r}.")
     names = [s.name for s in system.shafts]
     chosen = names if shafts is None else list(shafts)
-    found: list[CriticalSpeed] = []
     for name in chosen:
-        r = ratios[system.shaft_index(name)]
-        g = camp.frequencies - r * grid[:, None]
-        for j in range(n_modes):
+        if name not in names:
+            raise ValueError(
+                f"critical_speeds: shafts holds {name!r}, which is not a shaft of "
+                f"this system; the shafts are {names}."
+            )
+    grid = np.linspace(lo, hi, int(n_grid))
+    check_speed_range(system, grid)
+    m = min(int(n_modes), system.n_dof)
+    freqs = _frequencies(system, grid, m, 0.0)
+    ratios = np.abs(np.asarray(system.speed_ratios()))
+    brackets = []  # (a, b, fa, fb, branch, |ratio|, shaft name)
+    for name in chosen:
+        r = float(ratios[system.shaft_index(name)])
+        g = freqs - r * grid[:, None]
+        for j in range(m):
             gj = g[:, j]
-            for i in np.flatnonzero((np.sign(gj[:-1]) * np.sign(gj[1:]) < 0)):
-                a, b, fa, fb = grid[i], grid[i + 1], gj[i], gj[i + 1]
-                x = a - fa * (b - a) / (fb - fa)
-                for _ in range(refine):
-                    fx = _branch(system, x, j, n_modes) - r * x
-                    if not np.isfinite(fx) or fx == 0:
-                        break
-                    if np.sign(fx) == np.sign(fa):
-                        a, fa = x, fx
-                    else:
-                        b, fb = x, fx
-                    x = a - fa * (b - a) / (fb - fa)
-                m = modal(system, x, n_modes=n_modes, damped=False)
-                found.append(CriticalSpeed(float(x), name, float(r * x), j, int(m.whirl[j]),
-                                           float(m.torsional_share[j])))
-    return sorted(found, key=lambda c: c.speed)
+            ok = np.isfinite(gj[:-1]) & np.isfinite(gj[1:])
+            for i in np.flatnonzero(ok & ((gj[:-1] > 0) != (gj[1:] > 0))):
+                brackets.append((grid[i], grid[i + 1], gj[i], gj[i + 1], j, r, name))
+    if not brackets:
+        return []
+    a, b, fa, fb = (np.array([br[k] for br in brackets], dtype=np.float64) for k in range(4))
+    branch = np.array([br[4] for br in brackets])
+    ratio = np.array([br[5] for br in brackets])
+
+    def residual(x, live):
+        f = _frequencies(system, x, m, 0.0)
+        return f[np.arange(x.size), branch[live]] - ratio[live] * x
+
+    x, conv = _illinois(residual, a, b, fa, fb, float(xtol), int(refine))
+    if not np.all(conv):
+        bad = [(brackets[k][6], brackets[k][4], float(x[k])) for k in np.flatnonzero(~conv)]
+        warnings.warn(
+            f"critical_speeds: {len(bad)} crossing(s) did not converge to xtol={xtol} in "
+            f"{refine} iterations (shaft, branch, last estimate rad/s): {bad}. Raise "
+            f"'refine', or refine 'n_grid' if a branch changes index there (a mode "
+            f"appearing or vanishing).",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    found = []
+    for k, br in enumerate(brackets):
+        md = modal(system, float(x[k]), damped=False)
+        j = br[4]
+        whirl, tors = (
+            (int(md.whirl[j]), float(md.torsional_share[j]))
+            if j < len(md.whirl)
+            else (0, float("nan"))
+        )
+        found.append(CriticalSpeed(float(x[k]), br[6], float(br[5] * x[k]), j, whirl, tors))
+    return sorted(found, key=lambda c: (c.speed, c.shaft))
 
 
-def _branch(system, speed, j, n_modes):
-    m = modal(system, speed, n_modes=n_modes, damped=False)
-    return m.frequencies[j] if j < len(m.frequencies) else np.nan
+# ----------------------------------------------------------------------------- torsion
+def _torsion_only(system: System, speed):
+    """Eigenvalues w^2 (ascending) of the theta_z-only model, by shift-invert about sigma.
 
-
-def torsional_frequencies(system: System, speed=0.0, *, n_modes: int = 4,
-                          lateral: str = "coupled") -> np.ndarray:
-    """Torsional natural frequencies (rad/s) of the train, lowest first.
-
-    ``lateral="coupled"``: undamped modes of the full lateral-torsional model whose kinetic
-    energy is mostly torsional (torsional share > 0.5). ``lateral="fixed"``: the pure torsional
-    model (only theta_z DOFs kept, gear centres fixed), as in a classical torsional analysis.
+    With ``sigma = min_i K_ii / M_ii`` and ``K + sigma M = L L^T``, ``L^-1 M L^-T`` has
+    eigenvalues ``1/(w^2 + sigma)``: errors scale with sigma (the low end of the spectrum), not
+    with the largest ``w^2``, and a node with tiny inertia (a massless gear) only adds a tiny
+    eigenvalue. The rigid-body twist of each gear group is first moved to ``w^2 = -sigma/2``
+    (``_shift_rigid``), so it cannot leak into the reported frequencies.
     """
+    mats = assemble_unjitted(system, speed)
+    tz = np.flatnonzero(np.tile(np.arange(DOFS_PER_NODE) == 4, system.n_dof // DOFS_PER_NODE))
+    m, k = mats.M[np.ix_(tz, tz)], mats.K[np.ix_(tz, tz)]
+    k = 0.5 * (k + k.T)
+    sigma = _reference_frequency(m, k) ** 2
+    r = _rigid_torsion(system)[tz]
+    k, _ = _shift_rigid(m, k, jnp.zeros_like(k), r, -0.5 * sigma)  # rigid twist: w^2 = -sigma/2
+    chol = jnp.linalg.cholesky(k + sigma * m)
+    solve = lambda x: jax.scipy.linalg.solve_triangular(chol, x, lower=True)  # noqa: E731
+    y = solve(solve(m).T).T
+    mu = jnp.linalg.eigvalsh(0.5 * (y + y.T))[::-1]
+    tiny = jnp.finfo(jnp.float64).tiny
+    w2 = jnp.where(mu > tiny, 1.0 / jnp.where(mu > tiny, mu, 1.0) - sigma, jnp.inf)
+    return w2, sigma
+
+
+_torsion_only_jit = jax.jit(_torsion_only)
+
+
+def torsional_frequencies(
+    system: System, speed=0.0, *, n_modes: int = 4, lateral: str = "coupled"
+) -> np.ndarray:
+    """Torsional natural frequencies (rad/s) of the train, lowest first, rigid-body modes excluded.
+
+    ``lateral="coupled"``: undamped modes of the full lateral-torsional model (gyroscopics at
+    ``speed`` included) whose kinetic energy is mostly torsional (torsional share > 0.5); their
+    natural frequencies ``|lambda|``. ``lateral="fixed"``: the pure torsional model (only the
+    theta_z DOFs, gear centres held fixed), as in a classical torsional analysis
+    (``K_t phi = w^2 M_t phi``, solved in shift-invert form, see ``_torsion_only``); frequencies
+    beyond its resolution (``w^2 > sigma / eps``: a near-massless node on a stiff spring) are
+    left out. ``n_modes``: how many to return (fewer if the model has fewer).
+
+    Example (free-free steel shaft, 1 m, physics notes 5.5: (1/2L) sqrt(G/rho) = 1565 Hz; the
+    20-element model is 0.1 % stiff):
+      >>> import jaxrotor as jr, numpy as np
+      >>> shaft = jr.Shaft("s", lengths=[0.05] * 20, outer_diameters=[0.1] * 20,
+      ...                  material=jr.Material(rho=7850.0, E=200e9, G=200e9 / 2.6))
+      >>> w = jr.torsional_frequencies(jr.System(shafts=[shaft]), lateral="fixed", n_modes=1)
+      >>> np.round(w / (2 * np.pi), 1)
+      array([1566.8])
+    """
+    _check_n_modes(n_modes, "torsional_frequencies")
     if lateral == "coupled":
         m = modal(system, speed, damped=False)
         f = m.natural_frequencies[m.torsional_share > 0.5]
         return f[:n_modes]
     if lateral != "fixed":
-        raise ValueError(f"torsional_frequencies: lateral must be 'coupled' or 'fixed', got "
-                         f"{lateral!r}.")
+        raise ValueError(
+            f"torsional_frequencies: lateral must be 'coupled' or 'fixed', got {lateral!r}."
+        )
     check_speed_range(system, speed)
-    w = np.sqrt(np.clip(_torsion_only(system, jnp.asarray(speed, jnp.float64)), 0, None))
-    w = np.sort(np.asarray(w))
-    w = w[w > 1e-6 * max(w.max(), 1.0)]
+    w2, sigma = _torsion_only_jit(system, jnp.asarray(speed, jnp.float64))
+    w2, sigma = np.asarray(w2), float(sigma)
+    if np.any(np.isnan(w2)):
+        _raise_non_finite("torsional_frequencies", speed)
+    w = np.sqrt(np.clip(w2, 0.0, None))
+    # w = inf: beyond resolution (w^2 > sigma / eps: a near-massless node on a stiff spring)
+    w = w[(w > _RIGID_TOL * np.sqrt(sigma)) & np.isfinite(w)]
     return w[:n_modes]
-
-
-@jax.jit
-def _torsion_only(system, speed):
-    mats = assemble_unjitted(system, speed)
-    tz = np.flatnonzero(np.tile(np.arange(DOFS_PER_NODE) == 4, system.n_dof // DOFS_PER_NODE))
-    m, k = mats.M[np.ix_(tz, tz)], mats.K[np.ix_(tz, tz)]
-    chol = jnp.linalg.cholesky(m)
-    solve = lambda b: jax.scipy.linalg.solve_triangular(chol, b, lower=True)  # noqa: E731
-    kt = solve(solve(k).T).T
-    return jnp.linalg.eigvalsh(0.5 * (kt + kt.T))

@@ -57,6 +57,8 @@ class Model:
                 raise ValueError(f"Model {self.name!r}: speed_range must be (lo, hi) rad/s with "
                                  f"0 <= lo < hi, got {self.speed_range}.")
             object.__setattr__(self, "speed_range", (lo, hi))
+        if self.rated_speed is not None:
+            object.__setattr__(self, "rated_speed", float(self.rated_speed))
 
     def probe(self, name: str) -> Probe:
         for p in self.probes:

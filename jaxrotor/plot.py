@@ -124,9 +124,13 @@ def campbell_diagram(camp, shaft_names, criticals=()):
     rpm = units.rad_s_to_rpm(camp.speeds)
     f = units.rad_s_to_rpm(camp.frequencies)  # rad/s -> cpm
     for j in range(f.shape[1]):
-        tors = np.nanmean(camp.torsional_share[:, j]) > 0.5
-        for sel, style in ((camp.whirl[:, j] > 0, "^"), (camp.whirl[:, j] < 0, "v")):
-            ax.plot(rpm[sel], f[sel, j], style, ms=3, color="C3" if tors else "C0")
+        share = camp.torsional_share[:, j]
+        tors = share > 0.5
+        lateral = ~tors & np.isfinite(f[:, j])
+        ax.plot(rpm[tors], f[tors, j], "s", ms=3, color="C3")
+        for sel, style in ((lateral & (camp.whirl[:, j] > 0), "^"),
+                           (lateral & (camp.whirl[:, j] < 0), "v")):
+            ax.plot(rpm[sel], f[sel, j], style, ms=3, color="C0")
         ax.plot(rpm, f[:, j], color="0.7", lw=0.5, zorder=0)
     for k, name in enumerate(shaft_names):
         ax.plot(rpm, abs(camp.speed_ratios[k]) * rpm, "k--" if k == 0 else "k-.", lw=1,
@@ -135,7 +139,7 @@ def campbell_diagram(camp, shaft_names, criticals=()):
         ax.plot(units.rad_s_to_rpm(c.speed), units.rad_s_to_rpm(c.shaft_speed), "ko", mfc="none")
     ax.plot([], [], "^", color="C0", label="forward (lateral)")
     ax.plot([], [], "v", color="C0", label="backward (lateral)")
-    ax.plot([], [], "^", color="C3", label="torsional")
+    ax.plot([], [], "s", color="C3", label="torsional")
     top = np.nanmax(f) if np.isfinite(np.nanmax(f)) else 1.0
     ax.set(xlabel="driver speed (rpm)", ylabel="natural frequency (cpm)",
            ylim=(0, min(top, 1.2 * abs(camp.speed_ratios).max() * rpm[-1])),
