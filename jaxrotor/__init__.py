@@ -4,7 +4,15 @@ Importing jaxrotor enables float64 in JAX (``jax_enable_x64``): rotor models put
 1e9 N/m next to masses of 1 kg, and float32 gives wrong answers for them. All quantities are SI.
 """
 
-import jax
+import os
+
+# XLA's CPU backend runs the many small LU factorisations of a batched sweep in parallel on its own
+# thread pool, calling LAPACK from SciPy's OpenBLAS. OpenBLAS's own threads then compete with
+# XLA's: on a busy 2-core machine a 400-speed sweep was measured 4x slower (366 s against 90 s).
+# One BLAS thread per call is right for these small matrices; an explicit setting is respected.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 
