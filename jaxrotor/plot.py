@@ -65,7 +65,7 @@ def cross_response(res):
                     label=f"{p.name} <- '{name}' unbalance")
             i += 1
     for k, name in enumerate(shafts):
-        for f in res.torsional_hz.get("coupled", [])[:2]:
+        for f in res.torsional_hz.get("damped_at_rated", [])[:2]:
             x = 60.0 * f / abs(res.ratios[k])
             if rpm[0] <= x <= rpm[-1]:
                 ax.axvline(x, color="k", ls=":", lw=1)

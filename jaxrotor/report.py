@@ -12,7 +12,9 @@ What is computed, for every probe of the model:
   paper's "full numerical approach" (time sampling along the real trajectory) at 10, 100 and 1000
   samples per driver revolution, over one driver revolution and over the full period of the speed
   ratio (seed Table 3);
-* torsional natural frequencies (coupled model and torsion-only), the Campbell diagram and the
+* torsional natural frequencies: of the damped coupled model at the rated speed (the bearings'
+  damping holds the gear centres, so this is where the response bump appears), of the undamped
+  coupled model, and of the torsion-only model (gear centres fixed); the Campbell diagram and the
   undamped critical speeds in the range.
 """
 
@@ -30,7 +32,7 @@ import numpy as np
 
 from . import orbits, units
 from .harmonic import unbalance_response
-from .modal import campbell, critical_speeds, torsional_frequencies
+from .modal import campbell, critical_speeds, modal, torsional_frequencies
 from .model import Model
 
 SAMPLES_PER_REV = (10, 100, 1000)
@@ -98,7 +100,10 @@ def analyse(model: Model, *, n_speeds: int = 600, speed_range: tuple[float, floa
         rated_coef[p.name] = c
         rated_out[p.name] = _rated_values(c, ratios, period)
     say("[4/5] torsional natural frequencies, Campbell diagram, critical speeds")
+    damped = modal(system, rated)
     tors = {
+        "damped_at_rated": (damped.natural_frequencies[damped.torsional_share > 0.5][:4]
+                            / (2 * np.pi)).tolist(),
         "coupled": (np.asarray(torsional_frequencies(system, rated, lateral="coupled"))
                     / (2 * np.pi)).tolist(),
         "torsion_only": (np.asarray(torsional_frequencies(system, rated, lateral="fixed"))

@@ -1,4 +1,5 @@
-"""Model files. ``jaxrotor.io.toml``: the human-editable TOML format (docs/model-format.md).
+"""Model files: ``jaxrotor.io.toml``, the human-editable TOML format (docs/model-format.md), and
+``jaxrotor.io.ross``, import of ROSS rotors (objects and ROSS's saved TOML).
 
 Not imported by ``import jaxrotor``; import ``jaxrotor.io`` when you read or write files.
 """
@@ -9,3 +10,5 @@ from .toml import dumps as dumps
 from .toml import load as load
 from .toml import loads as loads
 from .toml import save as save
+from .ross import from_ross as from_ross
+from .ross import load_ross_toml as load_ross_toml
