@@ -46,13 +46,16 @@ def _run(args) -> int:
     except ValueError as err:
         print(f"jaxrotor: cannot load {args.model!r}:\n{err}", file=sys.stderr)
         return 2
-    out = pathlib.Path(args.out) / (model.name if args.subfolder else "")
-    if args.n_speeds < 2:
-        print("jaxrotor: --n-speeds must be at least 2.", file=sys.stderr)
+    from .examples import EXAMPLES
+
+    folder = args.model if args.model in EXAMPLES else model.name
+    out = pathlib.Path(args.out) / (folder if args.subfolder else "")
+    if args.n_speeds < 2 or args.n_campbell < 2:
+        print("jaxrotor: --n-speeds and --n-campbell must be at least 2.", file=sys.stderr)
         return 2
     try:
         res = analyse(model, n_speeds=args.n_speeds, speed_range=_speed_range(args, model),
-                      progress=stderr_progress)
+                      n_campbell=args.n_campbell, progress=stderr_progress)
     except ValueError as err:
         print(f"jaxrotor: {err}", file=sys.stderr)
         return 2
@@ -71,12 +74,14 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--speed-range", nargs=2, type=float, metavar=("LO", "HI"),
                      help="driver speed range in rpm (default: the model's)")
     run.add_argument("--n-speeds", type=int, default=600, help="speeds in the sweep")
+    run.add_argument("--n-campbell", type=int, default=41, help="speeds in the Campbell diagram")
     run.add_argument("--no-subfolder", dest="subfolder", action="store_false",
                      help="write into --out itself, not --out/<model name>")
 
     demo = sub.add_parser("demo", help="the turbo-chiller analysis -> OUT/turbo-chiller/")
     demo.add_argument("--out", default="out")
     demo.add_argument("--n-speeds", type=int, default=600)
+    demo.add_argument("--n-campbell", type=int, default=41)
 
     sub.add_parser("examples", help="list the shipped examples")
 

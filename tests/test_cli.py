@@ -1,0 +1,113 @@
+"""The command line and the report folder it writes (small geared model, fast settings)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import jaxrotor as jr
+from jaxrotor import cli, units
+from jaxrotor.io import toml as model_toml
+from jaxrotor.model import Model
+
+
+def _model() -> Model:
+    steel = jr.Material(rho=7833.0, E=200e9, G=79.3e9)
+    driver = jr.Shaft("driver", lengths=[0.1] * 6, outer_diameters=[0.08] * 6, material=steel)
+    pinion = jr.Shaft("pinion", lengths=[0.05] * 6, outer_diameters=[0.05] * 6, material=steel)
+    system = jr.System(
+        shafts=[driver, pinion],
+        disks=[jr.Disk("driver", 5, mass=30.0, Ip=0.6, It=0.3),
+               jr.Disk("pinion", 5, mass=2.0, Ip=4e-3, It=2e-3)],
+        bearings=[jr.Bearing(s, n, kxx=2e8, kyy=3e8, cxx=2e4, cyy=2e4)
+                  for s, n in [("driver", 0), ("driver", 4), ("pinion", 0), ("pinion", 4)]],
+        gears=[jr.GearMesh.from_pitch(driving_shaft="driver", driving_node=5,
+                                      driven_shaft="pinion", driven_node=2,
+                                      driving_pitch_radius=0.18, driven_pitch_radius=0.05,
+                                      stiffness=8e8)],
+    )
+    return Model(
+        "small-geared", system,
+        [jr.Unbalance("driver", 5, units.gmm_to_kgm(500.0)),
+         jr.Unbalance("pinion", 5, units.gmm_to_kgm(20.0), angle=0.5)],
+        probes=[("driver bearing", "driver", 4), ("pinion end", "pinion", 5)],
+        speed_range=(units.rpm_to_rad_s(500.0), units.rpm_to_rad_s(3000.0)),
+        rated_speed=units.rpm_to_rad_s(2500.0),
+    )
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("cli")
+    path = folder / "small.toml"
+    model_toml.save(_model(), path)
+    rc = cli.main(["run", str(path), "--out", str(folder / "out"), "--n-speeds", "16",
+                   "--n-campbell", "6"])
+    assert rc == 0
+    return folder / "out" / "small-geared"
+
+
+def test_report_folder_contents(report):
+    for name in ("summary.json", "response.csv", "report.html", "report.md", "campbell.png",
+                 "orbits_rated.png", "response_driver.png", "response_pinion.png",
+                 "cross_response.png"):
+        assert (report / name).stat().st_size > 0, name
+    html = (report / "report.html").read_text()
+    assert html.count("data:image/png;base64,") >= 5
+
+
+def test_summary_numbers_are_computed(report):
+    s = json.loads((report / "summary.json").read_text())
+    m = _model()
+    speeds = np.linspace(*m.speed_range, 16)
+    resp = jr.unbalance_response(m.system, m.unbalances, speeds)
+    pp = np.asarray(resp.peak_to_peak("pinion", 5))
+    got = s["probes"]["pinion end"]
+    np.testing.assert_allclose(got["max_peak_to_peak_um"], units.m_to_um(pp.max()), rtol=1e-12)
+    np.testing.assert_allclose(got["at_driver_rpm"], units.rad_s_to_rpm(speeds[pp.argmax()]))
+    rated = got["rated"]
+    # Eq. (26) is an upper bound on the exact radius; sampling approaches it from below.
+    assert rated["eq26_max_radius_um"] >= rated["exact_max_radius_um"] * (1 - 1e-12)
+    for n, v in rated["sampled_max_radius_full_period_um"].items():
+        assert v <= rated["exact_max_radius_um"] * (1 + 1e-12), n
+    assert rated["sampled_max_radius_full_period_um"]["1000"] == pytest.approx(
+        rated["exact_max_radius_um"], rel=1e-3)
+    tors = s["torsional_natural_frequencies_cpm"]
+    assert set(tors) == {"damped_at_rated", "coupled", "torsion_only"}
+    assert all(f > 0 for f in tors["torsion_only"])
+
+
+def test_csv_has_one_row_per_speed(report):
+    data = np.genfromtxt(report / "response.csv", delimiter=",", skip_header=1)
+    assert data.shape[0] == 16
+    np.testing.assert_allclose(data[[0, -1], 0], [500.0, 3000.0])
+
+
+def test_examples_listed(capsys):
+    assert cli.main(["examples"]) == 0
+    assert "turbo-chiller" in capsys.readouterr().out
+
+
+def test_bad_file_reports_table_key_and_line(tmp_path, capsys):
+    text = model_toml.dumps(_model()).replace("stiffness = 8.0e8", "stiffness = -1.0", 1)
+    assert "stiffness = -1.0" in text
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    assert cli.main(["run", str(path), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    line = 1 + text.splitlines().index("stiffness = -1.0")
+    assert f"bad.toml:{line}: 1st [[gear]], key 'stiffness'" in err
+
+
+def test_bad_speed_range(tmp_path):
+    path = tmp_path / "m.toml"
+    model_toml.save(_model(), path)
+    with pytest.raises(SystemExit, match="speed-range"):
+        cli.main(["run", str(path), "--speed-range", "3000", "500", "--out", str(tmp_path)])
+
+
+def test_unknown_model(tmp_path):
+    with pytest.raises(SystemExit, match="neither a model file nor an example"):
+        cli.main(["run", "no-such-model", "--out", str(tmp_path)])
