@@ -51,9 +51,7 @@ def float_array(value: Any, field: str, owner: str, *, shape: tuple[int, ...] | 
             f"{owner}: field '{field}' contains non-finite values ({host}); give finite numbers."
         )
     if shape is not None and host.shape != shape:
-        raise ValueError(
-            f"{owner}: field '{field}' must have shape {shape}, got {host.shape}."
-        )
+        raise ValueError(f"{owner}: field '{field}' must have shape {shape}, got {host.shape}.")
     return arr
 
 

@@ -22,6 +22,7 @@ topology (numpy), so assembly is one compiled kernel with no Python loop over el
 
 from __future__ import annotations
 
+from functools import partial
 from typing import NamedTuple
 
 import jax
@@ -55,8 +56,9 @@ def _scatter(n: int, idx: np.ndarray, blocks: jax.Array) -> jax.Array:
 def _shaft_element_dofs(system: System) -> tuple[np.ndarray, np.ndarray]:
     """(element DOF indices (n_el, 10), shaft index of each element) for all shafts."""
     idx, owner = [], []
-    for s, (off, n_nodes) in enumerate(zip(system.topology.offsets, system.topology.n_nodes,
-                                           strict=True)):
+    for s, (off, n_nodes) in enumerate(
+        zip(system.topology.offsets, system.topology.n_nodes, strict=True)
+    ):
         e = np.arange(n_nodes - 1)
         idx.append(off + DOFS_PER_NODE * e[:, None] + np.arange(10)[None, :])
         owner.append(np.full(n_nodes - 1, s))
@@ -70,8 +72,16 @@ def _shaft_matrices(system: System, ratios):
     ms, ks, gs = [], [], []
     for sh in system.shafts:  # one vmapped kernel per shaft (flags are per shaft, static)
         mat = sh.material
-        m, k, g = shaft_elements(sh.lengths, sh.outer_diameters, sh.inner_diameters, mat.rho,
-                                 mat.E, mat.G, shear=sh.shear, rotary_inertia=sh.rotary_inertia)
+        m, k, g = shaft_elements(
+            sh.lengths,
+            sh.outer_diameters,
+            sh.inner_diameters,
+            mat.rho,
+            mat.E,
+            mat.G,
+            shear=sh.shear,
+            rotary_inertia=sh.rotary_inertia,
+        )
         ms.append(m), ks.append(k), gs.append(g)
     m, k, g = jnp.concatenate(ms), jnp.concatenate(ks), jnp.concatenate(gs)
     g = g * ratios[owner][:, None, None]
@@ -115,7 +125,7 @@ def _bearing_coefficients(items, shaft_speeds):
     ks, cs, order = [], [], []
     for (_, clamp), members in _groups(items).items():
         sp, tab = zip(*(_table(items[i]) for i in members), strict=True)
-        k, c = jax.vmap(lambda s, t, w: interpolate_coefficients(s, t, w, clamp))(
+        k, c = jax.vmap(partial(interpolate_coefficients, clamp=clamp))(
             jnp.stack(sp), jnp.stack(tab), shaft_speeds[np.array(members)]
         )
         ks.append(k), cs.append(c), order.extend(members)
@@ -133,11 +143,17 @@ def _bearing_matrices(system: System, speed, ratios):
         k_tot, c_tot = k_tot + _scatter(n, idx, k), c_tot + _scatter(n, idx, c)
     if system.inter_shaft_bearings:
         isb = system.inter_shaft_bearings
-        idx = np.stack([
-            np.concatenate([system.node_dofs(b.shaft_a, b.node_a)[:2],
-                            system.node_dofs(b.shaft_b, b.node_b)[:2]])
-            for b in isb
-        ])
+        idx = np.stack(
+            [
+                np.concatenate(
+                    [
+                        system.node_dofs(b.shaft_a, b.node_a)[:2],
+                        system.node_dofs(b.shaft_b, b.node_b)[:2],
+                    ]
+                )
+                for b in isb
+            ]
+        )
         speeds = jnp.stack([_isb_speed(system, b, speed, ratios) for b in isb])
         k, c = _bearing_coefficients(isb, speeds)
         k_tot = k_tot + _scatter(n, idx, jax.vmap(relative)(k))
@@ -159,14 +175,20 @@ def _gear_matrices(system: System):
         return z, z
     idx, flank = [], []
     for g in system.gears:
-        a, b = system.node_dofs(g.driving_shaft, g.driving_node), system.node_dofs(
-            g.driven_shaft, g.driven_node)
+        a, b = (
+            system.node_dofs(g.driving_shaft, g.driving_node),
+            system.node_dofs(g.driven_shaft, g.driven_node),
+        )
         idx.append([a[0], a[1], b[0], b[1], a[4], b[4]])
         flank.append(system.topology.spin[system.shaft_index(g.driving_shaft)])
     leaf = lambda f: jnp.stack([jnp.asarray(getattr(g, f)) for g in system.gears])  # noqa: E731
     k, c = jax.vmap(gear_mesh_element)(
-        leaf("driving_base_radius"), leaf("driven_base_radius"), leaf("pressure_angle"),
-        leaf("center_angle"), leaf("stiffness"), leaf("damping"),
+        leaf("driving_base_radius"),
+        leaf("driven_base_radius"),
+        leaf("pressure_angle"),
+        leaf("center_angle"),
+        leaf("stiffness"),
+        leaf("damping"),
         jnp.asarray(flank, dtype=jnp.float64),
     )
     idx = np.asarray(idx)
@@ -238,8 +260,10 @@ def check_speed_range(system: System, speeds) -> None:
             f"is set by the shafts' speed_ratio, not by the sign of the speed."
         )
     items = [(b, f"Bearing(shaft={b.shaft!r}, node={b.node})") for b in system.bearings]
-    items += [(b, f"InterShaftBearing({b.shaft_a!r} node {b.node_a}, {b.shaft_b!r} node "
-                  f"{b.node_b})") for b in system.inter_shaft_bearings]
+    items += [
+        (b, f"InterShaftBearing({b.shaft_a!r} node {b.node_a}, {b.shaft_b!r} node " f"{b.node_b})")
+        for b in system.inter_shaft_bearings
+    ]
     if not any(b.speeds is not None and not b.clamp for b, _ in items):
         return
     ratios = system.speed_ratios()
@@ -253,7 +277,9 @@ def check_speed_range(system: System, speeds) -> None:
             if b.speed_shaft is not None:
                 r = abs(ratios[system.shaft_index(b.speed_shaft)])
             else:
-                r = abs(ratios[system.shaft_index(b.shaft_a)] - ratios[system.shaft_index(b.shaft_b)])
+                r = abs(
+                    ratios[system.shaft_index(b.shaft_a)] - ratios[system.shaft_index(b.shaft_b)]
+                )
         else:
             r = abs(ratios[system.shaft_index(b.shaft)])
         own = r * sp

@@ -54,8 +54,13 @@ def _run(args) -> int:
         print("jaxrotor: --n-speeds and --n-campbell must be at least 2.", file=sys.stderr)
         return 2
     try:
-        res = analyse(model, n_speeds=args.n_speeds, speed_range=_speed_range(args, model),
-                      n_campbell=args.n_campbell, progress=stderr_progress)
+        res = analyse(
+            model,
+            n_speeds=args.n_speeds,
+            speed_range=_speed_range(args, model),
+            n_campbell=args.n_campbell,
+            progress=stderr_progress,
+        )
     except ValueError as err:
         print(f"jaxrotor: {err}", file=sys.stderr)
         return 2
@@ -71,12 +76,21 @@ def main(argv: list[str] | None = None) -> int:
     run = sub.add_parser("run", help="analyse a model file or example and write a report")
     run.add_argument("model", help="TOML model file or example name")
     run.add_argument("--out", default="out", help="output folder (default: out)")
-    run.add_argument("--speed-range", nargs=2, type=float, metavar=("LO", "HI"),
-                     help="driver speed range in rpm (default: the model's)")
+    run.add_argument(
+        "--speed-range",
+        nargs=2,
+        type=float,
+        metavar=("LO", "HI"),
+        help="driver speed range in rpm (default: the model's)",
+    )
     run.add_argument("--n-speeds", type=int, default=600, help="speeds in the sweep")
     run.add_argument("--n-campbell", type=int, default=41, help="speeds in the Campbell diagram")
-    run.add_argument("--no-subfolder", dest="subfolder", action="store_false",
-                     help="write into --out itself, not --out/<model name>")
+    run.add_argument(
+        "--no-subfolder",
+        dest="subfolder",
+        action="store_false",
+        help="write into --out itself, not --out/<model name>",
+    )
 
     demo = sub.add_parser("demo", help="the turbo-chiller analysis -> OUT/turbo-chiller/")
     demo.add_argument("--out", default="out")

@@ -315,8 +315,9 @@ class GearMesh:
                 raise ValueError(f"{owner}: field '{f}' must be a scalar.")
 
     @classmethod
-    def from_pitch(cls, *, driving_pitch_radius, driven_pitch_radius, pressure_angle=None,
-                   **kwargs) -> GearMesh:
+    def from_pitch(
+        cls, *, driving_pitch_radius, driven_pitch_radius, pressure_angle=None, **kwargs
+    ) -> GearMesh:
         """Build from pitch radii: r_b = r_p cos(alpha)."""
         alpha = float(np.deg2rad(20.0)) if pressure_angle is None else pressure_angle
         return cls(

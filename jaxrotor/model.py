@@ -54,8 +54,10 @@ class Model:
         if self.speed_range is not None:
             lo, hi = (float(x) for x in self.speed_range)
             if not 0 <= lo < hi:
-                raise ValueError(f"Model {self.name!r}: speed_range must be (lo, hi) rad/s with "
-                                 f"0 <= lo < hi, got {self.speed_range}.")
+                raise ValueError(
+                    f"Model {self.name!r}: speed_range must be (lo, hi) rad/s with "
+                    f"0 <= lo < hi, got {self.speed_range}."
+                )
             object.__setattr__(self, "speed_range", (lo, hi))
         if self.rated_speed is not None:
             object.__setattr__(self, "rated_speed", float(self.rated_speed))
@@ -64,5 +66,7 @@ class Model:
         for p in self.probes:
             if p.name == name:
                 return p
-        raise ValueError(f"Model {self.name!r}: no probe named {name!r}; probes are "
-                         f"{[p.name for p in self.probes]}.")
+        raise ValueError(
+            f"Model {self.name!r}: no probe named {name!r}; probes are "
+            f"{[p.name for p in self.probes]}."
+        )

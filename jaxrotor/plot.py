@@ -38,10 +38,20 @@ def response_curves(res, shaft: str):
     for i, p in enumerate(p for p in res.model.probes if p.shaft == shaft):
         col = f"C{i}"
         ax.plot(rpm, units.m_to_um(res.pp[p.name]), color=col, label=f"{p.name} (coupled)")
-        ax.plot(rpm, units.m_to_um(res.pp_uncoupled[p.name]), color=col, ls="--", lw=1,
-                label=f"{p.name} (uncoupled)")
-    ax.set(xlabel="driver speed (rpm)", ylabel="peak-to-peak (µm)", yscale="log",
-           title=f"Unbalance response, shaft '{shaft}': coupled vs uncoupled")
+        ax.plot(
+            rpm,
+            units.m_to_um(res.pp_uncoupled[p.name]),
+            color=col,
+            ls="--",
+            lw=1,
+            label=f"{p.name} (uncoupled)",
+        )
+    ax.set(
+        xlabel="driver speed (rpm)",
+        ylabel="peak-to-peak (µm)",
+        yscale="log",
+        title=f"Unbalance response, shaft '{shaft}': coupled vs uncoupled",
+    )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
@@ -61,18 +71,31 @@ def cross_response(res):
         for k, name in enumerate(shafts):
             if k == own:
                 continue
-            ax.plot(rpm, units.m_to_um(res.pp_harmonic[p.name][:, k]), color=f"C{i % 10}",
-                    label=f"{p.name} <- '{name}' unbalance")
+            ax.plot(
+                rpm,
+                units.m_to_um(res.pp_harmonic[p.name][:, k]),
+                color=f"C{i % 10}",
+                label=f"{p.name} <- '{name}' unbalance",
+            )
             i += 1
     for k, name in enumerate(shafts):
         for f in res.torsional_hz.get("damped_at_rated", [])[:2]:
             x = 60.0 * f / abs(res.ratios[k])
             if rpm[0] <= x <= rpm[-1]:
                 ax.axvline(x, color="k", ls=":", lw=1)
-                ax.annotate(f"torsional {units.hz_to_cpm(f):.0f} cpm\n('{name}' 1x)", (x, 1.0),
-                            xycoords=("data", "axes fraction"), va="top", fontsize=7)
-    ax.set(xlabel="driver speed (rpm)", ylabel="peak-to-peak (µm)", yscale="log",
-           title="Cross-shaft response: each probe excited by the other shafts' unbalances")
+                ax.annotate(
+                    f"torsional {units.hz_to_cpm(f):.0f} cpm\n('{name}' 1x)",
+                    (x, 1.0),
+                    xycoords=("data", "axes fraction"),
+                    va="top",
+                    fontsize=7,
+                )
+    ax.set(
+        xlabel="driver speed (rpm)",
+        ylabel="peak-to-peak (µm)",
+        yscale="log",
+        title="Cross-shaft response: each probe excited by the other shafts' unbalances",
+    )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
@@ -107,11 +130,12 @@ def orbit_grid(res, n_revolutions: int | None = None, samples_per_rev: int = 200
         ax.set_xlabel("horizontal (µm)", fontsize=7)
         ax.set_ylabel("vertical (µm)", fontsize=7)
         ax.tick_params(labelsize=7)
-    for ax in list(axes.flat)[len(probes):]:
+    for ax in list(axes.flat)[len(probes) :]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=6)
-    fig.suptitle(f"Orbits at the rated speed ({revs} driver revolutions, ratio {ratio:.5f})",
-                 fontsize=10)
+    fig.suptitle(
+        f"Orbits at the rated speed ({revs} driver revolutions, ratio {ratio:.5f})", fontsize=10
+    )
     fig.tight_layout()
     return fig
 
@@ -128,22 +152,32 @@ def campbell_diagram(camp, shaft_names, criticals=()):
         tors = share > 0.5
         lateral = ~tors & np.isfinite(f[:, j])
         ax.plot(rpm[tors], f[tors, j], "s", ms=3, color="C3")
-        for sel, style in ((lateral & (camp.whirl[:, j] > 0), "^"),
-                           (lateral & (camp.whirl[:, j] < 0), "v")):
+        for sel, style in (
+            (lateral & (camp.whirl[:, j] > 0), "^"),
+            (lateral & (camp.whirl[:, j] < 0), "v"),
+        ):
             ax.plot(rpm[sel], f[sel, j], style, ms=3, color="C0")
         ax.plot(rpm, f[:, j], color="0.7", lw=0.5, zorder=0)
     for k, name in enumerate(shaft_names):
-        ax.plot(rpm, abs(camp.speed_ratios[k]) * rpm, "k--" if k == 0 else "k-.", lw=1,
-                label=f"1x '{name}'")
+        ax.plot(
+            rpm,
+            abs(camp.speed_ratios[k]) * rpm,
+            "k--" if k == 0 else "k-.",
+            lw=1,
+            label=f"1x '{name}'",
+        )
     for c in criticals:
         ax.plot(units.rad_s_to_rpm(c.speed), units.rad_s_to_rpm(c.shaft_speed), "ko", mfc="none")
     ax.plot([], [], "^", color="C0", label="forward (lateral)")
     ax.plot([], [], "v", color="C0", label="backward (lateral)")
     ax.plot([], [], "s", color="C3", label="torsional")
     top = np.nanmax(f) if np.isfinite(np.nanmax(f)) else 1.0
-    ax.set(xlabel="driver speed (rpm)", ylabel="natural frequency (cpm)",
-           ylim=(0, min(top, 1.2 * abs(camp.speed_ratios).max() * rpm[-1])),
-           title="Campbell diagram")
+    ax.set(
+        xlabel="driver speed (rpm)",
+        ylabel="natural frequency (cpm)",
+        ylim=(0, min(top, 1.2 * abs(camp.speed_ratios).max() * rpm[-1])),
+        title="Campbell diagram",
+    )
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -157,10 +191,14 @@ def eq26_vs_exact(res):
     rpm = units.rad_s_to_rpm(res.speeds)
     for i, p in enumerate(res.model.probes):
         if p.name in res.eq26_pp:
-            ax.plot(rpm, 100 * (res.eq26_pp[p.name] / res.pp[p.name] - 1), color=f"C{i}",
-                    label=p.name)
-    ax.set(xlabel="driver speed (rpm)", ylabel="Eq. (26) overshoot (%)",
-           title="Closed form Eq. (26) against the exact maximum radius")
+            ax.plot(
+                rpm, 100 * (res.eq26_pp[p.name] / res.pp[p.name] - 1), color=f"C{i}", label=p.name
+            )
+    ax.set(
+        xlabel="driver speed (rpm)",
+        ylabel="Eq. (26) overshoot (%)",
+        title="Closed form Eq. (26) against the exact maximum radius",
+    )
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
@@ -180,4 +218,3 @@ def report_figures(res) -> dict[str, Any]:
     if res.eq26_pp:
         figs["eq26_vs_exact"] = eq26_vs_exact(res)
     return figs
-

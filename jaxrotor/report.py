@@ -62,8 +62,14 @@ def _period(ratio: float, max_den: int = 1000) -> int:
     return fractions.Fraction(abs(ratio)).limit_denominator(max_den).denominator
 
 
-def analyse(model: Model, *, n_speeds: int = 600, speed_range: tuple[float, float] | None = None,
-            n_campbell: int = 41, progress: Callable[[str], None] | None = None) -> Results:
+def analyse(
+    model: Model,
+    *,
+    n_speeds: int = 600,
+    speed_range: tuple[float, float] | None = None,
+    n_campbell: int = 41,
+    progress: Callable[[str], None] | None = None,
+) -> Results:
     """Run the standard analysis of ``model`` (see the module docstring)."""
     say = progress or (lambda msg: None)
     lo, hi = speed_range or model.speed_range or (0.0, 0.0)
@@ -77,8 +83,10 @@ def analyse(model: Model, *, n_speeds: int = 600, speed_range: tuple[float, floa
     rated = model.rated_speed if model.rated_speed is not None else hi
     system = model.system
     speeds = np.linspace(lo, hi, n_speeds)
-    say(f"[1/5] coupled unbalance response, {n_speeds} speeds x {len(system.shafts)} harmonics "
-        f"({system.n_dof} DOFs; the first call compiles)")
+    say(
+        f"[1/5] coupled unbalance response, {n_speeds} speeds x {len(system.shafts)} harmonics "
+        f"({system.n_dof} DOFs; the first call compiles)"
+    )
     resp = unbalance_response(system, model.unbalances, speeds)
     say("[2/5] uncoupled response (gear meshes removed)")
     resp_u = unbalance_response(system, model.unbalances, speeds, coupled=False)
@@ -102,17 +110,21 @@ def analyse(model: Model, *, n_speeds: int = 600, speed_range: tuple[float, floa
     say("[4/5] torsional natural frequencies, Campbell diagram, critical speeds")
     damped = modal(system, rated)
     tors = {
-        "damped_at_rated": (damped.natural_frequencies[damped.torsional_share > 0.5][:4]
-                            / (2 * np.pi)).tolist(),
-        "coupled": (np.asarray(torsional_frequencies(system, rated, lateral="coupled"))
-                    / (2 * np.pi)).tolist(),
-        "torsion_only": (np.asarray(torsional_frequencies(system, rated, lateral="fixed"))
-                         / (2 * np.pi)).tolist(),
+        "damped_at_rated": (
+            damped.natural_frequencies[damped.torsional_share > 0.5][:4] / (2 * np.pi)
+        ).tolist(),
+        "coupled": (
+            np.asarray(torsional_frequencies(system, rated, lateral="coupled")) / (2 * np.pi)
+        ).tolist(),
+        "torsion_only": (
+            np.asarray(torsional_frequencies(system, rated, lateral="fixed")) / (2 * np.pi)
+        ).tolist(),
     }
     camp = campbell(system, np.linspace(lo, hi, n_campbell), n_modes=16)
     crit = critical_speeds(system, (lo, hi), n_grid=n_campbell, n_modes=16)
-    return Results(model, speeds, ratios, pp, ppu, pph, eq26, rated_out, rated_coef, tors, camp,
-                   crit, period)
+    return Results(
+        model, speeds, ratios, pp, ppu, pph, eq26, rated_out, rated_coef, tors, camp, crit, period
+    )
 
 
 def _rated_values(c: np.ndarray, ratios: np.ndarray, period: int) -> dict[str, Any]:
@@ -135,8 +147,9 @@ def _rated_values(c: np.ndarray, ratios: np.ndarray, period: int) -> dict[str, A
 
 
 # --------------------------------------------------------------------------- writing
-def write_report(res: Results, out_dir: str | pathlib.Path,
-                 progress: Callable[[str], None] | None = None) -> pathlib.Path:
+def write_report(
+    res: Results, out_dir: str | pathlib.Path, progress: Callable[[str], None] | None = None
+) -> pathlib.Path:
     """Write summary.json, response CSVs, PNG figures, report.md and report.html."""
     from . import plot  # matplotlib only here
 
@@ -165,14 +178,17 @@ def summary_dict(res: Results) -> dict[str, Any]:
     probes = {}
     for p in m.probes:
         i = int(np.argmax(res.pp[p.name]))
-        rv = {k: (float(um(v)) if isinstance(v, float) else v) for k, v in res.rated[p.name].items()}
+        rv = {
+            k: (float(um(v)) if isinstance(v, float) else v) for k, v in res.rated[p.name].items()
+        }
         for k in list(rv):
             if k.startswith("sampled_max_radius"):
                 rv[k + "_um"] = {n: float(um(x)) for n, x in rv.pop(k).items()}
             elif k.endswith("radius"):
                 rv[k + "_um"] = rv.pop(k)
         probes[p.name] = {
-            "shaft": p.shaft, "node": p.node,
+            "shaft": p.shaft,
+            "node": p.node,
             "max_peak_to_peak_um": float(um(res.pp[p.name][i])),
             "at_driver_rpm": float(rpm(res.speeds[i])),
             "max_peak_to_peak_uncoupled_um": float(um(res.pp_uncoupled[p.name].max())),
@@ -183,14 +199,22 @@ def summary_dict(res: Results) -> dict[str, Any]:
         "description": m.description,
         "speed_range_rpm": [float(rpm(res.speeds[0])), float(rpm(res.speeds[-1]))],
         "n_speeds": int(res.speeds.size),
-        "rated_driver_rpm": float(rpm(m.rated_speed if m.rated_speed is not None
-                                      else res.speeds[-1])),
+        "rated_driver_rpm": float(
+            rpm(m.rated_speed if m.rated_speed is not None else res.speeds[-1])
+        ),
         "speed_ratios": res.ratios.tolist(),
         "torsional_natural_frequencies_cpm": {
-            k: [units.hz_to_cpm(f) for f in v] for k, v in res.torsional_hz.items()},
+            k: [units.hz_to_cpm(f) for f in v] for k, v in res.torsional_hz.items()
+        },
         "critical_speeds": [
-            {"driver_rpm": float(rpm(c.speed)), "shaft": c.shaft, "whirl": c.whirl,
-             "torsional_share": c.torsional_share} for c in res.criticals],
+            {
+                "driver_rpm": float(rpm(c.speed)),
+                "shaft": c.shaft,
+                "whirl": c.whirl,
+                "torsional_share": c.torsional_share,
+            }
+            for c in res.criticals
+        ],
         "probes": probes,
         "assumptions": list(m.assumptions),
     }
@@ -233,45 +257,68 @@ def _markdown(res: Results, summary: dict[str, Any], figs: list[str]) -> str:
     rpm = units.rad_s_to_rpm
     shafts = m.system.shafts
     lines = [f"# jaxrotor report: {m.name}", "", m.description, "", "## Model", ""]
-    lines.append(f"- {len(shafts)} shafts, {m.system.n_dof} DOFs; speed ratios "
-                 + ", ".join(f"{s.name} {r:+.6f}" for s, r in zip(shafts, res.ratios,
-                                                                  strict=True)))
-    lines.append(f"- speed range {rpm(res.speeds[0]):.0f}-{rpm(res.speeds[-1]):.0f} rpm "
-                 f"(driver), {res.speeds.size} speeds; rated {summary['rated_driver_rpm']:.0f} rpm")
-    lines.append(f"- unbalances: " + "; ".join(
-        f"{units.kgm_to_gmm(float(u.magnitude)):.4g} g mm at {u.shaft} node {u.node}, "
-        f"{units.rad_to_deg(float(u.angle)):.1f} deg" for u in m.unbalances))
+    lines.append(
+        f"- {len(shafts)} shafts, {m.system.n_dof} DOFs; speed ratios "
+        + ", ".join(f"{s.name} {r:+.6f}" for s, r in zip(shafts, res.ratios, strict=True))
+    )
+    lines.append(
+        f"- speed range {rpm(res.speeds[0]):.0f}-{rpm(res.speeds[-1]):.0f} rpm "
+        f"(driver), {res.speeds.size} speeds; rated {summary['rated_driver_rpm']:.0f} rpm"
+    )
+    lines.append(
+        "- unbalances: "
+        + "; ".join(
+            f"{units.kgm_to_gmm(float(u.magnitude)):.4g} g mm at {u.shaft} node {u.node}, "
+            f"{units.rad_to_deg(float(u.angle)):.1f} deg"
+            for u in m.unbalances
+        )
+    )
     if m.assumptions:
         lines += ["", "### Assumptions", ""] + [f"- {a}" for a in m.assumptions]
     lines += ["", "## Torsional natural frequencies", ""]
     for k, v in summary["torsional_natural_frequencies_cpm"].items():
         lines.append(f"- {k.replace('_', ' ')}: " + ", ".join(f"{x:.0f} cpm" for x in v))
-    lines += ["", "## Peak responses over the speed range", "",
-              "| probe | max p-p coupled (µm) | at driver rpm | max p-p uncoupled (µm) |",
-              "|---|---|---|---|"]
+    lines += [
+        "",
+        "## Peak responses over the speed range",
+        "",
+        "| probe | max p-p coupled (µm) | at driver rpm | max p-p uncoupled (µm) |",
+        "|---|---|---|---|",
+    ]
     for name, pr in summary["probes"].items():
-        lines.append(f"| {name} | {pr['max_peak_to_peak_um']:.4f} | {pr['at_driver_rpm']:.0f} | "
-                     f"{pr['max_peak_to_peak_uncoupled_um']:.4f} |")
+        lines.append(
+            f"| {name} | {pr['max_peak_to_peak_um']:.4f} | {pr['at_driver_rpm']:.0f} | "
+            f"{pr['max_peak_to_peak_uncoupled_um']:.4f} |"
+        )
     t3 = _table3(res)
     if t3:
         n = res.period_revolutions
-        lines += ["", f"## Eq. (26) against the exact maximum and time sampling at "
-                      f"{summary['rated_driver_rpm']:.0f} rpm (seed Table 3)", "",
-                  "Errors in percent, (Eq. 26 - reference) / reference. The sampled reference "
-                  "follows the real trajectory at 10/100/1000 samples per driver revolution, "
-                  f"over 1 revolution and over the full period of the speed ratio ({n} "
-                  "revolutions).", "",
-                  "| probe | exact p-p (µm) | vs exact | 1 rev: 10 | 100 | 1000 | "
-                  f"{n} revs: 10 | 100 | 1000 |", "|---" * 9 + "|"]
+        lines += [
+            "",
+            f"## Eq. (26) against the exact maximum and time sampling at "
+            f"{summary['rated_driver_rpm']:.0f} rpm (seed Table 3)",
+            "",
+            "Errors in percent, (Eq. 26 - reference) / reference. The sampled reference "
+            "follows the real trajectory at 10/100/1000 samples per driver revolution, "
+            f"over 1 revolution and over the full period of the speed ratio ({n} "
+            "revolutions).",
+            "",
+            "| probe | exact p-p (µm) | vs exact | 1 rev: 10 | 100 | 1000 | "
+            f"{n} revs: 10 | 100 | 1000 |",
+            "|---" * 9 + "|",
+        ]
         lines += ["| " + " | ".join(r) + " |" for r in t3]
-        lines += ["", "Eq. (26) is an upper bound on the true maximum radius "
-                      "(= sqrt(s1(A)^2 + s1(B)^2 + 2 s1(A^T B))): its error against the exact "
-                      "value is never negative, and it is zero only where one harmonic dominates "
-                      "or both are circular. Time sampling converges to the exact value from "
-                      "below as samples and revolutions grow, so the paper's percentages measure "
-                      "the sampling deficit plus the Eq. (26) overshoot; where both harmonics are "
-                      "comparable the overshoot stays as a floor, as in the paper's "
-                      "pinion-side bearing row."]
+        lines += [
+            "",
+            "Eq. (26) is an upper bound on the true maximum radius "
+            "(= sqrt(s1(A)^2 + s1(B)^2 + 2 s1(A^T B))): its error against the exact "
+            "value is never negative, and it is zero only where one harmonic dominates "
+            "or both are circular. Time sampling converges to the exact value from "
+            "below as samples and revolutions grow, so the paper's percentages measure "
+            "the sampling deficit plus the Eq. (26) overshoot; where both harmonics are "
+            "comparable the overshoot stays as a floor, as in the paper's "
+            "pinion-side bearing row.",
+        ]
     lines += ["", "## Figures", ""] + [f"![{f}]({f}.png)" for f in figs]
     lines.append("")
     return "\n".join(lines)
@@ -310,8 +357,10 @@ def _html(md: str, out: pathlib.Path, figs: list[str]) -> str:
         if line.startswith("!["):
             name = line[line.index("(") + 1 : line.index(")")]
             data = base64.b64encode((out / name).read_bytes()).decode()
-            body.append(f'<figure><img src="data:image/png;base64,{data}" alt="{name}">'
-                        f"<figcaption>{html.escape(name)}</figcaption></figure>")
+            body.append(
+                f'<figure><img src="data:image/png;base64,{data}" alt="{name}">'
+                f"<figcaption>{html.escape(name)}</figcaption></figure>"
+            )
         elif line.startswith("#"):
             level = len(line) - len(line.lstrip("#"))
             body.append(f"<h{level}>{html.escape(line.lstrip('#').strip())}</h{level}>")
@@ -321,11 +370,15 @@ def _html(md: str, out: pathlib.Path, figs: list[str]) -> str:
         body.append("</table>")
     if in_list:
         body.append("</ul>")
-    style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
-             "table{border-collapse:collapse}td,th{border:1px solid #aaa;padding:2px 6px;"
-             "text-align:right}img{max-width:100%}")
-    return (f"<!doctype html><html><head><meta charset='utf-8'><title>jaxrotor report</title>"
-            f"<style>{style}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")
+    style = (
+        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
+        "table{border-collapse:collapse}td,th{border:1px solid #aaa;padding:2px 6px;"
+        "text-align:right}img{max-width:100%}"
+    )
+    return (
+        f"<!doctype html><html><head><meta charset='utf-8'><title>jaxrotor report</title>"
+        f"<style>{style}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n"
+    )
 
 
 def stderr_progress(msg: str) -> None:

@@ -24,8 +24,18 @@ from .components import Bearing, Disk, GearMesh, InterShaftBearing, Shaft
 
 DOF_NAMES = ("u", "v", "theta_x", "theta_y", "theta_z")
 DOFS_PER_NODE = 5
-_DOF_ALIASES = {"u": 0, "x": 0, "v": 1, "y": 1, "theta_x": 2, "tx": 2, "theta_y": 3, "ty": 3,
-                "theta_z": 4, "tz": 4}
+_DOF_ALIASES = {
+    "u": 0,
+    "x": 0,
+    "v": 1,
+    "y": 1,
+    "theta_x": 2,
+    "tx": 2,
+    "theta_y": 3,
+    "ty": 3,
+    "theta_z": 4,
+    "tz": 4,
+}
 
 
 @pytree_dataclass(meta=("shaft_names", "n_nodes", "offsets", "spin", "plan"), eq=True)
@@ -164,9 +174,7 @@ class System:
 
     def dof_table(self) -> list[tuple[str, int, str]]:
         """``(shaft, node, dof name)`` of every global DOF, in global order."""
-        return [
-            (s.name, n, d) for s in self.shafts for n in range(s.n_nodes) for d in DOF_NAMES
-        ]
+        return [(s.name, n, d) for s in self.shafts for n in range(s.n_nodes) for d in DOF_NAMES]
 
     def dof_mask(self, kind: str) -> np.ndarray:
         """Boolean mask of 'lateral' (u, v, theta_x, theta_y) or 'torsional' (theta_z) DOFs."""

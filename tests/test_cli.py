@@ -19,19 +19,33 @@ def _model() -> Model:
     pinion = jr.Shaft("pinion", lengths=[0.05] * 6, outer_diameters=[0.05] * 6, material=steel)
     system = jr.System(
         shafts=[driver, pinion],
-        disks=[jr.Disk("driver", 5, mass=30.0, Ip=0.6, It=0.3),
-               jr.Disk("pinion", 5, mass=2.0, Ip=4e-3, It=2e-3)],
-        bearings=[jr.Bearing(s, n, kxx=2e8, kyy=3e8, cxx=2e4, cyy=2e4)
-                  for s, n in [("driver", 0), ("driver", 4), ("pinion", 0), ("pinion", 4)]],
-        gears=[jr.GearMesh.from_pitch(driving_shaft="driver", driving_node=5,
-                                      driven_shaft="pinion", driven_node=2,
-                                      driving_pitch_radius=0.18, driven_pitch_radius=0.05,
-                                      stiffness=8e8)],
+        disks=[
+            jr.Disk("driver", 5, mass=30.0, Ip=0.6, It=0.3),
+            jr.Disk("pinion", 5, mass=2.0, Ip=4e-3, It=2e-3),
+        ],
+        bearings=[
+            jr.Bearing(s, n, kxx=2e8, kyy=3e8, cxx=2e4, cyy=2e4)
+            for s, n in [("driver", 0), ("driver", 4), ("pinion", 0), ("pinion", 4)]
+        ],
+        gears=[
+            jr.GearMesh.from_pitch(
+                driving_shaft="driver",
+                driving_node=5,
+                driven_shaft="pinion",
+                driven_node=2,
+                driving_pitch_radius=0.18,
+                driven_pitch_radius=0.05,
+                stiffness=8e8,
+            )
+        ],
     )
     return Model(
-        "small-geared", system,
-        [jr.Unbalance("driver", 5, units.gmm_to_kgm(500.0)),
-         jr.Unbalance("pinion", 5, units.gmm_to_kgm(20.0), angle=0.5)],
+        "small-geared",
+        system,
+        [
+            jr.Unbalance("driver", 5, units.gmm_to_kgm(500.0)),
+            jr.Unbalance("pinion", 5, units.gmm_to_kgm(20.0), angle=0.5),
+        ],
         probes=[("driver bearing", "driver", 4), ("pinion end", "pinion", 5)],
         speed_range=(units.rpm_to_rad_s(500.0), units.rpm_to_rad_s(3000.0)),
         rated_speed=units.rpm_to_rad_s(2500.0),
@@ -43,16 +57,25 @@ def report(tmp_path_factory):
     folder = tmp_path_factory.mktemp("cli")
     path = folder / "small.toml"
     model_toml.save(_model(), path)
-    rc = cli.main(["run", str(path), "--out", str(folder / "out"), "--n-speeds", "16",
-                   "--n-campbell", "6"])
+    rc = cli.main(
+        ["run", str(path), "--out", str(folder / "out"), "--n-speeds", "16", "--n-campbell", "6"]
+    )
     assert rc == 0
     return folder / "out" / "small-geared"
 
 
 def test_report_folder_contents(report):
-    for name in ("summary.json", "response.csv", "report.html", "report.md", "campbell.png",
-                 "orbits_rated.png", "response_driver.png", "response_pinion.png",
-                 "cross_response.png"):
+    for name in (
+        "summary.json",
+        "response.csv",
+        "report.html",
+        "report.md",
+        "campbell.png",
+        "orbits_rated.png",
+        "response_driver.png",
+        "response_pinion.png",
+        "cross_response.png",
+    ):
         assert (report / name).stat().st_size > 0, name
     html = (report / "report.html").read_text()
     assert html.count("data:image/png;base64,") >= 5
@@ -73,7 +96,8 @@ def test_summary_numbers_are_computed(report):
     for n, v in rated["sampled_max_radius_full_period_um"].items():
         assert v <= rated["exact_max_radius_um"] * (1 + 1e-12), n
     assert rated["sampled_max_radius_full_period_um"]["1000"] == pytest.approx(
-        rated["exact_max_radius_um"], rel=1e-3)
+        rated["exact_max_radius_um"], rel=1e-3
+    )
     tors = s["torsional_natural_frequencies_cpm"]
     assert set(tors) == {"damped_at_rated", "coupled", "torsion_only"}
     assert all(f > 0 for f in tors["torsion_only"])

@@ -24,8 +24,6 @@ _GYRO[2, 3], _GYRO[3, 2] = 1.0, -1.0
 
 def disk_element(mass, polar_inertia, transverse_inertia):
     """``(M, G)`` (5 x 5 each) of ONE rigid disk; ``G`` per rad/s of signed spin."""
-    m = jnp.diag(
-        jnp.stack([mass, mass, transverse_inertia, transverse_inertia, polar_inertia])
-    )
+    m = jnp.diag(jnp.stack([mass, mass, transverse_inertia, transverse_inertia, polar_inertia]))
     g = polar_inertia * jnp.asarray(_GYRO)
     return m, g

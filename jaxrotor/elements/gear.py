@@ -34,13 +34,12 @@ def mesh_vector(base_radius_1, base_radius_2, pressure_angle, center_angle, flan
     """The mesh vector h (6,) on ``[u1, v1, u2, v2, theta_z1, theta_z2]``."""
     psi = line_of_action_angle(pressure_angle, center_angle, flank_sign)
     c, s_ = jnp.cos(psi), jnp.sin(psi)
-    return jnp.stack(
-        [c, s_, -c, -s_, flank_sign * base_radius_1, flank_sign * base_radius_2]
-    )
+    return jnp.stack([c, s_, -c, -s_, flank_sign * base_radius_1, flank_sign * base_radius_2])
 
 
-def gear_mesh_element(base_radius_1, base_radius_2, pressure_angle, center_angle, stiffness,
-                      damping, flank_sign):
+def gear_mesh_element(
+    base_radius_1, base_radius_2, pressure_angle, center_angle, stiffness, damping, flank_sign
+):
     """``(K, C)`` (6 x 6 each) of ONE spur mesh on ``[u1, v1, u2, v2, theta_z1, theta_z2]``."""
     h = mesh_vector(base_radius_1, base_radius_2, pressure_angle, center_angle, flank_sign)
     hh = jnp.outer(h, h)

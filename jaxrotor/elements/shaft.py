@@ -24,7 +24,8 @@ consistent mass matrices follow from the kinetic energy (Nelson 1980, "A finite 
 element using Timoshenko beam theory", J. Mech. Des. 102, 793-803)::
 
     M = int rho A (N_u^T N_u + N_v^T N_v) + rho I (N_tx^T N_tx + N_ty^T N_ty) + rho J N_tz^T N_tz dz
-    K = int E I (N_tx'^T N_tx' + N_ty'^T N_ty') + kappa G A (g_x^T g_x + g_y^T g_y) + G J N_tz'^T N_tz' dz
+    K = int E I (N_tx'^T N_tx' + N_ty'^T N_ty') + kappa G A (g_x^T g_x + g_y^T g_y)
+            + G J N_tz'^T N_tz' dz
     G = int rho J (N_tx^T N_ty - N_ty^T N_tx) dz          (gyroscopic, per rad/s of spin)
 
 with shear strains g_x = N_u' - N_ty and g_y = N_v' + N_tx, and J = 2 I the polar moment. The
@@ -120,8 +121,9 @@ def _shape(xi, length, phi):
     return nw, dnw, npsi, dnpsi
 
 
-def shaft_element(length, d_outer, d_inner, rho, young, shear_modulus, *, shear=True,
-                  rotary_inertia=True):
+def shaft_element(
+    length, d_outer, d_inner, rho, young, shear_modulus, *, shear=True, rotary_inertia=True
+):
     """Mass, stiffness and unit-speed gyroscopic matrices (10 x 10) of ONE shaft element.
 
     Args:
@@ -171,11 +173,12 @@ def shaft_element(length, d_outer, d_inner, rho, young, shear_modulus, *, shear=
     return m, k, g
 
 
-def shaft_elements(lengths, d_outer, d_inner, rho, young, shear_modulus, *, shear=True,
-                   rotary_inertia=True):
+def shaft_elements(
+    lengths, d_outer, d_inner, rho, young, shear_modulus, *, shear=True, rotary_inertia=True
+):
     """``shaft_element`` batched over a leading element axis: three arrays of shape (n, 10, 10)."""
     n = jnp.shape(lengths)[0]
     b = lambda x: jnp.broadcast_to(x, (n,))  # noqa: E731
-    return jax.vmap(
-        lambda *a: shaft_element(*a, shear=shear, rotary_inertia=rotary_inertia)
-    )(b(lengths), b(d_outer), b(d_inner), b(rho), b(young), b(shear_modulus))
+    return jax.vmap(lambda *a: shaft_element(*a, shear=shear, rotary_inertia=rotary_inertia))(
+        b(lengths), b(d_outer), b(d_inner), b(rho), b(young), b(shear_modulus)
+    )

@@ -4,11 +4,11 @@
 Not imported by ``import jaxrotor``; import ``jaxrotor.io`` when you read or write files.
 """
 
+from .ross import from_ross as from_ross
+from .ross import load_ross_toml as load_ross_toml
 from .toml import ModelFileError as ModelFileError
 from .toml import differences as differences
 from .toml import dumps as dumps
 from .toml import load as load
 from .toml import loads as loads
 from .toml import save as save
-from .ross import from_ross as from_ross
-from .ross import load_ross_toml as load_ross_toml
