@@ -16,6 +16,8 @@ import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 
+from . import standards as standards  # noqa: E402
+from . import tolerance as tolerance  # noqa: E402
 from . import units as units  # noqa: E402
 from .assembly import Matrices as Matrices  # noqa: E402
 from .assembly import assemble as assemble  # noqa: E402
