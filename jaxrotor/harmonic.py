@@ -20,17 +20,27 @@ rotors) gets both the frequency and the resonances wrong.
 
 The sweep is one compiled computation: ``lax.map`` over the speed grid in batches (each batch
 vmapped), one LU solve per (speed, harmonic), no matrix inverse, no Python loop over speeds. Peak
-memory is ``batch x harmonics x n_dof^2`` for the factorisations plus the result,
-``speeds x harmonics x n_dof``.
+memory is ``batch x (harmonics + 2) x n_dof^2`` numbers for the matrices and factorisations of a
+batch (see ``default_batch_size``) plus the result, ``speeds x harmonics x n_dof``. Gradients
+(``jax.grad`` with respect to any physical parameter: bearing coefficients, mesh stiffness,
+unbalances, ...) flow through the LU solves.
+
+Accuracy check: LU with partial pivoting is backward stable, so a residual is tiny even at an
+exact undamped resonance, where the amplitudes are meaningless. Each solve therefore also returns
+an estimate of the relative error of its amplitudes (``Response.error_estimate``; see
+``_solve_one``), and ``unbalance_response`` raises ``SingularResponseError`` naming the speeds
+where it exceeds ``singular_tol``.
 """
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax import lax
 
 from . import orbits
 from ._pytree import pytree_dataclass
@@ -98,37 +108,128 @@ def force_vectors(system: System, unbalances) -> jax.Array:
     return f.at[k, iu + 1].add(-1j * sigma * fu)
 
 
+#: Unit roundoff of float64 (2^-53): the relative rounding of each entry of K, M, C, G and F.
+_ROUNDOFF = float(np.finfo(np.float64).eps) / 2.0
+#: Seed of the two fixed random-sign probe vectors of the error estimate (deterministic).
+_PROBE_SEED = 20050101
+
+
+def _probe_signs(n: int) -> np.ndarray:
+    """Two fixed +-1 vectors (n, 2), built once per trace in numpy (static)."""
+    return np.random.default_rng(_PROBE_SEED).choice([-1.0, 1.0], size=(n, 2))
+
+
 def _solve_one(system: System, forces, speed):
-    """Z (n_h, n_dof), residual (n_h,) and pivot ratio (n_h,) at one driving speed."""
+    """Z (n_h, n_dof) and the diagnostics (n_h,) each at one driving speed.
+
+    Per harmonic k: ``D_k Z_k = w_k^2 F_k`` with ``D_k = K - w_k^2 M + i w_k (C + G)``, one LU
+    factorisation (partial pivoting) and one solve; no inverse. A harmonic whose frequency is 0
+    (speed 0) has no force, so ``Z_k = 0``: it is solved with ``M`` (positive definite) in place
+    of ``D_k = K``, which is singular for every free-floating twist (all geared trains).
+    The diagnostics are described in ``_diagnostics``.
+    """
     mats = assemble_unjitted(system, speed)
     w = jnp.abs(system.speed_ratios()) * speed
     cg = mats.C + mats.G
 
-    def per_harmonic(wk, fk):
+    def factor_solve(wk, fk):
         d = mats.K - wk**2 * mats.M + 1j * wk * cg
-        rhs = wk**2 * fk
+        d = jnp.where(wk == 0, mats.M.astype(d.dtype), d)
         lu, piv = jax.scipy.linalg.lu_factor(d)
-        z = jax.scipy.linalg.lu_solve((lu, piv), rhs)
-        du = jnp.abs(jnp.diagonal(lu))
-        pivot_ratio = jnp.min(du) / jnp.max(du)
-        scale = jnp.linalg.norm(rhs) + jnp.linalg.norm(d, ord=jnp.inf) * jnp.linalg.norm(z)
-        resid = jnp.linalg.norm(d @ z - rhs) / jnp.where(scale > 0, scale, 1.0)
-        return z, resid, pivot_ratio
+        return jax.scipy.linalg.lu_solve((lu, piv), wk**2 * fk), lu, piv
 
-    return jax.vmap(per_harmonic)(w, forces)
+    z, lu, piv = jax.vmap(factor_solve)(w, forces)
+    return (z, *_diagnostics(system.n_dof, mats.K, mats.M, cg, w, forces, z, lu, piv))
+
+
+def _diagnostics(n_dof: int, K, M, CG, w, forces, z, lu, piv):
+    """``(residual, pivot_ratio, error_estimate)``, each (n_h,), of the solves of one speed.
+
+    No gradient flows through them. With ``|D| <= |K| + w^2 |M| + w |C + G|`` entrywise and
+    ``r = w^2 F - (K Z - w^2 M Z + i w (C + G) Z)`` (the residual against the unrounded data):
+
+    * ``residual``: normwise backward error ``|r|_inf / |(|K| + w^2 |M| + w |C + G|) |Z| +
+      |w^2 F||_inf`` (~1e-16: LU with partial pivoting is backward stable, so this stays small
+      even at an exact resonance).
+    * ``pivot_ratio``: smallest / largest |U_ii| of the LU factors (a rough singularity flag).
+    * ``error_estimate``: estimated relative error ``|dZ|_inf / |Z|_inf`` of the lateral
+      amplitudes (the u, v DOFs that orbits are made of; rotations and twists are left out, so
+      that the free rigid-body twist of a geared train, nearly singular at low speed but never
+      excited and without lateral motion, does not count). A backward-stable solve is exact for
+      a matrix within roundoff of ``D``, and ``D`` itself carries the roundoff of forming
+      ``K - w^2 M + i w (C + G)``; the resulting error is ``dZ = D^-1 dr`` with
+      ``|dr| <~ u ((|K| + w^2 |M| + w |C + G|) |Z| + |w^2 F|)`` componentwise (u = 2^-53), plus
+      the iterative-refinement correction ``D^-1 r`` of the computed solution. ``D^-1`` is
+      applied, with the same LU factors, to ``r`` and to two fixed random-sign versions of the
+      componentwise bound (statistical condition estimation: Kenney & Laub 1994, SIAM J. Sci.
+      Comput. 15, 36-61; Higham, "Accuracy and Stability of Numerical Algorithms", 2nd ed.,
+      SIAM 2002, chapters 7, 12 and 15); the largest wins. It costs one extra triangular solve
+      with 3 right-hand sides per harmonic, is invariant to the scaling of the DOFs (a stiff
+      element next to a light node does not trigger it), is ~1e-14 for damped models, and
+      reaches O(1) at an undamped resonance on the grid, where ``D`` is singular to working
+      precision.
+
+    The products with ``K, M, C + G`` (shared by the harmonics) are real matrix products with
+    the harmonics as columns, which is cheaper than a complex product with each ``D``.
+    """
+    K, M, CG, w, forces, z, lu = (lax.stop_gradient(x) for x in (K, M, CG, w, forces, z, lu))
+    zt = z.T  # (n_dof, n_h)
+    rhs = (w[:, None] ** 2 * forces).T
+
+    def real_times(a, x):
+        return a @ x.real + 1j * (a @ x.imag)
+
+    r = rhs - (real_times(K, zt) - w**2 * real_times(M, zt) + 1j * w * real_times(CG, zt))
+    az = jnp.abs(zt)
+    mag = jnp.abs(K) @ az + w**2 * (jnp.abs(M) @ az) + w * (jnp.abs(CG) @ az) + jnp.abs(rhs)
+    r_max, mag_max = jnp.max(jnp.abs(r), axis=0), jnp.max(mag, axis=0)
+    resid = jnp.where(mag_max > 0, r_max / jnp.where(mag_max > 0, mag_max, 1.0),
+                      jnp.where(r_max == 0, 0.0, jnp.inf))
+    du = jnp.abs(jnp.diagonal(lu, axis1=-2, axis2=-1))
+    pivot_ratio = jnp.min(du, axis=-1) / jnp.max(du, axis=-1)
+    signs = jnp.asarray(_probe_signs(n_dof))
+    # (n_h, n_dof, 3): the residual and the two signed componentwise bounds of each harmonic
+    probes = jnp.concatenate([r.T[:, :, None], (_ROUNDOFF * mag.T)[:, :, None] * signs[None]],
+                             axis=2)
+    dz = jax.vmap(lambda f, p, b: jax.scipy.linalg.lu_solve((f, p), b))(lu, piv, probes)
+    lateral = np.flatnonzero(np.tile([True, True, False, False, False], n_dof // 5))
+    dz_uv = jnp.abs(dz[:, lateral, :])
+    zmax = jnp.max(az[lateral], axis=0)
+    err = jnp.max(dz_uv, axis=(1, 2)) / jnp.where(zmax > 0, zmax, 1.0)
+    err = jnp.where(zmax > 0, err, jnp.where(jnp.all(jnp.isfinite(dz_uv), axis=(1, 2)), 0.0,
+                                             jnp.inf))
+    return resid, pivot_ratio, err
 
 
 def _sweep(system: System, unbalances, speeds, batch_size: int):
+    """``_solve_one`` over the grid: ``lax.map`` in batches of ``batch_size`` speeds (vmapped).
+
+    The grid is padded (with its last speed) to a whole number of batches, so the computation
+    is ONE scan whose iterations run one after the other. ``lax.map`` would otherwise solve the
+    remainder in a separate branch that XLA may run at the same time as the scan; with jaxlib
+    0.10's CPU LAPACK kernels, which wait for helpers from the same intra-op thread pool
+    (``ParallelBatchMap``), two concurrent LU calls can take every thread of a small pool and
+    deadlock (observed on 2 cores). The padded speeds are dropped from the result.
+    """
     forces = force_vectors(system, unbalances)
-    return jax.lax.map(lambda s: _solve_one(system, forces, s), speeds, batch_size=batch_size)
+    n = speeds.shape[0]
+    n_pad = -n % batch_size
+    if n_pad:
+        speeds = jnp.concatenate([speeds, jnp.broadcast_to(speeds[-1], (n_pad,))])
+    out = jax.lax.map(lambda s: _solve_one(system, forces, s), speeds, batch_size=batch_size)
+    return tuple(x[:n] for x in out)
 
 
 _sweep_jit = jax.jit(_sweep, static_argnames=("batch_size",))
 
 
 def default_batch_size(n_dof: int, n_harmonics: int, budget_bytes: float = 64e6) -> int:
-    """Speeds per vmapped batch so that the factorisations of a batch stay within a budget."""
-    per_speed = 3 * 16 * n_harmonics * n_dof**2
+    """Speeds per vmapped batch so that the working matrices of a batch stay within a budget.
+
+    Per speed: a complex ``D`` and its LU factors per harmonic (2 x 16 n^2 bytes each) and eight
+    real n x n matrices (``M, K, C, G``, ``C + G`` and the magnitudes of the error estimate).
+    """
+    per_speed = (2 * 16 * n_harmonics + 8 * 8) * n_dof**2
     return int(max(1, min(256, budget_bytes // per_speed)))
 
 
@@ -141,8 +242,11 @@ class Response:
       speeds: (n_speeds,) driving speeds (rad/s).
       ratios: (n_h,) signed speed ratio of each harmonic's shaft (harmonic k = shaft k).
       amplitudes: complex (n_speeds, n_h, n_dof): ``q = sum_k Re(Z_k e^{i |r_k| Omega t})``.
-      residual: (n_speeds, n_h) relative residual of each solve (backward error).
+      residual: (n_speeds, n_h) relative residual of each solve (backward error, ~1e-16).
       pivot_ratio: (n_speeds, n_h) smallest/largest LU pivot magnitude (near 0: near-singular).
+      error_estimate: (n_speeds, n_h) estimated relative error of the lateral (u, v)
+        ``amplitudes``, normwise over the nodes (~1e-14 typically, O(1) at an undamped
+        resonance). ``check=True`` raises where it exceeds ``singular_tol``.
     """
 
     system: System
@@ -151,6 +255,7 @@ class Response:
     amplitudes: Any
     residual: Any
     pivot_ratio: Any
+    error_estimate: Any = None
 
     @property
     def frequencies(self):
@@ -187,7 +292,15 @@ class Response:
                 "c2": c[:, 1, 1, 0], "d2": c[:, 1, 1, 1]}
 
     def max_radius(self, shaft: str, node: int):
-        """Exact maximum orbit radius (m) over independent harmonic phases, (n_speeds,)."""
+        """Exact maximum orbit radius (m) over independent harmonic phases, (n_speeds,).
+
+        ``max |sum_k M_k p(th_k)|`` over independent ``th_k`` (``orbits.max_radius_multi``): the
+        supremum over time for incommensurate shaft speeds and the worst case over assembly
+        phases otherwise (physics notes 3.2). Two shafts with the same speed magnitude (a ratio
+        of exactly +-1) give two harmonics of the same frequency whose phases are locked; their
+        sum is then one ellipse and this value is an upper bound (add their ``coefficients``
+        first for the exact radius).
+        """
         return orbits.max_radius_multi(self.coefficients(shaft, node))
 
     def min_radius(self, shaft: str, node: int):
@@ -212,39 +325,69 @@ class Response:
         return jnp.real(ph @ z)
 
 
+def _with_ratio(shaft: Shaft, ratio) -> Shaft:
+    """Copy of ``shaft`` with ``speed_ratio`` set, not re-validated (``ratio`` may be traced)."""
+    out = copy.copy(shaft)
+    object.__setattr__(out, "speed_ratio", ratio)
+    return out
+
+
 def uncoupled(system: System) -> System:
-    """The paper's "uncoupled" model: gear meshes removed, each shaft keeping its speed ratio."""
-    ratios = np.asarray(system.speed_ratios())
-    shafts = [
-        Shaft(s.name, s.lengths, s.outer_diameters, s.inner_diameters, s.material,
-              speed_ratio=None if i == 0 and s.speed_ratio is None else float(ratios[i]),
-              shear=s.shear, rotary_inertia=s.rotary_inertia)
-        for i, s in enumerate(system.shafts)
-    ]
-    return System(shafts=shafts, disks=system.disks, bearings=system.bearings,
-                  inter_shaft_bearings=system.inter_shaft_bearings, gears=())
+    """The paper's "uncoupled" model: gear meshes removed, each shaft keeping its speed ratio.
+
+    Every shaft but the driver gets an explicit ``speed_ratio`` equal to its geared ratio
+    ``System.speed_ratios()``, which stays a function of the (removed) gears' base radii, so the
+    uncoupled response is differentiable with respect to them too, and this works on traced
+    systems. The spin directions are those of the coupled system.
+    """
+    ratios = system.speed_ratios()
+    spin = system.topology.spin
+    shafts = list(system.shafts)
+    # Validate the structure with concrete placeholder ratios (the static spin signs) ...
+    placeholders = [s if i == 0 else _with_ratio(s, np.float64(spin[i]))
+                    for i, s in enumerate(shafts)]
+    out = System(shafts=placeholders, disks=system.disks, bearings=system.bearings,
+                 inter_shaft_bearings=system.inter_shaft_bearings, gears=())
+    # ... then put in the actual (possibly traced) ratios; the topology depends only on signs.
+    real = tuple(s if i == 0 else _with_ratio(s, ratios[i]) for i, s in enumerate(shafts))
+    object.__setattr__(out, "shafts", real)
+    return out
 
 
 def unbalance_response(system: System, unbalances, speeds, *, coupled: bool = True,
                        batch_size: int | None = None, check: bool = True,
-                       singular_tol: float = 1e-8) -> Response:
+                       singular_tol: float = 1e-6) -> Response:
     """Unbalance response of ``system`` over driving ``speeds`` (rad/s).
+
+    Solves, for every speed ``Omega`` and every shaft k (harmonic k, frequency
+    ``w_k = |r_k| Omega``), ``(K - w_k^2 M + i w_k (C + G)) Z_k = w_k^2 F_k`` with all matrices
+    at ``Omega`` (see the module docstring): one compiled computation over the grid.
 
     Args:
       system: the rotor train.
       unbalances: ``Unbalance`` objects on any shafts.
-      speeds: (n,) driving speeds (rad/s, >= 0).
+      speeds: (n,) driving speeds (rad/s, >= 0). At speed 0 the response is 0.
       coupled: ``False`` removes the gear meshes (each shaft on its own, seed Figs. 9-10).
-      batch_size: speeds per vmapped batch (default from a 64 MB budget).
+      batch_size: speeds per vmapped batch (default from a 64 MB budget). Peak memory is about
+        ``batch_size x (32 n_h + 64) n_dof^2`` bytes plus the result.
       check: with concrete inputs, raise ``SingularResponseError`` where a solve is singular or
-        nearly so (relative residual above ``singular_tol`` or non-finite amplitudes), naming the
-        speeds, instead of returning meaningless numbers.
+        nearly so (estimated relative error of the amplitudes, ``Response.error_estimate``,
+        above ``singular_tol``, or non-finite amplitudes), naming the speeds, instead of
+        returning meaningless numbers; ``check=False`` returns the raw values.
+      singular_tol: the largest acceptable estimated relative error (default 1e-6).
 
     Returns:
-      ``Response``. Example (isotropic Jeffcott-like rotor; see tests for the closed form)::
+      ``Response``. Example: the isotropic Jeffcott rotor of ``jaxrotor.examples.jeffcott``
+      (physics notes 5.1) at r = w/w_n = 2 has ``|Z| = e r^2 / sqrt((1 - r^2)^2 + (2 zeta r)^2)``
+      = 133.286 um, lagging the unbalance by 178.472 deg::
 
-        resp = jr.unbalance_response(system, [jr.Unbalance("rotor", 2, 1e-4)], speeds)
-        pp = resp.peak_to_peak("rotor", 2)
+        >>> import numpy as np, jaxrotor as jr
+        >>> from jaxrotor.examples import jeffcott
+        >>> m = jeffcott.build()
+        >>> resp = jr.unbalance_response(m.system, m.unbalances, [2 * jeffcott.natural_frequency()])
+        >>> z = resp.dof_amplitudes("rotor", 0, "u")[0, 0]
+        >>> round(float(abs(z)) * 1e6, 3), round(float(-np.angle(z, deg=True)), 3)
+        (133.286, 178.472)
     """
     if not coupled:
         system = uncoupled(system)
@@ -260,9 +403,9 @@ def unbalance_response(system: System, unbalances, speeds, *, coupled: bool = Tr
     if batch_size is None:
         batch_size = default_batch_size(system.n_dof, n_h)
     batch_size = int(min(batch_size, speeds.shape[0]))
-    z, resid, piv = _sweep_jit(system, unbalances, speeds, batch_size=batch_size)
+    z, resid, piv, err = _sweep_jit(system, unbalances, speeds, batch_size=batch_size)
     resp = Response(system=system, speeds=speeds, ratios=system.speed_ratios(), amplitudes=z,
-                    residual=resid, pivot_ratio=piv)
+                    residual=resid, pivot_ratio=piv, error_estimate=err)
     if check and not traced and not is_traced(z):
         _raise_if_singular(resp, singular_tol)
     return resp
@@ -270,20 +413,26 @@ def unbalance_response(system: System, unbalances, speeds, *, coupled: bool = Tr
 
 def _raise_if_singular(resp: Response, tol: float) -> None:
     z = np.asarray(resp.amplitudes)
-    resid = np.asarray(resp.residual)
+    err = np.asarray(resp.error_estimate)
     finite = np.all(np.isfinite(z), axis=2)
-    bad = (~finite) | ~(resid <= tol)
+    bad = (~finite) | ~(err <= tol)
     if not np.any(bad):
         return
     si, hi = np.nonzero(bad)
     sp = np.asarray(resp.speeds)
     names = [s.name for s in resp.system.shafts]
-    lines = [f"  speed {sp[i]:.6g} rad/s ({sp[i] * 30 / np.pi:.6g} rpm), harmonic of shaft "
-             f"{names[h]!r}: residual {resid[i, h]:.2e}, pivot ratio "
-             f"{np.asarray(resp.pivot_ratio)[i, h]:.2e}" for i, h in list(zip(si, hi))[:8]]
+    piv = np.asarray(resp.pivot_ratio)
+    lines = [f"  speed {sp[i]:.9g} rad/s ({sp[i] * 30 / np.pi:.9g} rpm), harmonic of shaft "
+             f"{names[h]!r} (frequency {abs(float(resp.ratios[h])) * sp[i]:.9g} rad/s): "
+             f"estimated relative error {err[i, h]:.2e}, pivot ratio {piv[i, h]:.2e}"
+             + ("" if finite[i, h] else ", non-finite amplitudes")
+             for i, h in list(zip(si, hi, strict=True))[:8]]
+    more = f"\n  ... and {len(si) - 8} more" if len(si) > 8 else ""
     raise SingularResponseError(
         "unbalance_response: the dynamic stiffness is singular or nearly singular (an undamped "
-        "resonance on the speed grid, or a free body with no support) at:\n" + "\n".join(lines)
-        + "\nAdd damping (bearings or mesh), support every shaft, or move the grid off the "
+        f"resonance on the speed grid, or a free body with no support) at {len(si)} "
+        "(speed, harmonic) pair(s):\n" + "\n".join(lines) + more
+        + f"\nThe amplitudes there are not accurate to the requested {tol:.1e} (singular_tol). "
+        "Add damping (bearings or mesh), support every shaft, or move the grid off the "
         "resonance; pass check=False to get the raw numbers."
     )
