@@ -1,0 +1,138 @@
+"""Cost of the full gradient of a peak-response objective vs a forward sweep vs finite differences.
+
+Model: the turbo-chiller (``jaxrotor.examples.turbo_chiller``; 180 DOF, 2 harmonics, every
+physical parameter a leaf: 179 scalars). Objective: the impeller's peak orbit radius over the
+speed grid. Timed (median of ``--repeats`` runs after a warm-up call, compile time reported
+separately):
+
+* ``sweep``: one forward sweep, ``objectives.probe_radii`` (all 7 probes; the LU solves).
+* ``objective``: the smooth peak ``peak_radius(method="pnorm")`` of one probe (a sweep + a
+  reduction): the unit cost of one finite-difference evaluation.
+* ``gradient (pnorm)``: value and gradient w.r.t. ALL parameters, one reverse pass through the
+  whole sweep (``peak_radius_grad``).
+* ``gradient (grid)`` / ``gradient (refine)``: the sampled / continuous peak: a forward search
+  without gradients, then a reverse pass through the solve at the peak speed only.
+* ``central FD``: ``2 n_params`` objective evaluations, the same parameters (timed on
+  ``--fd-params`` of them and scaled linearly, or all with ``--fd-params all``).
+
+Usage: ``python benchmarks/bench_gradient.py [--n-speeds 200] [--repeats 5] [--fd-params 24]``.
+Prints a table; nothing is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import platform
+import statistics
+import time
+
+import jax
+import numpy as np
+
+import jaxrotor  # noqa: F401  (enables float64)
+from jaxrotor import objectives as ob
+from jaxrotor.examples import turbo_chiller
+from jaxrotor.sensitivity import parameters
+
+
+def _block(x):
+    return jax.block_until_ready(jax.tree_util.tree_leaves(x))
+
+
+def timed(fn, repeats: int) -> tuple[float, float]:
+    """(first-call time incl. compilation, median of ``repeats`` later calls), seconds."""
+    t0 = time.perf_counter()
+    _block(fn())
+    first = time.perf_counter() - t0
+    runs = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        _block(fn())
+        runs.append(time.perf_counter() - t0)
+    return first, statistics.median(runs)
+
+
+def machine() -> str:
+    dev = jax.devices()[0]
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            names = [ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name")]
+        cpu = names[0] if names else cpu
+    except OSError:
+        pass
+    return (f"{platform.node()} | {cpu} | {os.cpu_count()} CPUs | JAX {jax.__version__} on "
+            f"{dev.platform} ({dev.device_kind}) | {datetime.datetime.now():%Y-%m-%d %H:%M}")
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n-speeds", type=int, default=200)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--fd-params", default="24", help="parameters timed for FD, or 'all'")
+    ap.add_argument("--probe", default="impeller")
+    args = ap.parse_args(argv)
+
+    model = turbo_chiller.build()
+    system, unbalances = model.system, model.unbalances
+    speeds = np.linspace(*model.speed_range, args.n_speeds)
+    all_probes = [(p.shaft, p.node) for p in model.probes]
+    probe = (model.probe(args.probe).shaft, model.probe(args.probe).node)
+    params = [p for p in parameters(system, unbalances) if p.kind != "skipped"]
+    n = len(params)
+    leaves, treedef = jax.tree_util.tree_flatten((system, unbalances))
+    leaves = [np.asarray(x, dtype=np.float64) for x in leaves]
+
+    def objective(lv):
+        return ob.peak_radius(*jax.tree_util.tree_unflatten(treedef, lv), speeds, probe,
+                              method="pnorm", temperature=0.01)
+
+    rows = []
+    rows.append(("sweep (7 probes)", *timed(
+        lambda: ob.probe_radii(system, unbalances, speeds, all_probes), args.repeats), 1))
+    rows.append(("objective (pnorm, 1 probe)", *timed(lambda: objective(leaves), args.repeats),
+                 1))
+    for method in ("pnorm", "grid", "refine"):
+        rows.append((f"gradient ({method}), {n} params", *timed(
+            lambda m=method: ob.peak_radius_grad(system, unbalances, speeds, probe, method=m),
+            args.repeats), 1))
+
+    k = n if args.fd_params == "all" else min(int(args.fd_params), n)
+    chosen = np.random.default_rng(0).choice(n, size=k, replace=False)
+
+    def fd_loop():
+        out = []
+        for j in chosen:
+            p = params[j]
+            h = 1e-6 * abs(p.scale)
+            for sign in (1.0, -1.0):
+                lv = [x.copy() for x in leaves]
+                lv[p.leaf][p.index] += sign * h
+                out.append(objective(lv))
+        return out
+
+    t0 = time.perf_counter()
+    _block(fd_loop())
+    fd = (time.perf_counter() - t0) * n / k
+    rows.append((f"central FD, {2 * n} objective sweeps", float("nan"), fd, 2 * n))
+
+    sweep = rows[0][2]
+    grad = rows[2][2]
+    print(f"machine: {machine()}")
+    print(f"model: turbo_chiller, {system.n_dof} DOF, {len(system.shafts)} harmonics, "
+          f"{args.n_speeds} speeds, {n} parameters; probe {args.probe!r}; median of "
+          f"{args.repeats}; FD timed on {k} parameters ({2 * k} sweeps) and scaled to {n}")
+    print()
+    print(f"| {'operation':40} | {'first call (s)':>14} | {'median (s)':>10} | "
+          f"{'/ sweep':>8} | {'/ gradient (pnorm)':>18} |")
+    print(f"|{'-' * 42}|{'-' * 16}|{'-' * 12}|{'-' * 10}|{'-' * 20}|")
+    for name, first, med, _ in rows:
+        first_s = f"{first:14.2f}" if np.isfinite(first) else f"{'-':>14}"
+        print(f"| {name:40} | {first_s} | {med:10.4f} | {med / sweep:8.2f} | "
+              f"{med / grad:18.2f} |")
+
+
+if __name__ == "__main__":
+    main()
