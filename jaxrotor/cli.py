@@ -1,4 +1,5 @@
-"""Command line: ``jaxrotor run MODEL --out DIR``, ``jaxrotor demo``, ``jaxrotor examples``.
+"""Command line: ``jaxrotor run MODEL``, ``jaxrotor demo``, ``jaxrotor sensitivity MODEL``,
+``jaxrotor examples``.
 
 MODEL is a TOML model file (see docs/model-format.md) or the name of a shipped example. Speeds on
 the command line are in rpm (driver); everything is converted to SI here, at the edge.
@@ -69,6 +70,29 @@ def _run(args) -> int:
     return 0
 
 
+def _sensitivity(args) -> int:
+    import json
+
+    from .sensitivity import format_report, sensitivity_report
+
+    try:
+        model = _load(args.model)
+        rep = sensitivity_report(
+            model,
+            probes=args.probe or None,
+            n_speeds=args.n_speeds,
+            speed_range=_speed_range(args, model),
+            top=args.top,
+        )
+    except ValueError as err:
+        print(f"jaxrotor: {err}", file=sys.stderr)
+        return 2
+    print(format_report(rep))
+    if args.json:
+        pathlib.Path(args.json).write_text(json.dumps(rep, indent=2) + "\n")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="jaxrotor", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -97,6 +121,22 @@ def main(argv: list[str] | None = None) -> int:
     demo.add_argument("--n-speeds", type=int, default=600)
     demo.add_argument("--n-campbell", type=int, default=41)
 
+    sens = sub.add_parser(
+        "sensitivity", help="ranked d ln(peak)/d ln(p) of each probe's peak response"
+    )
+    sens.add_argument("model", help="TOML model file or example name")
+    sens.add_argument("--probe", action="append", help="probe name (repeatable; default all)")
+    sens.add_argument(
+        "--speed-range",
+        nargs=2,
+        type=float,
+        metavar=("LO", "HI"),
+        help="driver speed range in rpm (default: the model's)",
+    )
+    sens.add_argument("--n-speeds", type=int, default=200)
+    sens.add_argument("--top", type=int, default=10, help="parameters listed per probe")
+    sens.add_argument("--json", help="also write the ranking to this JSON file")
+
     sub.add_parser("examples", help="list the shipped examples")
 
     args = parser.parse_args(argv)
@@ -105,6 +145,8 @@ def main(argv: list[str] | None = None) -> int:
 
         print("\n".join(sorted(EXAMPLES)))
         return 0
+    if args.command == "sensitivity":
+        return _sensitivity(args)
     if args.command == "demo":
         args.model, args.speed_range, args.subfolder = "turbo-chiller", None, True
     return _run(args)

@@ -135,3 +135,28 @@ def test_bad_speed_range(tmp_path):
 def test_unknown_model(tmp_path):
     with pytest.raises(SystemExit, match="neither a model file nor an example"):
         cli.main(["run", "no-such-model", "--out", str(tmp_path)])
+
+
+def test_sensitivity_command(tmp_path, capsys):
+    path = tmp_path / "m.toml"
+    model_toml.save(_model(), path)
+    out = tmp_path / "sens.json"
+    rc = cli.main(
+        [
+            "sensitivity",
+            str(path),
+            "--probe",
+            "pinion end",
+            "--n-speeds",
+            "8",
+            "--top",
+            "3",
+            "--json",
+            str(out),
+        ]
+    )
+    assert rc == 0
+    rep = json.loads(out.read_text())
+    (probe,) = rep["probes"]
+    assert probe["probe"] == "pinion end" and len(probe["top"]) == 3
+    assert "pinion end" in capsys.readouterr().out
