@@ -22,19 +22,21 @@ Prints a table; nothing is written.
 from __future__ import annotations
 
 import argparse
-import datetime
-import os
-import platform
 import statistics
+import sys
 import time
+from pathlib import Path
 
-import jax
-import numpy as np
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import jaxrotor  # noqa: F401  (enables float64)
-from jaxrotor import objectives as ob
-from jaxrotor.examples import turbo_chiller
-from jaxrotor.sensitivity import parameters
+import _common as C  # noqa: E402
+import jax  # noqa: E402
+import numpy as np  # noqa: E402
+
+import jaxrotor  # noqa: E402, F401  (enables float64)
+from jaxrotor import objectives as ob  # noqa: E402
+from jaxrotor.examples import turbo_chiller  # noqa: E402
+from jaxrotor.sensitivity import parameters  # noqa: E402
 
 
 def _block(x):
@@ -54,19 +56,6 @@ def timed(fn, repeats: int) -> tuple[float, float]:
     return first, statistics.median(runs)
 
 
-def machine() -> str:
-    dev = jax.devices()[0]
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            names = [ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name")]
-        cpu = names[0] if names else cpu
-    except OSError:
-        pass
-    return (f"{platform.node()} | {cpu} | {os.cpu_count()} CPUs | JAX {jax.__version__} on "
-            f"{dev.platform} ({dev.device_kind}) | {datetime.datetime.now():%Y-%m-%d %H:%M}")
-
-
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n-speeds", type=int, default=200)
@@ -80,24 +69,43 @@ def main(argv=None) -> None:
     speeds = np.linspace(*model.speed_range, args.n_speeds)
     all_probes = [(p.shaft, p.node) for p in model.probes]
     probe = (model.probe(args.probe).shaft, model.probe(args.probe).node)
-    params = [p for p in parameters(system, unbalances) if p.kind != "skipped"]
+    every = parameters(system, unbalances)
+    params = [p for p in every if p.kind != "skipped"]  # FD needs a non-zero scale
     n = len(params)
     leaves, treedef = jax.tree_util.tree_flatten((system, unbalances))
     leaves = [np.asarray(x, dtype=np.float64) for x in leaves]
 
     def objective(lv):
-        return ob.peak_radius(*jax.tree_util.tree_unflatten(treedef, lv), speeds, probe,
-                              method="pnorm", temperature=0.01)
+        return ob.peak_radius(
+            *jax.tree_util.tree_unflatten(treedef, lv),
+            speeds,
+            probe,
+            method="pnorm",
+            temperature=0.01,
+        )
 
     rows = []
-    rows.append(("sweep (7 probes)", *timed(
-        lambda: ob.probe_radii(system, unbalances, speeds, all_probes), args.repeats), 1))
-    rows.append(("objective (pnorm, 1 probe)", *timed(lambda: objective(leaves), args.repeats),
-                 1))
+    rows.append(
+        (
+            "sweep (7 probes)",
+            *timed(lambda: ob.probe_radii(system, unbalances, speeds, all_probes), args.repeats),
+            1,
+        )
+    )
+    rows.append(("objective (pnorm, 1 probe)", *timed(lambda: objective(leaves), args.repeats), 1))
     for method in ("pnorm", "grid", "refine"):
-        rows.append((f"gradient ({method}), {n} params", *timed(
-            lambda m=method: ob.peak_radius_grad(system, unbalances, speeds, probe, method=m),
-            args.repeats), 1))
+        rows.append(
+            (
+                f"gradient ({method}), {n} params",
+                *timed(
+                    lambda m=method: ob.peak_radius_grad(
+                        system, unbalances, speeds, probe, method=m
+                    ),
+                    args.repeats,
+                ),
+                1,
+            )
+        )
 
     k = n if args.fd_params == "all" else min(int(args.fd_params), n)
     chosen = np.random.default_rng(0).choice(n, size=k, replace=False)
@@ -116,22 +124,28 @@ def main(argv=None) -> None:
     t0 = time.perf_counter()
     _block(fd_loop())
     fd = (time.perf_counter() - t0) * n / k
-    rows.append((f"central FD, {2 * n} objective sweeps", float("nan"), fd, 2 * n))
+    rows.append((f"central FD, {n} params = {2 * n} sweeps", float("nan"), fd, 2 * n))
 
     sweep = rows[0][2]
     grad = rows[2][2]
-    print(f"machine: {machine()}")
-    print(f"model: turbo_chiller, {system.n_dof} DOF, {len(system.shafts)} harmonics, "
-          f"{args.n_speeds} speeds, {n} parameters; probe {args.probe!r}; median of "
-          f"{args.repeats}; FD timed on {k} parameters ({2 * k} sweeps) and scaled to {n}")
+    dev = jax.devices()[0]
+    print(f"{C.machine_line(C.machine())} Device: {dev.platform}; load {C.load_average()}.")
+    print(f"Date: {C.now()}")
+    print(
+        f"Model: turbo_chiller, {system.n_dof} DOF, {len(system.shafts)} harmonics, "
+        f"{args.n_speeds} speeds, {len(every)} parameter leaves ({n} non-zero); probe "
+        f"{args.probe!r}; median of {args.repeats} after a warm-up call; FD timed on {k} "
+        f"parameters ({2 * k} sweeps) and scaled to {n}."
+    )
     print()
-    print(f"| {'operation':40} | {'first call (s)':>14} | {'median (s)':>10} | "
-          f"{'/ sweep':>8} | {'/ gradient (pnorm)':>18} |")
+    print(
+        f"| {'operation':40} | {'first call (s)':>14} | {'median (s)':>10} | "
+        f"{'/ sweep':>8} | {'/ gradient (pnorm)':>18} |"
+    )
     print(f"|{'-' * 42}|{'-' * 16}|{'-' * 12}|{'-' * 10}|{'-' * 20}|")
     for name, first, med, _ in rows:
         first_s = f"{first:14.2f}" if np.isfinite(first) else f"{'-':>14}"
-        print(f"| {name:40} | {first_s} | {med:10.4f} | {med / sweep:8.2f} | "
-              f"{med / grad:18.2f} |")
+        print(f"| {name:40} | {first_s} | {med:10.4f} | {med / sweep:8.2f} | {med / grad:18.2f} |")
 
 
 if __name__ == "__main__":

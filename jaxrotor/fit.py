@@ -99,26 +99,37 @@ def predict_unjitted(system: System, unbalances, speeds, probes, batch_size: int
     """Complex ``u, v`` amplitudes (n_s, n_h, n_p, 2) at the probes; pure and traceable."""
     forces = force_vectors(system, unbalances)
     dofs = objectives._probe_dofs(system, probes)
-    return objectives.batched_map(lambda s: objectives.amplitudes_at(system, forces, s)[:, dofs],
-                                  speeds, batch_size)
+    return objectives.batched_map(
+        lambda s: objectives.amplitudes_at(system, forces, s)[:, dofs], speeds, batch_size
+    )
 
 
 _predict_jit = jax.jit(predict_unjitted, static_argnames=("probes", "batch_size"))
 
 
-def predict(system: System, unbalances, speeds, probes, *,
-            batch_size: int | None = None) -> jax.Array:
+def predict(
+    system: System, unbalances, speeds, probes, *, batch_size: int | None = None
+) -> jax.Array:
     """Model amplitudes in the layout of ``Measurement.values``: complex (n_s, n_h, n_p, 2)."""
     keys, _ = objectives.probe_keys(system, probes)
     unbalances = _check_unbalances(system, unbalances)
     speeds = objectives._check_speeds(system, speeds)
-    return _predict_jit(system, unbalances, speeds, keys,
-                        objectives._batch(system, speeds.shape[0], batch_size))
+    return _predict_jit(
+        system, unbalances, speeds, keys, objectives._batch(system, speeds.shape[0], batch_size)
+    )
 
 
-def synthetic_measurement(system: System, unbalances, speeds, probes, *, noise: float = 0.02,
-                          floor: float = 0.02, seed: int = 0,
-                          batch_size: int | None = None) -> Measurement:
+def synthetic_measurement(
+    system: System,
+    unbalances,
+    speeds,
+    probes,
+    *,
+    noise: float = 0.02,
+    floor: float = 0.02,
+    seed: int = 0,
+    batch_size: int | None = None,
+) -> Measurement:
     """Measurements computed with the model plus complex Gaussian noise.
 
     Noise: ``Z_obs = Z + sigma (n1 + i n2)``, ``n1, n2 ~ N(0, 1)``, with
@@ -128,8 +139,10 @@ def synthetic_measurement(system: System, unbalances, speeds, probes, *, noise: 
     weighted as exact).
     """
     if not (noise >= 0 and floor > 0):
-        raise ValueError(f"synthetic_measurement: need noise >= 0 and floor > 0, got "
-                         f"noise={noise!r}, floor={floor!r}.")
+        raise ValueError(
+            f"synthetic_measurement: need noise >= 0 and floor > 0, got "
+            f"noise={noise!r}, floor={floor!r}."
+        )
     keys, _ = objectives.probe_keys(system, probes)
     speeds = np.asarray(objectives._check_speeds(system, speeds))
     z = np.asarray(predict(system, unbalances, speeds, keys, batch_size=batch_size))
@@ -199,8 +212,20 @@ _ADAM = optax.inject_hyperparams(optax.adam)(learning_rate=0.05)
 
 
 @partial(jax.jit, static_argnames=("treedef", "sel", "probes", "batch_size"))
-def _step(state: _State, is_lm, robust, bound, leaves, speeds, values, inv_sigma, treedef, sel,
-          probes, batch_size):
+def _step(
+    state: _State,
+    is_lm,
+    robust,
+    bound,
+    leaves,
+    speeds,
+    values,
+    inv_sigma,
+    treedef,
+    sel,
+    probes,
+    batch_size,
+):
     """One optimisation step: residuals and Jacobian at ``state.trial``, then LM or Adam.
 
     ``robust``: Cauchy scale c (in units of sigma) or inf for least squares. With c finite the
@@ -211,7 +236,7 @@ def _step(state: _State, is_lm, robust, bound, leaves, speeds, values, inv_sigma
 
     def residuals(theta):
         system, unbalances = _apply(leaves, treedef, sel, theta)
-        d = (predict_unjitted(system, unbalances, speeds, probes, batch_size) - values)
+        d = predict_unjitted(system, unbalances, speeds, probes, batch_size) - values
         d = d * inv_sigma
         r = jnp.concatenate([d.real.ravel(), d.imag.ravel()])
         return r, r
@@ -236,14 +261,32 @@ def _step(state: _State, is_lm, robust, bound, leaves, speeds, values, inv_sigma
     delta = -jnp.linalg.solve(H + lam * jnp.diag(dH), g)
     gn = jnp.linalg.solve(H + 1e-12 * jnp.diag(dH), g)
     predicted = 0.5 * jnp.dot(g, gn)
-    lm = _State(theta, cost_acc, r_acc, J_acc, lam, jnp.clip(theta + delta, -bound, bound),
-                state.opt, better,
-                jnp.max(jnp.abs(delta)), predicted)
+    lm = _State(
+        theta,
+        cost_acc,
+        r_acc,
+        J_acc,
+        lam,
+        jnp.clip(theta + delta, -bound, bound),
+        state.opt,
+        better,
+        jnp.max(jnp.abs(delta)),
+        predicted,
+    )
     # Adam: always move from the trial; remember the best point seen.
     updates, opt = _ADAM.update(J.T @ r, state.opt, state.trial)
-    adam = _State(theta, cost_acc, r_acc, J_acc, state.lam,
-                  jnp.clip(state.trial + updates, -bound, bound), opt, better,
-                  jnp.max(jnp.abs(updates)), predicted)
+    adam = _State(
+        theta,
+        cost_acc,
+        r_acc,
+        J_acc,
+        state.lam,
+        jnp.clip(state.trial + updates, -bound, bound),
+        opt,
+        better,
+        jnp.max(jnp.abs(updates)),
+        predicted,
+    )
     return jax.tree_util.tree_map(lambda a, b: jnp.where(is_lm, a, b), lm, adam)
 
 
@@ -272,9 +315,17 @@ class Identifiability(NamedTuple):
     message: str
 
 
-def _analyse(J: np.ndarray, names, params: Sequence[Parameter], *, scale: float,
-             max_log_std: float, rcond: float, theta: np.ndarray | None = None,
-             bound: float = math.inf) -> Identifiability:
+def _analyse(
+    J: np.ndarray,
+    names,
+    params: Sequence[Parameter],
+    *,
+    scale: float,
+    max_log_std: float,
+    rcond: float,
+    theta: np.ndarray | None = None,
+    bound: float = math.inf,
+) -> Identifiability:
     n = J.shape[1]
     at_bound = (np.abs(theta) >= bound * (1 - 1e-9)) if theta is not None else np.zeros(n, bool)
     _, s, vt = np.linalg.svd(J, full_matrices=False)
@@ -297,8 +348,10 @@ def _analyse(J: np.ndarray, names, params: Sequence[Parameter], *, scale: float,
     lines = []
     for j in np.flatnonzero(free):
         p = params[j]
-        lines.append(f"  {names[j]} ({p.where}): not determined at all: the measured responses "
-                     f"do not change with it, alone or in some combination with the others.")
+        lines.append(
+            f"  {names[j]} ({p.where}): not determined at all: the measured responses "
+            f"do not change with it, alone or in some combination with the others."
+        )
     for col in V0.T:
         big = np.flatnonzero(np.abs(col) > 0.1)
         if len(big) > 1:
@@ -306,22 +359,29 @@ def _analyse(J: np.ndarray, names, params: Sequence[Parameter], *, scale: float,
             lines.append(f"  the data leave free the combination {combo}.")
     for j in np.flatnonzero(weak):
         p = params[j]
-        lines.append(f"  {names[j]} ({p.where}): poorly determined: standard error of "
-                     f"ln(p) {std[j]:.3g} > max_log_std = {max_log_std:g} (a factor "
-                     f"{math.exp(min(std[j], 50.0)):.3g} at one sigma).")
+        lines.append(
+            f"  {names[j]} ({p.where}): poorly determined: standard error of "
+            f"ln(p) {std[j]:.3g} > max_log_std = {max_log_std:g} (a factor "
+            f"{math.exp(min(std[j], 50.0)):.3g} at one sigma)."
+        )
     for j in np.flatnonzero(at_bound & ~(free | weak)):
         p = params[j]
-        lines.append(f"  {names[j]} ({p.where}): ran to the edge of its search range (a factor "
-                     f"{math.exp(bound):.3g} from its start): the data pull it without limit, "
-                     f"so its standard error ({std[j]:.3g} in ln p, from the local slope) "
-                     f"means nothing.")
+        lines.append(
+            f"  {names[j]} ({p.where}): ran to the edge of its search range (a factor "
+            f"{math.exp(bound):.3g} from its start): the data pull it without limit, "
+            f"so its standard error ({std[j]:.3g} in ln p, from the local slope) "
+            f"means nothing."
+        )
     msg = ""
     if lines:
-        msg = ("The measurements cannot determine these parameters:\n" + "\n".join(lines)
-               + "\nFix them at their nominal values (leave them out of the selection), or "
-               "measure where they act: a probe near the bearing, a speed range through the "
-               "modes they move, or excitation of the motion they resist (torsion for a mesh "
-               "stiffness).")
+        msg = (
+            "The measurements cannot determine these parameters:\n"
+            + "\n".join(lines)
+            + "\nFix them at their nominal values (leave them out of the selection), or "
+            "measure where they act: a probe near the bearing, a speed range through the "
+            "modes they move, or excitation of the motion they resist (torsion for a mesh "
+            "stiffness)."
+        )
     return Identifiability(tuple(names), std, corr, cond, s, V0, ok, msg)
 
 
@@ -364,14 +424,18 @@ class FitResult(NamedTuple):
         lines = [head]
         for j, n in enumerate(self.names):
             sd = self.log_std[j]
-            row = (f"{n:28} {self.initial[j]:>11.4g} {self.values[j]:>11.4g} "
-                   f"{(100 * sd if np.isfinite(sd) else np.inf):>7.2f}%")
+            row = (
+                f"{n:28} {self.initial[j]:>11.4g} {self.values[j]:>11.4g} "
+                f"{(100 * sd if np.isfinite(sd) else np.inf):>7.2f}%"
+            )
             if truth is not None:
                 row += f" {truth[j]:>11.4g} {100 * (self.values[j] / truth[j] - 1):>+7.2f}%"
             lines.append(row)
-        lines.append(f"cost {self.cost:.6g}, chi2/dof {self.chi2_reduced:.4f}, cond(J^T J) "
-                     f"{self.condition_number:.3g}, {self.n_iter} iterations ({self.method}), "
-                     f"converged {self.converged}")
+        lines.append(
+            f"cost {self.cost:.6g}, chi2/dof {self.chi2_reduced:.4f}, cond(J^T J) "
+            f"{self.condition_number:.3g}, {self.n_iter} iterations ({self.method}), "
+            f"converged {self.converged}"
+        )
         return "\n".join(lines)
 
 
@@ -385,8 +449,10 @@ def _problem(system, unbalances, measurement: Measurement, which, batch_size):
     n_h = len(system.shafts)
     want = (speeds.shape[0], n_h, len(keys), 2)
     if values.shape != want:
-        raise ValueError(f"measurement.values: shape {values.shape}, expected {want} "
-                         f"(speeds, harmonics = shafts, probes, [u, v]).")
+        raise ValueError(
+            f"measurement.values: shape {values.shape}, expected {want} "
+            f"(speeds, harmonics = shafts, probes, [u, v])."
+        )
     sigma = np.broadcast_to(np.asarray(measurement.sigma, dtype=np.float64), want)
     if not np.all(sigma > 0) or not np.all(np.isfinite(sigma)):
         raise ValueError("measurement.sigma: every standard deviation must be finite and > 0.")
@@ -394,17 +460,34 @@ def _problem(system, unbalances, measurement: Measurement, which, batch_size):
     leaves, treedef = jax.tree_util.tree_flatten((system, unbalances))
     leaves = [jnp.asarray(x, dtype=jnp.float64) for x in leaves]
     sel = tuple((p.leaf, p.index) for p in params)
-    return dict(leaves=leaves, speeds=speeds, values=values, inv_sigma=jnp.asarray(1.0 / sigma),
-                treedef=treedef, sel=sel, probes=keys,
-                batch_size=objectives._batch(system, speeds.shape[0], batch_size)), params
+    return dict(
+        leaves=leaves,
+        speeds=speeds,
+        values=values,
+        inv_sigma=jnp.asarray(1.0 / sigma),
+        treedef=treedef,
+        sel=sel,
+        probes=keys,
+        batch_size=objectives._batch(system, speeds.shape[0], batch_size),
+    ), params
 
 
 def _init_state(n: int, lam: float, lr: float) -> _State:
     z = jnp.zeros(n)
     opt = _ADAM.init(z)
     opt.hyperparams["learning_rate"] = _f64(lr)
-    return _State(z, _f64(jnp.inf), jnp.zeros(1), jnp.zeros((1, n)), _f64(lam), z, opt,
-                  jnp.asarray(False), _f64(jnp.inf), _f64(jnp.inf))
+    return _State(
+        z,
+        _f64(jnp.inf),
+        jnp.zeros(1),
+        jnp.zeros((1, n)),
+        _f64(lam),
+        z,
+        opt,
+        jnp.asarray(False),
+        _f64(jnp.inf),
+        _f64(jnp.inf),
+    )
 
 
 def _f64(x) -> jax.Array:
@@ -417,9 +500,16 @@ def _shape_state(state: _State, m: int, n: int) -> _State:
     return state._replace(r=jnp.zeros(m), J=jnp.zeros((m, n)))
 
 
-def identifiability(system: System, unbalances, measurement: Measurement, which, *,
-                    max_log_std: float = 0.5, rcond: float = 1e-10,
-                    batch_size: int | None = None) -> Identifiability:
+def identifiability(
+    system: System,
+    unbalances,
+    measurement: Measurement,
+    which,
+    *,
+    max_log_std: float = 0.5,
+    rcond: float = 1e-10,
+    batch_size: int | None = None,
+) -> Identifiability:
     """Would these measurements determine the selected parameters? (design check, no fit)
 
     Evaluates the weighted Jacobian at the given model (the nominal parameters) with the
@@ -429,20 +519,44 @@ def identifiability(system: System, unbalances, measurement: Measurement, which,
     m = 2 * int(np.prod(prob["values"].shape))
     state = _shape_state(_init_state(len(params), 1e-2, 0.05), m, len(params))
     state = _step(state, jnp.asarray(True), _f64(jnp.inf), _f64(jnp.inf), *_args(prob))
-    return _analyse(np.asarray(state.J), [p.name for p in params], params, scale=1.0,
-                    max_log_std=max_log_std, rcond=rcond)
+    return _analyse(
+        np.asarray(state.J),
+        [p.name for p in params],
+        params,
+        scale=1.0,
+        max_log_std=max_log_std,
+        rcond=rcond,
+    )
 
 
 def _args(prob) -> tuple:
-    return (prob["leaves"], prob["speeds"], prob["values"], prob["inv_sigma"], prob["treedef"],
-            prob["sel"], prob["probes"], prob["batch_size"])
+    return (
+        prob["leaves"],
+        prob["speeds"],
+        prob["values"],
+        prob["inv_sigma"],
+        prob["treedef"],
+        prob["sel"],
+        prob["probes"],
+        prob["batch_size"],
+    )
 
 
-def _run_stage(state: _State, is_lm: bool, robust: float, bound: float, args, max_iter: int,
-               ftol: float, xtol: float, history: list) -> tuple[_State, bool, int]:
+def _run_stage(
+    state: _State,
+    is_lm: bool,
+    robust: float,
+    bound: float,
+    args,
+    max_iter: int,
+    ftol: float,
+    xtol: float,
+    history: list,
+) -> tuple[_State, bool, int]:
     """Iterate the compiled step from ``state.theta`` (re-evaluated) until converged."""
-    state = state._replace(cost=_f64(jnp.inf), trial=state.theta, lam=_f64(1e-2),
-                           accepted=jnp.asarray(False))
+    state = state._replace(
+        cost=_f64(jnp.inf), trial=state.theta, lam=_f64(1e-2), accepted=jnp.asarray(False)
+    )
     flag, c, b = jnp.asarray(is_lm), _f64(robust), _f64(bound)
     for it in range(1, max_iter + 1):
         prev = float(state.cost)
@@ -466,18 +580,29 @@ def _run_stage(state: _State, is_lm: bool, robust: float, bound: float, args, ma
             return state, False, it  # every step rejected
     if is_lm:
         return state, False, max_iter
-    g = np.asarray(state.J.T @ state.r)
-    return state, bool(np.max(np.abs(g)) <= 1e-3 * max(math.sqrt(2 * float(state.cost)), 1.0)), \
-        max_iter
+    # Adam: converged when a Gauss-Newton step from the best point would gain < 1e-6 relative.
+    return state, float(state.predicted) <= 1e-6 * float(state.cost), max_iter
 
 
-def fit(system: System, unbalances, measurement: Measurement,
-        which: Sequence[str] | str | Callable[[Parameter], bool], *, method: str = "lm",
-        robust: float | None = 3.0, max_change: float = 100.0, max_iter: int | None = None,
-        ftol: float = 1e-10,
-        xtol: float = 1e-8, learning_rate: float = 0.05, max_log_std: float = 0.5,
-        rcond: float = 1e-10, scale_covariance: bool = False, on_unidentifiable: str = "raise",
-        batch_size: int | None = None) -> FitResult:
+def fit(
+    system: System,
+    unbalances,
+    measurement: Measurement,
+    which: Sequence[str] | str | Callable[[Parameter], bool],
+    *,
+    method: str = "lm",
+    robust: float | None = 3.0,
+    max_change: float = 100.0,
+    max_iter: int | None = None,
+    ftol: float = 1e-10,
+    xtol: float = 1e-8,
+    learning_rate: float = 0.05,
+    max_log_std: float = 0.5,
+    rcond: float = 1e-10,
+    scale_covariance: bool = False,
+    on_unidentifiable: str = "raise",
+    batch_size: int | None = None,
+) -> FitResult:
     """Fit the selected parameters to measured complex amplitudes (see the module docstring).
 
     Args:
@@ -500,7 +625,9 @@ def fit(system: System, unbalances, measurement: Measurement,
       ftol, xtol: LM stops when a full Gauss-Newton step would lower the cost by less than
         ``ftol`` relative, or an accepted step lowered it by less than that or changed every
         ``theta`` by less than ``xtol``.
-      learning_rate: Adam's step size in ``theta`` (relative change per step).
+      learning_rate: Adam's step size in ``theta`` (relative change per step). Adam runs
+        ``max_iter`` steps per stage and counts as converged if a Gauss-Newton step from its best
+        point would lower the cost by less than 1e-6 relative.
       max_log_std, rcond: identifiability thresholds (see ``Identifiability``).
       scale_covariance: multiply the covariance by ``chi2_reduced`` (unknown noise level).
       on_unidentifiable: ``"raise"`` (``IdentifiabilityError``) or ``"flag"`` (return the
@@ -513,11 +640,13 @@ def fit(system: System, unbalances, measurement: Measurement,
     if method not in ("lm", "adam"):
         raise ValueError(f"fit: method must be 'lm' or 'adam', got {method!r}.")
     if on_unidentifiable not in ("raise", "flag"):
-        raise ValueError(f"fit: on_unidentifiable must be 'raise' or 'flag', got "
-                         f"{on_unidentifiable!r}.")
+        raise ValueError(
+            f"fit: on_unidentifiable must be 'raise' or 'flag', got " f"{on_unidentifiable!r}."
+        )
     if robust is not None and not robust > 0:
-        raise ValueError(f"fit: robust must be a Cauchy scale > 0 (in sigmas) or None, got "
-                         f"{robust!r}.")
+        raise ValueError(
+            f"fit: robust must be a Cauchy scale > 0 (in sigmas) or None, got " f"{robust!r}."
+        )
     if not max_change > 1:
         raise ValueError(f"fit: max_change must be > 1 (a factor), got {max_change!r}.")
     if max_iter is None:
@@ -530,24 +659,50 @@ def fit(system: System, unbalances, measurement: Measurement,
     history: list[float] = []
     n_iter = 0
     for c in ([robust] if robust is not None else []) + [math.inf]:
-        state, converged, k = _run_stage(state, method == "lm", c, bound, _args(prob), max_iter,
-                                         ftol, xtol, history)
+        state, converged, k = _run_stage(
+            state, method == "lm", c, bound, _args(prob), max_iter, ftol, xtol, history
+        )
         n_iter += k
     theta = np.asarray(state.theta)
     fitted = _apply(prob["leaves"], prob["treedef"], prob["sel"], jnp.asarray(theta))
     chi2 = 2.0 * float(state.cost) / max(m - n, 1)
-    ident = _analyse(np.asarray(state.J), [p.name for p in params], params,
-                     scale=chi2 if scale_covariance else 1.0, max_log_std=max_log_std,
-                     rcond=rcond, theta=theta, bound=bound)
+    ident = _analyse(
+        np.asarray(state.J),
+        [p.name for p in params],
+        params,
+        scale=chi2 if scale_covariance else 1.0,
+        max_log_std=max_log_std,
+        rcond=rcond,
+        theta=theta,
+        bound=bound,
+    )
     initial = np.array([p.value for p in params])
-    result = FitResult(fitted[0], tuple(fitted[1]), ident.names, initial, initial * np.exp(theta),
-                       ident.log_std, ident.correlation, ident.condition_number,
-                       ident.identifiable, ident.message, float(state.cost), chi2, n_iter,
-                       converged, method, np.asarray(history))
+    result = FitResult(
+        fitted[0],
+        tuple(fitted[1]),
+        ident.names,
+        initial,
+        initial * np.exp(theta),
+        ident.log_std,
+        ident.correlation,
+        ident.condition_number,
+        ident.identifiable,
+        ident.message,
+        float(state.cost),
+        chi2,
+        n_iter,
+        converged,
+        method,
+        np.asarray(history),
+    )
     if ident.message and on_unidentifiable == "raise":
         raise IdentifiabilityError("fit: " + ident.message, result)
     if not converged:
-        warnings.warn(f"fit: {method} did not converge within {max_iter} iterations (final "
-                      f"stage); raise max_iter or start closer. The result is returned with "
-                      f"converged=False.", RuntimeWarning, stacklevel=2)
+        warnings.warn(
+            f"fit: {method} did not converge within {max_iter} iterations (final "
+            f"stage); raise max_iter or start closer. The result is returned with "
+            f"converged=False.",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     return result

@@ -84,8 +84,9 @@ def _check_unbalances(system: System, unbalances) -> tuple[Unbalance, ...]:
         raise ValueError("unbalances: give at least one jaxrotor.Unbalance.")
     for u in unbalances:
         if not isinstance(u, Unbalance):
-            raise ValueError(f"unbalances: expected jaxrotor.Unbalance objects, got "
-                             f"{type(u).__name__}.")
+            raise ValueError(
+                f"unbalances: expected jaxrotor.Unbalance objects, got " f"{type(u).__name__}."
+            )
         owner = f"Unbalance(shaft={u.shaft!r}, node={u.node})"
         i = system.topology.shaft_index(u.shaft, owner)
         node_index(u.node, system.topology.n_nodes[i], "node", owner, u.shaft)
@@ -183,21 +184,26 @@ def _diagnostics(n_dof: int, K, M, CG, w, forces, z, lu, piv):
     az = jnp.abs(zt)
     mag = jnp.abs(K) @ az + w**2 * (jnp.abs(M) @ az) + w * (jnp.abs(CG) @ az) + jnp.abs(rhs)
     r_max, mag_max = jnp.max(jnp.abs(r), axis=0), jnp.max(mag, axis=0)
-    resid = jnp.where(mag_max > 0, r_max / jnp.where(mag_max > 0, mag_max, 1.0),
-                      jnp.where(r_max == 0, 0.0, jnp.inf))
+    resid = jnp.where(
+        mag_max > 0,
+        r_max / jnp.where(mag_max > 0, mag_max, 1.0),
+        jnp.where(r_max == 0, 0.0, jnp.inf),
+    )
     du = jnp.abs(jnp.diagonal(lu, axis1=-2, axis2=-1))
     pivot_ratio = jnp.min(du, axis=-1) / jnp.max(du, axis=-1)
     signs = jnp.asarray(_probe_signs(n_dof))
     # (n_h, n_dof, 3): the residual and the two signed componentwise bounds of each harmonic
-    probes = jnp.concatenate([r.T[:, :, None], (_ROUNDOFF * mag.T)[:, :, None] * signs[None]],
-                             axis=2)
+    probes = jnp.concatenate(
+        [r.T[:, :, None], (_ROUNDOFF * mag.T)[:, :, None] * signs[None]], axis=2
+    )
     dz = jax.vmap(lambda f, p, b: jax.scipy.linalg.lu_solve((f, p), b))(lu, piv, probes)
     lateral = np.flatnonzero(np.tile([True, True, False, False, False], n_dof // 5))
     dz_uv = jnp.abs(dz[:, lateral, :])
     zmax = jnp.max(az[lateral], axis=0)
     err = jnp.max(dz_uv, axis=(1, 2)) / jnp.where(zmax > 0, zmax, 1.0)
-    err = jnp.where(zmax > 0, err, jnp.where(jnp.all(jnp.isfinite(dz_uv), axis=(1, 2)), 0.0,
-                                             jnp.inf))
+    err = jnp.where(
+        zmax > 0, err, jnp.where(jnp.all(jnp.isfinite(dz_uv), axis=(1, 2)), 0.0, jnp.inf)
+    )
     return resid, pivot_ratio, err
 
 
@@ -284,12 +290,21 @@ class Response:
     def paper_coefficients(self, shaft: str, node: int) -> dict[str, Any]:
         """The seed paper's a1, b1, a2, b2 (driver harmonic) and c1, d1, c2, d2 (driven)."""
         if len(self.system.shafts) != 2:
-            raise ValueError("paper_coefficients: defined for two-shaft systems; use "
-                             "coefficients() for any number of harmonics.")
+            raise ValueError(
+                "paper_coefficients: defined for two-shaft systems; use "
+                "coefficients() for any number of harmonics."
+            )
         c = self.coefficients(shaft, node)
-        return {"a1": c[:, 0, 0, 0], "b1": c[:, 0, 0, 1], "a2": c[:, 0, 1, 0],
-                "b2": c[:, 0, 1, 1], "c1": c[:, 1, 0, 0], "d1": c[:, 1, 0, 1],
-                "c2": c[:, 1, 1, 0], "d2": c[:, 1, 1, 1]}
+        return {
+            "a1": c[:, 0, 0, 0],
+            "b1": c[:, 0, 0, 1],
+            "a2": c[:, 0, 1, 0],
+            "b2": c[:, 0, 1, 1],
+            "c1": c[:, 1, 0, 0],
+            "d1": c[:, 1, 0, 1],
+            "c2": c[:, 1, 1, 0],
+            "d2": c[:, 1, 1, 1],
+        }
 
     def max_radius(self, shaft: str, node: int):
         """Exact maximum orbit radius (m) over independent harmonic phases, (n_speeds,).
@@ -344,19 +359,32 @@ def uncoupled(system: System) -> System:
     spin = system.topology.spin
     shafts = list(system.shafts)
     # Validate the structure with concrete placeholder ratios (the static spin signs) ...
-    placeholders = [s if i == 0 else _with_ratio(s, np.float64(spin[i]))
-                    for i, s in enumerate(shafts)]
-    out = System(shafts=placeholders, disks=system.disks, bearings=system.bearings,
-                 inter_shaft_bearings=system.inter_shaft_bearings, gears=())
+    placeholders = [
+        s if i == 0 else _with_ratio(s, np.float64(spin[i])) for i, s in enumerate(shafts)
+    ]
+    out = System(
+        shafts=placeholders,
+        disks=system.disks,
+        bearings=system.bearings,
+        inter_shaft_bearings=system.inter_shaft_bearings,
+        gears=(),
+    )
     # ... then put in the actual (possibly traced) ratios; the topology depends only on signs.
     real = tuple(s if i == 0 else _with_ratio(s, ratios[i]) for i, s in enumerate(shafts))
     object.__setattr__(out, "shafts", real)
     return out
 
 
-def unbalance_response(system: System, unbalances, speeds, *, coupled: bool = True,
-                       batch_size: int | None = None, check: bool = True,
-                       singular_tol: float = 1e-6) -> Response:
+def unbalance_response(
+    system: System,
+    unbalances,
+    speeds,
+    *,
+    coupled: bool = True,
+    batch_size: int | None = None,
+    check: bool = True,
+    singular_tol: float = 1e-6,
+) -> Response:
     """Unbalance response of ``system`` over driving ``speeds`` (rad/s).
 
     Solves, for every speed ``Omega`` and every shaft k (harmonic k, frequency
@@ -404,8 +432,15 @@ def unbalance_response(system: System, unbalances, speeds, *, coupled: bool = Tr
         batch_size = default_batch_size(system.n_dof, n_h)
     batch_size = int(min(batch_size, speeds.shape[0]))
     z, resid, piv, err = _sweep_jit(system, unbalances, speeds, batch_size=batch_size)
-    resp = Response(system=system, speeds=speeds, ratios=system.speed_ratios(), amplitudes=z,
-                    residual=resid, pivot_ratio=piv, error_estimate=err)
+    resp = Response(
+        system=system,
+        speeds=speeds,
+        ratios=system.speed_ratios(),
+        amplitudes=z,
+        residual=resid,
+        pivot_ratio=piv,
+        error_estimate=err,
+    )
     if check and not traced and not is_traced(z):
         _raise_if_singular(resp, singular_tol)
     return resp
@@ -422,16 +457,20 @@ def _raise_if_singular(resp: Response, tol: float) -> None:
     sp = np.asarray(resp.speeds)
     names = [s.name for s in resp.system.shafts]
     piv = np.asarray(resp.pivot_ratio)
-    lines = [f"  speed {sp[i]:.9g} rad/s ({sp[i] * 30 / np.pi:.9g} rpm), harmonic of shaft "
-             f"{names[h]!r} (frequency {abs(float(resp.ratios[h])) * sp[i]:.9g} rad/s): "
-             f"estimated relative error {err[i, h]:.2e}, pivot ratio {piv[i, h]:.2e}"
-             + ("" if finite[i, h] else ", non-finite amplitudes")
-             for i, h in list(zip(si, hi, strict=True))[:8]]
+    lines = [
+        f"  speed {sp[i]:.9g} rad/s ({sp[i] * 30 / np.pi:.9g} rpm), harmonic of shaft "
+        f"{names[h]!r} (frequency {abs(float(resp.ratios[h])) * sp[i]:.9g} rad/s): "
+        f"estimated relative error {err[i, h]:.2e}, pivot ratio {piv[i, h]:.2e}"
+        + ("" if finite[i, h] else ", non-finite amplitudes")
+        for i, h in list(zip(si, hi, strict=True))[:8]
+    ]
     more = f"\n  ... and {len(si) - 8} more" if len(si) > 8 else ""
     raise SingularResponseError(
         "unbalance_response: the dynamic stiffness is singular or nearly singular (an undamped "
         f"resonance on the speed grid, or a free body with no support) at {len(si)} "
-        "(speed, harmonic) pair(s):\n" + "\n".join(lines) + more
+        "(speed, harmonic) pair(s):\n"
+        + "\n".join(lines)
+        + more
         + f"\nThe amplitudes there are not accurate to the requested {tol:.1e} (singular_tol). "
         "Add damping (bearings or mesh), support every shaft, or move the grid off the "
         "resonance; pass check=False to get the raw numbers."

@@ -173,13 +173,15 @@ def _radii_from_amplitudes(z, dofs: np.ndarray) -> jax.Array:
     return orbits.max_radius_multi(coeffs)
 
 
-def probe_radii_unjitted(system: System, unbalances, speeds, probes: tuple[ProbeKey, ...],
-                         batch_size: int) -> jax.Array:
+def probe_radii_unjitted(
+    system: System, unbalances, speeds, probes: tuple[ProbeKey, ...], batch_size: int
+) -> jax.Array:
     """Exact max orbit radius (n_p, n_speeds) at each probe and speed; pure and traceable."""
     forces = force_vectors(system, unbalances)
     dofs = _probe_dofs(system, probes)
-    radii = batched_map(lambda s: _radii_from_amplitudes(amplitudes_at(system, forces, s), dofs),
-                        speeds, batch_size)
+    radii = batched_map(
+        lambda s: _radii_from_amplitudes(amplitudes_at(system, forces, s), dofs), speeds, batch_size
+    )
     return radii.T
 
 
@@ -216,7 +218,8 @@ def smooth_max(x, temperature, *, kind: str = "pnorm", axis: int = -1) -> jax.Ar
     if kind == "lse":
         t = temperature
         return (m + t * jnp.log(jnp.sum(jnp.exp((x - m) / t), axis=axis, keepdims=True))).squeeze(
-            axis)
+            axis
+        )
     if kind != "pnorm":
         raise ValueError(f"smooth_max: kind must be 'pnorm' or 'lse', got {kind!r}.")
     p = 1.0 / temperature
@@ -243,8 +246,16 @@ def _zoom_size(n_s: int, n_p: int, n_c: int) -> tuple[int, int]:
     return n_z, max(n_s, n_p * n_c * n_z)
 
 
-def _search_peaks(system, unbalances, speeds, probes, batch_size: int, n_candidates: int,
-                  n_zoom, rtol: float = 1e-9):
+def _search_peaks(
+    system,
+    unbalances,
+    speeds,
+    probes,
+    batch_size: int,
+    n_candidates: int,
+    n_zoom,
+    rtol: float = 1e-9,
+):
     """Peak speed (n_p,) of each probe's r(Omega) over [Omega_0, Omega_N]; no gradient.
 
     Step 0 evaluates the grid and takes the ``n_candidates`` largest local maxima (range ends
@@ -271,8 +282,12 @@ def _search_peaks(system, unbalances, speeds, probes, batch_size: int, n_candida
         right = jnp.concatenate([r[:, 1:], jnp.full((n_p, 1), -jnp.inf)], axis=1)
         score = jnp.where((r >= left) & (r >= right), r, -jnp.inf)
         _, j = lax.top_k(score, n_c)
-        return (speeds[jnp.maximum(j - 1, 0)], speeds[jnp.minimum(j + 1, n_s - 1)], speeds[j],
-                jnp.take_along_axis(r, j, axis=1))
+        return (
+            speeds[jnp.maximum(j - 1, 0)],
+            speeds[jnp.minimum(j + 1, n_s - 1)],
+            speeds[j],
+            jnp.take_along_axis(r, j, axis=1),
+        )
 
     def zoom_points(lo, hi):
         return lo[..., None] + (hi - lo)[..., None] * frac  # (n_p, n_c, n_z)
@@ -294,10 +309,12 @@ def _search_peaks(system, unbalances, speeds, probes, batch_size: int, n_candida
 
     def body(st):
         k, lo, hi, best_s, best_r = st
-        pts = jnp.concatenate([zoom_points(lo, hi).reshape(-1),
-                               jnp.full((n_b - n_p * n_c * n_z,), speeds[-1])])
-        r = probe_radii_unjitted(system, unbalances, jnp.where(k == 0, grid, pts), probes,
-                                 batch_size)
+        pts = jnp.concatenate(
+            [zoom_points(lo, hi).reshape(-1), jnp.full((n_b - n_p * n_c * n_z,), speeds[-1])]
+        )
+        r = probe_radii_unjitted(
+            system, unbalances, jnp.where(k == 0, grid, pts), probes, batch_size
+        )
         init, step = from_grid(r), from_zoom(r, lo, hi, best_s, best_r)
         return (k + 1, *(jnp.where(k == 0, a, b) for a, b in zip(init, step, strict=True)))
 
@@ -309,8 +326,9 @@ def _search_peaks(system, unbalances, speeds, probes, batch_size: int, n_candida
 
 def _peak_at_search(system, unbalances, speeds, probes, batch_size, n_candidates, n_zoom):
     """``grid``/``refine``: r(p, stop_gradient(Omega*)) (n_p,) and Omega* (n_p,) (envelope)."""
-    s_star = lax.stop_gradient(_search_peaks(system, unbalances, speeds, probes, batch_size,
-                                             n_candidates, n_zoom))
+    s_star = lax.stop_gradient(
+        _search_peaks(system, unbalances, speeds, probes, batch_size, n_candidates, n_zoom)
+    )
     r = probe_radii_unjitted(system, unbalances, s_star, probes, len(probes))
     return jnp.diagonal(r), s_star
 
@@ -324,8 +342,18 @@ def _smooth_peak(system, unbalances, speeds, probes, batch_size, temperature, ki
 _BRANCH = {"grid": "peak", "refine": "peak", "pnorm": "smooth", "lse": "smooth"}
 
 
-def _peak_branch(system, unbalances, speeds, probes, branch: str, k, temperature, n_zoom,
-                 batch_size: int, n_candidates: int):
+def _peak_branch(
+    system,
+    unbalances,
+    speeds,
+    probes,
+    branch: str,
+    k,
+    temperature,
+    n_zoom,
+    batch_size: int,
+    n_candidates: int,
+):
     """The two compiled shapes of the objective; ``k`` (index into ``METHODS``) may be traced.
 
     ``branch="peak"`` serves ``grid`` (no zoom) and ``refine``; ``branch="smooth"`` serves
@@ -333,8 +361,15 @@ def _peak_branch(system, unbalances, speeds, probes, branch: str, k, temperature
     that it stays finite and cannot poison the gradient through the selection).
     """
     if branch == "peak":
-        return _peak_at_search(system, unbalances, speeds, probes, batch_size, n_candidates,
-                               jnp.where(k == 1, n_zoom, 0))
+        return _peak_at_search(
+            system,
+            unbalances,
+            speeds,
+            probes,
+            batch_size,
+            n_candidates,
+            jnp.where(k == 1, n_zoom, 0),
+        )
     radii = probe_radii_unjitted(system, unbalances, speeds, probes, batch_size)
     s_arg = speeds[jnp.argmax(lax.stop_gradient(radii), axis=1)]
     vp = smooth_max(radii, jnp.where(k == 2, temperature, 1.0), kind="pnorm", axis=1)
@@ -342,9 +377,18 @@ def _peak_branch(system, unbalances, speeds, probes, branch: str, k, temperature
     return jnp.where(k == 2, vp, vl), s_arg
 
 
-def peak_radius_unjitted(system: System, unbalances, speeds, probes: tuple[ProbeKey, ...], *,
-                         method: str = "grid", temperature=0.01, batch_size: int = 64,
-                         n_candidates: int = 2, n_zoom: int = 60):
+def peak_radius_unjitted(
+    system: System,
+    unbalances,
+    speeds,
+    probes: tuple[ProbeKey, ...],
+    *,
+    method: str = "grid",
+    temperature=0.01,
+    batch_size: int = 64,
+    n_candidates: int = 2,
+    n_zoom: int = 60,
+):
     """Peak radius (n_p,) and the speed of each peak (n_p,); pure and traceable.
 
     For the smooth maxima the speed returned is the grid argmax (a smooth maximum has no
@@ -352,8 +396,18 @@ def peak_radius_unjitted(system: System, unbalances, speeds, probes: tuple[Probe
     speed found by a gradient-free search (envelope theorem); the smooth maxima differentiate the
     whole sweep.
     """
-    return _peak_branch(system, unbalances, speeds, probes, _BRANCH[method],
-                        METHODS.index(method), temperature, n_zoom, batch_size, n_candidates)
+    return _peak_branch(
+        system,
+        unbalances,
+        speeds,
+        probes,
+        _BRANCH[method],
+        METHODS.index(method),
+        temperature,
+        n_zoom,
+        batch_size,
+        n_candidates,
+    )
 
 
 _STATIC = ("probes", "branch", "batch_size", "n_candidates")
@@ -362,11 +416,13 @@ _radii_jit = jax.jit(probe_radii_unjitted, static_argnames=("probes", "batch_siz
 
 
 @partial(jax.jit, static_argnames=_STATIC)
-def _peak_grad_jit(system, unbalances, speeds, probes, branch, k, temperature, n_zoom,
-                   batch_size, n_candidates):
+def _peak_grad_jit(
+    system, unbalances, speeds, probes, branch, k, temperature, n_zoom, batch_size, n_candidates
+):
     def f(params):
-        v, s = _peak_branch(*params, speeds, probes, branch, k, temperature, n_zoom, batch_size,
-                            n_candidates)
+        v, s = _peak_branch(
+            *params, speeds, probes, branch, k, temperature, n_zoom, batch_size, n_candidates
+        )
         return v, (v, s)
 
     jac, (value, speed) = jax.jacrev(f, has_aux=True)((system, unbalances))
@@ -374,13 +430,18 @@ def _peak_grad_jit(system, unbalances, speeds, probes, branch, k, temperature, n
 
 
 def _traced_args(method, temperature, n_zoom):
-    return (_BRANCH[method], jnp.asarray(METHODS.index(method), jnp.int32),
-            jnp.asarray(temperature, jnp.float64), jnp.asarray(n_zoom, jnp.int32))
+    return (
+        _BRANCH[method],
+        jnp.asarray(METHODS.index(method), jnp.int32),
+        jnp.asarray(temperature, jnp.float64),
+        jnp.asarray(n_zoom, jnp.int32),
+    )
 
 
 def _raise_if_bad(values, what: str) -> None:
-    if _concrete(values) and not all(np.all(np.isfinite(np.asarray(v)))
-                                     for v in jax.tree_util.tree_leaves(values)):
+    if _concrete(values) and not all(
+        np.all(np.isfinite(np.asarray(v))) for v in jax.tree_util.tree_leaves(values)
+    ):
         raise SingularResponseError(
             f"{what}: the result is not finite (a singular dynamic stiffness at an undamped "
             f"resonance on the speed grid, or a bearing table that does not cover the speeds). "
@@ -397,8 +458,9 @@ def _check_search(n_candidates, n_zoom) -> None:
 
 
 # ----------------------------------------------------------------------------- public API
-def probe_radii(system: System, unbalances, speeds, probes, *,
-                batch_size: int | None = None) -> jax.Array:
+def probe_radii(
+    system: System, unbalances, speeds, probes, *, batch_size: int | None = None
+) -> jax.Array:
     """Exact maximum orbit radius (m) at each probe and driving speed: (n_p, n_speeds).
 
     ``probes``: ``Probe``/``(shaft, node)`` or a sequence of them (a single probe gives
@@ -407,15 +469,30 @@ def probe_radii(system: System, unbalances, speeds, probes, *,
     keys, single = probe_keys(system, probes)
     unbalances = _check_unbalances(system, unbalances)
     speeds = _check_speeds(system, speeds)
-    out = _radii_jit(system, unbalances, speeds, probes=keys,
-                     batch_size=_batch(system, speeds.shape[0], batch_size))
+    out = _radii_jit(
+        system,
+        unbalances,
+        speeds,
+        probes=keys,
+        batch_size=_batch(system, speeds.shape[0], batch_size),
+    )
     _raise_if_bad(out, "probe_radii")
     return out[0] if single else out
 
 
-def peak_radius(system: System, unbalances, speeds, probes, *, method: str = "grid",
-                temperature=0.01, batch_size: int | None = None, n_candidates: int = 2,
-                n_zoom: int = 60, return_speed: bool = False):
+def peak_radius(
+    system: System,
+    unbalances,
+    speeds,
+    probes,
+    *,
+    method: str = "grid",
+    temperature=0.01,
+    batch_size: int | None = None,
+    n_candidates: int = 2,
+    n_zoom: int = 60,
+    return_speed: bool = False,
+):
     r"""Peak orbit radius (m) of each probe over the driving ``speeds`` (rad/s).
 
     Args:
@@ -443,9 +520,15 @@ def peak_radius(system: System, unbalances, speeds, probes, *, method: str = "gr
     keys, single = probe_keys(system, probes)
     unbalances = _check_unbalances(system, unbalances)
     speeds = _check_speeds(system, speeds)
-    value, speed = _peak_jit(system, unbalances, speeds, keys,
-                             *_traced_args(method, temperature, n_zoom),
-                             _batch(system, speeds.shape[0], batch_size), n_candidates)
+    value, speed = _peak_jit(
+        system,
+        unbalances,
+        speeds,
+        keys,
+        *_traced_args(method, temperature, n_zoom),
+        _batch(system, speeds.shape[0], batch_size),
+        n_candidates,
+    )
     _raise_if_bad(value, "peak_radius")
     if single:
         value, speed = value[0], speed[0]
@@ -466,9 +549,18 @@ class PeakGradient(NamedTuple):
     unbalances: Any
 
 
-def peak_radius_grad(system: System, unbalances, speeds, probes, *, method: str = "grid",
-                     temperature=0.01, batch_size: int | None = None, n_candidates: int = 2,
-                     n_zoom: int = 60) -> PeakGradient:
+def peak_radius_grad(
+    system: System,
+    unbalances,
+    speeds,
+    probes,
+    *,
+    method: str = "grid",
+    temperature=0.01,
+    batch_size: int | None = None,
+    n_candidates: int = 2,
+    n_zoom: int = 60,
+) -> PeakGradient:
     """Peaks of :func:`peak_radius` and their gradients w.r.t. ALL parameters, compiled once.
 
     ``jax.jacrev`` over the probes: one reverse pass per probe, every parameter at once. The
@@ -482,8 +574,14 @@ def peak_radius_grad(system: System, unbalances, speeds, probes, *, method: str 
     unbalances = _check_unbalances(system, unbalances)
     speeds = _check_speeds(system, speeds)
     value, speed, (g_sys, g_unb) = _peak_grad_jit(
-        system, unbalances, speeds, keys, *_traced_args(method, temperature, n_zoom),
-        _batch(system, speeds.shape[0], batch_size), n_candidates)
+        system,
+        unbalances,
+        speeds,
+        keys,
+        *_traced_args(method, temperature, n_zoom),
+        _batch(system, speeds.shape[0], batch_size),
+        n_candidates,
+    )
     _raise_if_bad((value, g_sys, g_unb), "peak_radius_grad")
     if single:
         value, speed = value[0], speed[0]

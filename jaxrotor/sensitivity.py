@@ -85,11 +85,15 @@ def _component(system: System, unbalances, head: str) -> str:
     if field == "bearings":
         return f"Bearing {obj.shaft} node {obj.node}"
     if field == "inter_shaft_bearings":
-        return (f"Inter-shaft bearing {obj.shaft_a} node {obj.node_a} / {obj.shaft_b} node "
-                f"{obj.node_b}")
+        return (
+            f"Inter-shaft bearing {obj.shaft_a} node {obj.node_a} / {obj.shaft_b} node "
+            f"{obj.node_b}"
+        )
     if field == "gears":
-        return (f"Gear mesh {obj.driving_shaft} node {obj.driving_node} -> {obj.driven_shaft} "
-                f"node {obj.driven_node}")
+        return (
+            f"Gear mesh {obj.driving_shaft} node {obj.driving_node} -> {obj.driven_shaft} "
+            f"node {obj.driven_node}"
+        )
     return head
 
 
@@ -112,8 +116,9 @@ def _matches(patterns, name: str) -> bool:
     return any(_glob(p).match(name) for p in patterns)
 
 
-def parameters(system: System, unbalances, *,
-               reference_scales: Mapping[str, float] | None = None) -> tuple[Parameter, ...]:
+def parameters(
+    system: System, unbalances, *, reference_scales: Mapping[str, float] | None = None
+) -> tuple[Parameter, ...]:
     """Every scalar parameter of ``(system, unbalances)``, in leaf order, named and classified.
 
     ``reference_scales``: ``{glob pattern: p_ref}`` for zero-valued parameters (and to override
@@ -157,8 +162,7 @@ def flatten(tree, params: Sequence[Parameter], *, batch_dims: int = 0) -> np.nda
     """Entries of a gradient pytree (shaped like ``(system, unbalances)``, with ``batch_dims``
     leading axes on every leaf) in the order of ``params``: shape (*batch, len(params))."""
     leaves = [np.asarray(x) for x in jax.tree_util.tree_leaves(tree)]
-    cols = [leaves[p.leaf][(Ellipsis, *p.index)] if p.index else leaves[p.leaf]
-            for p in params]
+    cols = [leaves[p.leaf][(Ellipsis, *p.index)] if p.index else leaves[p.leaf] for p in params]
     if not cols:
         return np.zeros(np.shape(leaves[0])[:batch_dims] + (0,))
     return np.stack(cols, axis=-1)
@@ -200,9 +204,18 @@ class Sensitivity(NamedTuple):
         rows = []
         for rank, j in enumerate(order[:top] if top else order, start=1):
             p = self.parameters[j]
-            rows.append({"rank": rank, "parameter": p.name, "where": p.where, "value": p.value,
-                         "kind": p.kind, "scale": p.scale,
-                         "derivative": float(self.derivatives[i, j]), "sensitivity": float(s[j])})
+            rows.append(
+                {
+                    "rank": rank,
+                    "parameter": p.name,
+                    "where": p.where,
+                    "value": p.value,
+                    "kind": p.kind,
+                    "scale": p.scale,
+                    "derivative": float(self.derivatives[i, j]),
+                    "sensitivity": float(s[j]),
+                }
+            )
         return rows
 
     def skipped(self) -> list[str]:
@@ -213,20 +226,32 @@ class Sensitivity(NamedTuple):
     def table(self, probe: int | str = 0, top: int = 10) -> str:
         """Plain-text ranking for one probe."""
         i = self._probe_index(probe)
-        head = (f"{self.probes[i]}: peak {2e6 * self.peaks[i]:.4g} um p-p at "
-                f"{self.peak_speeds[i] * 30 / np.pi:.6g} rpm ({self.method})")
+        head = (
+            f"{self.probes[i]}: peak {2e6 * self.peaks[i]:.4g} um p-p at "
+            f"{self.peak_speeds[i] * 30 / np.pi:.6g} rpm ({self.method})"
+        )
         lines = [head, f"{'#':>3} {'S':>10}  {'kind':9} {'parameter':34} where"]
         for r in self.ranked(i, top):
-            lines.append(f"{r['rank']:>3} {r['sensitivity']:>+10.4f}  {r['kind']:9} "
-                         f"{r['parameter']:34} {r['where']}")
+            lines.append(
+                f"{r['rank']:>3} {r['sensitivity']:>+10.4f}  {r['kind']:9} "
+                f"{r['parameter']:34} {r['where']}"
+            )
         return "\n".join(lines)
 
 
-def sensitivities(system: System, unbalances, speeds, probes, *, method: str = "refine",
-                  labels: Sequence[str] | None = None,
-                  reference_scales: Mapping[str, float] | None = None,
-                  include: Sequence[str] | Callable[[Parameter], bool] | None = None,
-                  temperature=0.01, batch_size: int | None = None) -> Sensitivity:
+def sensitivities(
+    system: System,
+    unbalances,
+    speeds,
+    probes,
+    *,
+    method: str = "refine",
+    labels: Sequence[str] | None = None,
+    reference_scales: Mapping[str, float] | None = None,
+    include: Sequence[str] | Callable[[Parameter], bool] | None = None,
+    temperature=0.01,
+    batch_size: int | None = None,
+) -> Sensitivity:
     """Normalised sensitivities of each probe's peak w.r.t. all parameters (one ``jacrev``).
 
     Args:
@@ -240,8 +265,15 @@ def sensitivities(system: System, unbalances, speeds, probes, *, method: str = "
     """
     keys, single = objectives.probe_keys(system, probes)
     unbalances = tuple(unbalances)
-    g = objectives.peak_radius_grad(system, unbalances, speeds, keys, method=method,
-                                    temperature=temperature, batch_size=batch_size)
+    g = objectives.peak_radius_grad(
+        system,
+        unbalances,
+        speeds,
+        keys,
+        method=method,
+        temperature=temperature,
+        batch_size=batch_size,
+    )
     params = parameters(system, unbalances, reference_scales=reference_scales)
     deriv = flatten((g.system, g.unbalances), params, batch_dims=1)
     keep = _selector(include)
@@ -289,10 +321,17 @@ def _selector(include) -> Callable[[Parameter], bool]:
 
 
 # ----------------------------------------------------------------------------- report
-def sensitivity_report(model, *, probes: Sequence[str] | None = None, n_speeds: int = 200,
-                       speed_range: tuple[float, float] | None = None, method: str = "refine",
-                       top: int = 10, reference_scales: Mapping[str, float] | None = None,
-                       include=None) -> dict[str, Any]:
+def sensitivity_report(
+    model,
+    *,
+    probes: Sequence[str] | None = None,
+    n_speeds: int = 200,
+    speed_range: tuple[float, float] | None = None,
+    method: str = "refine",
+    top: int = 10,
+    reference_scales: Mapping[str, float] | None = None,
+    include=None,
+) -> dict[str, Any]:
     """Ranked peak sensitivities of a ``jaxrotor.model.Model``, as plain (JSON-ready) data.
 
     Args:
@@ -308,42 +347,69 @@ def sensitivity_report(model, *, probes: Sequence[str] | None = None, n_speeds: 
     """
     chosen = model.probes if probes is None else tuple(model.probe(p) for p in probes)
     if not chosen:
-        raise ValueError(f"sensitivity_report: model {model.name!r} has no probes; give some "
-                         f"(Model(probes=...)).")
+        raise ValueError(
+            f"sensitivity_report: model {model.name!r} has no probes; give some "
+            f"(Model(probes=...))."
+        )
     rng = speed_range if speed_range is not None else model.speed_range
     if rng is None:
-        raise ValueError(f"sensitivity_report: model {model.name!r} has no speed_range; pass "
-                         f"speed_range=(lo, hi) in rad/s.")
+        raise ValueError(
+            f"sensitivity_report: model {model.name!r} has no speed_range; pass "
+            f"speed_range=(lo, hi) in rad/s."
+        )
     if not (isinstance(n_speeds, int) and n_speeds >= 3):
         raise ValueError(f"n_speeds: must be an int >= 3, got {n_speeds!r}.")
     speeds = np.linspace(float(rng[0]), float(rng[1]), n_speeds)
-    sens = sensitivities(model.system, model.unbalances, speeds,
-                         [(p.shaft, p.node) for p in chosen], method=method,
-                         labels=[p.name for p in chosen], reference_scales=reference_scales,
-                         include=include)
+    sens = sensitivities(
+        model.system,
+        model.unbalances,
+        speeds,
+        [(p.shaft, p.node) for p in chosen],
+        method=method,
+        labels=[p.name for p in chosen],
+        reference_scales=reference_scales,
+        include=include,
+    )
     out = []
     for i, p in enumerate(chosen):
-        out.append({"probe": p.name, "shaft": p.shaft, "node": p.node,
-                    "peak_um_pp": float(2e6 * sens.peaks[i]),
-                    "peak_speed_rpm": float(sens.peak_speeds[i] * 30 / np.pi),
-                    "top": sens.ranked(i, top)})
-    return {"model": model.name, "method": method,
-            "speed_range_rpm": [float(rng[0] * 30 / np.pi), float(rng[1] * 30 / np.pi)],
-            "n_speeds": n_speeds, "skipped": sens.skipped(), "probes": out}
+        out.append(
+            {
+                "probe": p.name,
+                "shaft": p.shaft,
+                "node": p.node,
+                "peak_um_pp": float(2e6 * sens.peaks[i]),
+                "peak_speed_rpm": float(sens.peak_speeds[i] * 30 / np.pi),
+                "top": sens.ranked(i, top),
+            }
+        )
+    return {
+        "model": model.name,
+        "method": method,
+        "speed_range_rpm": [float(rng[0] * 30 / np.pi), float(rng[1] * 30 / np.pi)],
+        "n_speeds": n_speeds,
+        "skipped": sens.skipped(),
+        "probes": out,
+    }
 
 
 def format_report(report: Mapping[str, Any]) -> str:
     """Plain-text rendering of :func:`sensitivity_report` output."""
     lo, hi = report["speed_range_rpm"]
-    lines = [f"Peak sensitivities d ln(peak)/d ln(p), model {report['model']!r}, "
-             f"{lo:.6g}-{hi:.6g} rpm, {report['n_speeds']} speeds, method {report['method']!r}"]
+    lines = [
+        f"Peak sensitivities d ln(peak)/d ln(p), model {report['model']!r}, "
+        f"{lo:.6g}-{hi:.6g} rpm, {report['n_speeds']} speeds, method {report['method']!r}"
+    ]
     for pr in report["probes"]:
         lines.append("")
-        lines.append(f"{pr['probe']} ({pr['shaft']} node {pr['node']}): peak "
-                     f"{pr['peak_um_pp']:.4g} um p-p at {pr['peak_speed_rpm']:.6g} rpm")
+        lines.append(
+            f"{pr['probe']} ({pr['shaft']} node {pr['node']}): peak "
+            f"{pr['peak_um_pp']:.4g} um p-p at {pr['peak_speed_rpm']:.6g} rpm"
+        )
         for r in pr["top"]:
-            lines.append(f"  {r['rank']:>3} {r['sensitivity']:>+10.4f}  {r['kind']:9} "
-                         f"{r['parameter']:34} {r['where']}")
+            lines.append(
+                f"  {r['rank']:>3} {r['sensitivity']:>+10.4f}  {r['kind']:9} "
+                f"{r['parameter']:34} {r['where']}"
+            )
     if report["skipped"]:
         lines.append("")
         lines.append(f"Skipped (zero value, no reference scale): {', '.join(report['skipped'])}")
@@ -363,15 +429,16 @@ def plot_sensitivities(sens: Sensitivity, probe: int | str = 0, *, top: int = 15
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 0.3 * len(rows) + 1.2))
     vals = [r["sensitivity"] for r in rows]
-    bars = ax.barh(range(len(rows)), vals,
-                   color=["tab:red" if v > 0 else "tab:blue" for v in vals])
+    bars = ax.barh(range(len(rows)), vals, color=["tab:red" if v > 0 else "tab:blue" for v in vals])
     for b, r in zip(bars, rows, strict=True):
         if r["kind"] == "reference":
             b.set_hatch("//")
-    ax.set_yticks(range(len(rows)), [f"{r['parameter']} ({r['where']})" for r in rows],
-                  fontsize=7)
+    ax.set_yticks(range(len(rows)), [f"{r['parameter']} ({r['where']})" for r in rows], fontsize=7)
     ax.axvline(0.0, color="k", lw=0.5)
     ax.set_xlabel("d ln(peak) / d ln(p)")
-    ax.set_title(f"{sens.probes[i]}: peak {2e6 * sens.peaks[i]:.3g} um p-p at "
-                 f"{sens.peak_speeds[i] * 30 / np.pi:.0f} rpm", fontsize=9)
+    ax.set_title(
+        f"{sens.probes[i]}: peak {2e6 * sens.peaks[i]:.3g} um p-p at "
+        f"{sens.peak_speeds[i] * 30 / np.pi:.0f} rpm",
+        fontsize=9,
+    )
     return ax

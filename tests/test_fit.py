@@ -19,8 +19,15 @@ from jaxrotor import fit as F
 
 PROBES = (("driver", 0), ("driver", 6), ("pinion", 0), ("pinion", 4))  # at the bearings
 SPEEDS = np.linspace(60.0, 440.0, 40)
-WHICH = ["gears[0].stiffness", "bearings[0].kxx", "bearings[0].kyy", "bearings[1].kxx",
-         "bearings[1].kyy", "bearings[3].kxx", "bearings[3].kyy"]
+WHICH = [
+    "gears[0].stiffness",
+    "bearings[0].kxx",
+    "bearings[0].kyy",
+    "bearings[1].kxx",
+    "bearings[1].kyy",
+    "bearings[3].kxx",
+    "bearings[3].kyy",
+]
 #: Starting model: mesh stiffness x2, bearing stiffnesses +-30 %.
 START = np.array([2.0, 1.3, 0.7, 0.7, 1.3, 1.3, 0.7])
 
@@ -62,8 +69,9 @@ def test_synthetic_measurement_layout_and_noise():
     assert abs(np.std(pooled) - 1) < 4 / np.sqrt(2 * pooled.size)
     assert abs(np.mean(pooled)) < 4 / np.sqrt(pooled.size)
     floor = 0.02 * np.max(np.abs(exact), axis=0, keepdims=True)  # per probe/harmonic/direction
-    np.testing.assert_allclose(meas.sigma, 0.02 * np.maximum(np.abs(exact), floor) / np.sqrt(2),
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        meas.sigma, 0.02 * np.maximum(np.abs(exact), floor) / np.sqrt(2), rtol=1e-12
+    )
 
 
 def test_lm_recovers_mesh_and_bearing_stiffness():
@@ -87,8 +95,17 @@ def test_adam_shares_the_compiled_step_and_descends():
     (system, unbalances), _ = scaled(WHICH, np.exp(0.5 * np.log(START)))  # halfway start
     n_cache = F._step._cache_size()
     with pytest.warns(RuntimeWarning, match="did not converge"):  # 120 steps: on the way
-        adam = F.fit(system, unbalances, measurement(), WHICH, method="adam", robust=None,
-                     max_iter=120, learning_rate=0.03, on_unidentifiable="flag")
+        adam = F.fit(
+            system,
+            unbalances,
+            measurement(),
+            WHICH,
+            method="adam",
+            robust=None,
+            max_iter=120,
+            learning_rate=0.03,
+            on_unidentifiable="flag",
+        )
     assert F._step._cache_size() == n_cache
     assert adam.history[-1] < 0.05 * adam.history[0]
     np.testing.assert_allclose(adam.values[1:], res.values[1:], rtol=0.02)

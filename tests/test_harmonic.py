@@ -85,8 +85,11 @@ def rel_err(a, b):
 # ----------------------------------------------------------------------------- shared cases
 RIG_SPEEDS = np.linspace(10.0, 1700.0, 24)  # the driven bearing table ends at 6000 rad/s
 RIG_SIGNED = (1.0, -RIG_RB1 / RIG_RB2)  # from the gear geometry: the driven shaft counter-rotates
-RIG_UNBALANCES = (jr.Unbalance("driver", 2, 1e-4, 0.3), jr.Unbalance("driver", 4, 4e-5, 2.0),
-                  jr.Unbalance("driven", 3, 2e-5, 1.0))
+RIG_UNBALANCES = (
+    jr.Unbalance("driver", 2, 1e-4, 0.3),
+    jr.Unbalance("driver", 4, 4e-5, 2.0),
+    jr.Unbalance("driven", 3, 2e-5, 1.0),
+)
 
 
 @pytest.fixture(scope="module")
@@ -151,8 +154,9 @@ def test_compiled_sweep_equals_numpy_per_speed_dense_solve(rig_resp):
     assert z.shape == (len(RIG_SPEEDS), 2, system.n_dof)
     assert rel_err(z, ref).max() < 1e-10
     np.testing.assert_allclose(rig_resp.ratios, RIG_SIGNED, rtol=1e-15)
-    np.testing.assert_allclose(rig_resp.frequencies,
-                               np.abs(np.array(RIG_SIGNED))[None, :] * RIG_SPEEDS[:, None])
+    np.testing.assert_allclose(
+        rig_resp.frequencies, np.abs(np.array(RIG_SIGNED))[None, :] * RIG_SPEEDS[:, None]
+    )
     assert np.asarray(rig_resp.error_estimate).max() < 1e-10
     assert np.asarray(rig_resp.residual).max() < 1e-14
 
@@ -163,10 +167,18 @@ def test_paper_coefficients_reproduce_the_time_history(rig_resp):
     t = np.linspace(0.0, 6 * np.pi / RIG_SPEEDS[i], 257)
     for shaft, node in (("driver", 3), ("driven", 1)):
         c = {k: float(v[i]) for k, v in rig_resp.paper_coefficients(shaft, node).items()}
-        q1 = (c["a1"] * np.cos(w1 * t) + c["b1"] * np.sin(w1 * t) + c["c1"] * np.cos(w2 * t)
-              + c["d1"] * np.sin(w2 * t))
-        q2 = (c["a2"] * np.cos(w1 * t) + c["b2"] * np.sin(w1 * t) + c["c2"] * np.cos(w2 * t)
-              + c["d2"] * np.sin(w2 * t))
+        q1 = (
+            c["a1"] * np.cos(w1 * t)
+            + c["b1"] * np.sin(w1 * t)
+            + c["c1"] * np.cos(w2 * t)
+            + c["d1"] * np.sin(w2 * t)
+        )
+        q2 = (
+            c["a2"] * np.cos(w1 * t)
+            + c["b2"] * np.sin(w1 * t)
+            + c["c2"] * np.cos(w2 * t)
+            + c["d2"] * np.sin(w2 * t)
+        )
         q = np.asarray(rig_resp.time_history(shaft, node, t, i))
         scale = np.abs(q).max()
         assert np.abs(q - np.stack([q1, q2], axis=1)).max() < 1e-13 * scale
@@ -186,8 +198,11 @@ def test_uncoupled_equals_each_shaft_solved_as_its_own_system():
     alone = {}
     for i, shaft in enumerate(rig.shafts):
         own = shaft if i == 0 else dataclasses.replace(shaft, speed_ratio=ratio)
-        sub = jr.System(shafts=[own], disks=[d for d in rig.disks if d.shaft == shaft.name],
-                        bearings=[b for b in rig.bearings if b.shaft == shaft.name])
+        sub = jr.System(
+            shafts=[own],
+            disks=[d for d in rig.disks if d.shaft == shaft.name],
+            bearings=[b for b in rig.bearings if b.shaft == shaft.name],
+        )
         ub = [u for u in RIG_UNBALANCES if u.shaft == shaft.name]
         alone[shaft.name] = np.asarray(jr.unbalance_response(sub, ub, speeds).amplitudes)[:, 0]
     z = np.asarray(resp.amplitudes)
@@ -233,8 +248,9 @@ def test_gradients_wrt_bearing_and_mesh_stiffness_match_central_differences(rig_
         system = replace_leaf(rig, ".gears[0].stiffness", p[0])
         system = replace_leaf(system, ".bearings[3].kxx", p[1])
         resp = jr.unbalance_response(system, RIG_UNBALANCES, RIG_SPEEDS)
-        return jnp.stack([resp.max_radius("driven", 1)[i],
-                          jnp.abs(resp.dof_amplitudes("driver", 3, "u")[i, 1])])
+        return jnp.stack(
+            [resp.max_radius("driven", 1)[i], jnp.abs(resp.dof_amplitudes("driver", 3, "u")[i, 1])]
+        )
 
     grad = np.asarray(jax.jacrev(outputs)(jnp.asarray(p0)))  # (2 outputs, 2 parameters)
     fd = np.zeros_like(grad)
@@ -255,26 +271,59 @@ def test_three_shaft_train_gives_three_harmonics():
     rb, rb_a, rb_b = 0.12, 0.04, 0.03
 
     def bearing(shaft, node, k):
-        return jr.Bearing(shaft, node, kxx=k, kyy=1.3 * k, kxy=0.1 * k, cxx=2e-4 * k,
-                          cyy=2.5e-4 * k)
+        return jr.Bearing(
+            shaft, node, kxx=k, kyy=1.3 * k, kxy=0.1 * k, cxx=2e-4 * k, cyy=2.5e-4 * k
+        )
 
     system = jr.System(
-        shafts=[jr.Shaft("bull", [0.12] * 3, [0.06] * 3, material=steel),
-                jr.Shaft("pinion_a", [0.07] * 2, [0.03] * 2, material=steel),
-                jr.Shaft("pinion_b", [0.06] * 2, [0.025] * 2, material=steel)],
-        disks=[jr.Disk("bull", 2, 8.0, 0.06, 0.03), jr.Disk("pinion_a", 1, 0.5, 4e-4, 2e-4),
-               jr.Disk("pinion_b", 1, 0.3, 1.5e-4, 8e-5), jr.Disk("pinion_a", 2, 1.2, 2e-3, 1e-3)],
-        bearings=[bearing("bull", 0, 5e7), bearing("bull", 3, 5e7), bearing("pinion_a", 0, 1e7),
-                  bearing("pinion_a", 2, 1e7), bearing("pinion_b", 0, 8e6),
-                  bearing("pinion_b", 2, 8e6)],
-        gears=[jr.GearMesh("bull", 2, "pinion_a", 1, driving_base_radius=rb,
-                           driven_base_radius=rb_a, stiffness=4e8, damping=1e3),
-               jr.GearMesh("bull", 2, "pinion_b", 1, driving_base_radius=rb,
-                           driven_base_radius=rb_b, stiffness=3e8, damping=1e3,
-                           center_angle=np.deg2rad(-30.0))],
+        shafts=[
+            jr.Shaft("bull", [0.12] * 3, [0.06] * 3, material=steel),
+            jr.Shaft("pinion_a", [0.07] * 2, [0.03] * 2, material=steel),
+            jr.Shaft("pinion_b", [0.06] * 2, [0.025] * 2, material=steel),
+        ],
+        disks=[
+            jr.Disk("bull", 2, 8.0, 0.06, 0.03),
+            jr.Disk("pinion_a", 1, 0.5, 4e-4, 2e-4),
+            jr.Disk("pinion_b", 1, 0.3, 1.5e-4, 8e-5),
+            jr.Disk("pinion_a", 2, 1.2, 2e-3, 1e-3),
+        ],
+        bearings=[
+            bearing("bull", 0, 5e7),
+            bearing("bull", 3, 5e7),
+            bearing("pinion_a", 0, 1e7),
+            bearing("pinion_a", 2, 1e7),
+            bearing("pinion_b", 0, 8e6),
+            bearing("pinion_b", 2, 8e6),
+        ],
+        gears=[
+            jr.GearMesh(
+                "bull",
+                2,
+                "pinion_a",
+                1,
+                driving_base_radius=rb,
+                driven_base_radius=rb_a,
+                stiffness=4e8,
+                damping=1e3,
+            ),
+            jr.GearMesh(
+                "bull",
+                2,
+                "pinion_b",
+                1,
+                driving_base_radius=rb,
+                driven_base_radius=rb_b,
+                stiffness=3e8,
+                damping=1e3,
+                center_angle=np.deg2rad(-30.0),
+            ),
+        ],
     )
-    unb = (jr.Unbalance("bull", 2, 2e-4), jr.Unbalance("pinion_a", 2, 1e-5, 1.0),
-           jr.Unbalance("pinion_b", 1, 5e-6, 2.0))
+    unb = (
+        jr.Unbalance("bull", 2, 2e-4),
+        jr.Unbalance("pinion_a", 2, 1e-5, 1.0),
+        jr.Unbalance("pinion_b", 1, 5e-6, 2.0),
+    )
     speeds = np.array([0.0, 150.0, 400.0])
     resp = jr.unbalance_response(system, unb, speeds)
     signed = (1.0, -rb / rb_a, -rb / rb_b)
@@ -315,11 +364,14 @@ def test_dual_spool_inter_shaft_bearing_couples_the_spools():
     lp, hp = ("LP", 7), ("HP", 4)
 
     def cross(scale):
-        m = dual_spool.build(isb_stiffness=scale * dual_spool.ISB_STIFFNESS,
-                             isb_damping=scale * dual_spool.ISB_DAMPING)
+        m = dual_spool.build(
+            isb_stiffness=scale * dual_spool.ISB_STIFFNESS,
+            isb_damping=scale * dual_spool.ISB_DAMPING,
+        )
         r = jr.unbalance_response(m.system, m.unbalances, speeds)
-        return (np.abs(np.asarray(r.complex_amplitudes(*lp))[:, 1]).max(),   # LP <- HP unbalance
-                np.abs(np.asarray(r.complex_amplitudes(*hp))[:, 0]).max())   # HP <- LP unbalance
+        lp_from_hp = np.abs(np.asarray(r.complex_amplitudes(*lp))[:, 1]).max()
+        hp_from_lp = np.abs(np.asarray(r.complex_amplitudes(*hp))[:, 0]).max()
+        return lp_from_hp, hp_from_lp
 
     base, weak, zero = cross(1.0), cross(1e-6), cross(0.0)
     assert min(base) > 1e-8  # the coupling matters at full stiffness (~0.1-1 um)
@@ -339,17 +391,25 @@ def test_second_call_with_new_values_does_not_recompile(jeff):
 def test_sweep_is_one_batched_map_without_inverse_and_memory_independent_of_grid_length(jeff):
     model, _, _ = jeff
     unb = tuple(model.unbalances)
-    text = str(jax.make_jaxpr(lambda s: harmonic._sweep(model.system, unb, s, 8))(
-        jnp.zeros(64)))
+    text = str(jax.make_jaxpr(lambda s: harmonic._sweep(model.system, unb, s, 8))(jnp.zeros(64)))
     # one scan over the batches; inside it one LU factorisation (vmapped over the 8 speeds of a
     # batch and the harmonics), not 64 unrolled solves and no matrix inverse
     assert len(re.findall(r"\bscan\[", text)) == 1
     assert len(re.findall(r"= lu\b", text)) == 1
     assert "inv" not in re.findall(r"= (\w+)", text)
+    # a grid that is not a whole number of batches is padded: still one scan and one LU (no
+    # remainder branch that could run concurrently with the scan), and the same numbers
+    text = str(jax.make_jaxpr(lambda s: harmonic._sweep(model.system, unb, s, 4))(jnp.ones(10)))
+    assert len(re.findall(r"\bscan\[", text)) == 1
+    assert len(re.findall(r"= lu\b", text)) == 1
+    _, speeds, resp = jeff
+    padded = jr.unbalance_response(model.system, model.unbalances, speeds, batch_size=2)
+    np.testing.assert_allclose(padded.amplitudes, resp.amplitudes, rtol=1e-14)
     sizes = {}
     for n in (64, 4096):
-        compiled = harmonic._sweep_jit.lower(model.system, unb, jnp.linspace(1.0, 900.0, n),
-                                             batch_size=8).compile()
+        compiled = harmonic._sweep_jit.lower(
+            model.system, unb, jnp.linspace(1.0, 900.0, n), batch_size=8
+        ).compile()
         mem = compiled.memory_analysis()
         sizes[n] = (mem.temp_size_in_bytes, mem.output_size_in_bytes)
     n_dof = model.system.n_dof

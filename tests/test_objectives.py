@@ -35,7 +35,7 @@ FAMILIES = {
     "mesh_stiffness": r"gears\[0\]\.stiffness",
     "mesh_damping": r"gears\[0\]\.damping",
     "gear_geometry": r"gears\[0\]\.(driving_base_radius|driven_base_radius|pressure_angle|"
-                     r"center_angle)",
+    r"center_angle)",
     "bearing_k_constant": r"bearings\[[013]\]\.k",
     "bearing_c_constant": r"bearings\[[013]\]\.c",
     "bearing_table_values": r"bearings\[2\]\.[kc]",
@@ -56,26 +56,46 @@ def geared_model():
     and fit tests: anisotropic bearings with cross-coupling, one tabulated bearing, mesh
     damping, three disks, two unbalances on the driver (so their relative angle matters) and
     one on the pinion. Modes near 274 and 312 rad/s driver speed (pinion harmonic)."""
-    driver = jr.Shaft("driver", lengths=[0.1] * 6,
-                      outer_diameters=[0.05, 0.06, 0.06, 0.06, 0.06, 0.05])
+    driver = jr.Shaft(
+        "driver", lengths=[0.1] * 6, outer_diameters=[0.05, 0.06, 0.06, 0.06, 0.06, 0.05]
+    )
     pinion = jr.Shaft("pinion", lengths=[0.06] * 4, outer_diameters=[0.03] * 4)
     table = np.array([0.0, 500.0, 1500.0])  # pinion speed (rad/s)
     bearings = (
         jr.Bearing("driver", 0, kxx=2e7, kxy=1e6, kyx=-1e6, kyy=3e7, cxx=2e3, cyy=3e3),
         jr.Bearing("driver", 6, kxx=2.5e7, kyy=3.5e7, cxx=2e3, cxy=100.0, cyx=100.0, cyy=2.5e3),
-        jr.Bearing("pinion", 0, kxx=1e7 + 2e3 * table, kyy=1.5e7 + 1e3 * table,
-                   cxx=[800.0, 900.0, 1000.0], cyy=[900.0, 1000.0, 1100.0], speeds=table),
+        jr.Bearing(
+            "pinion",
+            0,
+            kxx=1e7 + 2e3 * table,
+            kyy=1.5e7 + 1e3 * table,
+            cxx=[800.0, 900.0, 1000.0],
+            cyy=[900.0, 1000.0, 1100.0],
+            speeds=table,
+        ),
         jr.Bearing("pinion", 4, kxx=1.2e7, kyy=1.6e7, cxx=900.0, cyy=1100.0),
     )
-    disks = (jr.Disk("driver", 3, mass=8.0, Ip=0.06, It=0.035),
-             jr.Disk("driver", 5, mass=3.0, Ip=0.02, It=0.012),
-             jr.Disk("pinion", 4, mass=1.5, Ip=0.004, It=0.0025))
-    gear = jr.GearMesh.from_pitch(driving_shaft="driver", driving_node=5, driven_shaft="pinion",
-                                  driven_node=1, driving_pitch_radius=0.1,
-                                  driven_pitch_radius=0.03, stiffness=3e8, damping=500.0)
+    disks = (
+        jr.Disk("driver", 3, mass=8.0, Ip=0.06, It=0.035),
+        jr.Disk("driver", 5, mass=3.0, Ip=0.02, It=0.012),
+        jr.Disk("pinion", 4, mass=1.5, Ip=0.004, It=0.0025),
+    )
+    gear = jr.GearMesh.from_pitch(
+        driving_shaft="driver",
+        driving_node=5,
+        driven_shaft="pinion",
+        driven_node=1,
+        driving_pitch_radius=0.1,
+        driven_pitch_radius=0.03,
+        stiffness=3e8,
+        damping=500.0,
+    )
     system = jr.System(shafts=[driver, pinion], disks=disks, bearings=bearings, gears=[gear])
-    unbalances = (jr.Unbalance("driver", 3, 2e-4, 0.3), jr.Unbalance("driver", 5, 5e-5, 2.0),
-                  jr.Unbalance("pinion", 4, 1e-5, 1.1))
+    unbalances = (
+        jr.Unbalance("driver", 3, 2e-4, 0.3),
+        jr.Unbalance("driver", 5, 5e-5, 2.0),
+        jr.Unbalance("pinion", 4, 1e-5, 1.1),
+    )
     return system, unbalances
 
 
@@ -100,8 +120,9 @@ def family_direction(params, pattern: str, seed: int = 0) -> list[np.ndarray]:
 def perturbed(params, direction, h: float):
     leaves, treedef = jax.tree_util.tree_flatten(params)
     return jax.tree_util.tree_unflatten(
-        treedef, [jnp.asarray(np.asarray(x) + h * d) for x, d in zip(leaves, direction,
-                                                                      strict=True)])
+        treedef,
+        [jnp.asarray(np.asarray(x) + h * d) for x, d in zip(leaves, direction, strict=True)],
+    )
 
 
 def directional(grad_tree, direction) -> np.ndarray:
@@ -116,13 +137,17 @@ def directional(grad_tree, direction) -> np.ndarray:
 @functools.cache
 def gradient(method: str):
     system, unbalances = geared_model()
-    return ob.peak_radius_grad(system, unbalances, SPEEDS, PROBES, method=method,
-                               temperature=TEMPERATURE[method])
+    return ob.peak_radius_grad(
+        system, unbalances, SPEEDS, PROBES, method=method, temperature=TEMPERATURE[method]
+    )
 
 
 def value(params, method: str) -> np.ndarray:
-    return np.asarray(ob.peak_radius_grad(*params, SPEEDS, PROBES, method=method,
-                                          temperature=TEMPERATURE[method]).value)
+    return np.asarray(
+        ob.peak_radius_grad(
+            *params, SPEEDS, PROBES, method=method, temperature=TEMPERATURE[method]
+        ).value
+    )
 
 
 # ----------------------------------------------------------------------------- gradients
@@ -140,8 +165,9 @@ def test_gradient_matches_central_differences(method, family):
     analytic = directional((g.system, g.unbalances), d)
 
     def central(h):
-        return (value(perturbed(params, d, h), method)
-                - value(perturbed(params, d, -h), method)) / (2 * h)
+        return (
+            value(perturbed(params, d, h), method) - value(perturbed(params, d, -h), method)
+        ) / (2 * h)
 
     h = 2e-4
     fd = (4 * central(h / 2) - central(h)) / 3
@@ -197,8 +223,7 @@ def count_compiles():
 def test_public_forward_matches_gradient_values_and_does_not_recompile():
     system, unbalances = geared_model()
     for method in ("grid", "refine"):
-        v, s = ob.peak_radius(system, unbalances, SPEEDS, PROBES, method=method,
-                              return_speed=True)
+        v, s = ob.peak_radius(system, unbalances, SPEEDS, PROBES, method=method, return_speed=True)
         np.testing.assert_allclose(v, gradient(method).value, rtol=1e-12)
         np.testing.assert_allclose(s, gradient(method).speed, rtol=1e-12)
     d = family_direction((system, unbalances), FAMILIES["bearing_k_constant"])
@@ -242,7 +267,7 @@ def dense_coefficients(system, unbalances, speed: float, shaft: str, node: int) 
     iu = system.dof(shaft, node, "u")
     out = []
     for k, w in enumerate(ratios * speed):
-        z = np.linalg.solve(K - w**2 * M + 1j * w * (C + G), w**2 * forces[k])[iu:iu + 2]
+        z = np.linalg.solve(K - w**2 * M + 1j * w * (C + G), w**2 * forces[k])[iu : iu + 2]
         out.append(np.stack([z.real, -z.imag], axis=-1))
     return np.array(out)
 
@@ -303,8 +328,7 @@ def test_validation_errors():
     with pytest.raises(ValueError, match="speed table"):
         ob.peak_radius(system, unbalances, np.array([300.0, 600.0]), PROBES)
     with pytest.raises(ValueError, match="n_candidates"):
-        ob.peak_radius_grad(system, unbalances, SPEEDS, PROBES, method="refine",
-                            n_candidates=0)
+        ob.peak_radius_grad(system, unbalances, SPEEDS, PROBES, method="refine", n_candidates=0)
     with pytest.raises(ValueError, match="Probe"):
         ob.peak_radius(system, unbalances, SPEEDS, [3])
     keys, single = ob.probe_keys(system, jr.model.Probe("x", "pinion", 0))

@@ -32,8 +32,14 @@ LABELS = ("driver disk", "pinion tip", "pinion bearing")
 
 def _sens():
     system, unbalances = geared_model()
-    return se.sensitivities(system, unbalances, SPEEDS, PROBES, labels=LABELS,
-                            reference_scales={"gears[*].damping": 2e3})
+    return se.sensitivities(
+        system,
+        unbalances,
+        SPEEDS,
+        PROBES,
+        labels=LABELS,
+        reference_scales={"gears[*].damping": 2e3},
+    )
 
 
 def test_parameter_names_and_kinds():
@@ -56,9 +62,12 @@ def test_parameter_names_and_kinds():
     for name in ("unbalances[1].angle", "gears[0].pressure_angle", "gears[0].center_angle"):
         assert params[name].kind == "angle" and params[name].scale == 1.0
     # user reference scales for zero-valued entries, glob with literal brackets
-    ref = {p.name: p for p in se.parameters(system, unbalances,
-                                            reference_scales={"shafts[*].inner_diameters[*]":
-                                                              0.01})}
+    ref = {
+        p.name: p
+        for p in se.parameters(
+            system, unbalances, reference_scales={"shafts[*].inner_diameters[*]": 0.01}
+        )
+    }
     assert ref["shafts[1].inner_diameters[3]"].kind == "reference"
     assert ref["shafts[1].inner_diameters[3]"].scale == 0.01
 
@@ -82,8 +91,7 @@ def test_normalised_sensitivities_match_finite_differences_of_log_peak():
         up = value(perturbed((system, unbalances), d, h), "refine")
         down = value(perturbed((system, unbalances), d, -h), "refine")
         fd = (np.log(up) - np.log(down)) / (np.log1p(h) - np.log1p(-h))
-        np.testing.assert_allclose(sens.normalised[:, names.index(name)], fd, rtol=1e-4,
-                                   atol=1e-7)
+        np.testing.assert_allclose(sens.normalised[:, names.index(name)], fd, rtol=1e-4, atol=1e-7)
 
 
 def test_ranking_table_filter_and_skipped():
@@ -99,10 +107,10 @@ def test_ranking_table_filter_and_skipped():
     assert "pinion tip" in text and rows[0]["parameter"] in text
     assert len(text.splitlines()) == 2 + 5
     system, unbalances = geared_model()
-    only = se.sensitivities(system, unbalances, SPEEDS, PROBES,
-                            include=["bearings[*].k??", "bearings[*].k??[*]"])
-    assert {p.name.split(".")[0] for p in only.parameters} == {f"bearings[{i}]"
-                                                               for i in range(4)}
+    only = se.sensitivities(
+        system, unbalances, SPEEDS, PROBES, include=["bearings[*].k??", "bearings[*].k??[*]"]
+    )
+    assert {p.name.split(".")[0] for p in only.parameters} == {f"bearings[{i}]" for i in range(4)}
     assert len(only.parameters) == 3 * 4 + 4 * 3  # 3 constant bearings + a 3-row table
     with pytest.raises(ValueError, match="not one of"):
         sens.ranked("nowhere")
@@ -110,15 +118,20 @@ def test_ranking_table_filter_and_skipped():
 
 def test_report_is_plain_data_and_formats():
     system, unbalances = geared_model()
-    model = Model("geared", system, unbalances,
-                  probes=[Probe(n, s, k) for n, (s, k) in zip(LABELS, PROBES, strict=True)],
-                  speed_range=(float(SPEEDS[0]), float(SPEEDS[-1])))
+    model = Model(
+        "geared",
+        system,
+        unbalances,
+        probes=[Probe(n, s, k) for n, (s, k) in zip(LABELS, PROBES, strict=True)],
+        speed_range=(float(SPEEDS[0]), float(SPEEDS[-1])),
+    )
     report = se.sensitivity_report(model, n_speeds=len(SPEEDS), top=4)
     json.dumps(report)
     assert [p["probe"] for p in report["probes"]] == list(LABELS)
     first = report["probes"][0]
-    np.testing.assert_allclose(first["peak_um_pp"], 2e6 * float(gradient("refine").value[0]),
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        first["peak_um_pp"], 2e6 * float(gradient("refine").value[0]), rtol=1e-12
+    )
     assert len(first["top"]) == 4 and first["top"][0]["rank"] == 1
     text = se.format_report(report)
     assert "driver disk" in text and "Skipped" in text

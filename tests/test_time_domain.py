@@ -7,8 +7,8 @@ method (RK4, written out below in numpy) until the transients have decayed. The 
 builds the unbalance forces from their physical definition only: an unbalance ``m e`` at angle
 ``phi`` on a shaft spinning at the SIGNED speed ``Omega_s`` sits at ``phi + Omega_s t`` and pulls
 with ``m e Omega_s^2 (cos, sin)`` of that angle; the driven speed is ``-Omega r_b1 / r_b2`` from
-the gear geometry. Only ``M, K, C, G`` come from ``jr.assemble``; nothing comes from
-``jaxrotor.harmonic``.
+the gear geometry. The time-domain side takes only ``M, K, C, G`` from ``jr.assemble`` and
+nothing from ``jaxrotor.harmonic``, which is what it checks.
 
 The steady orbit must match ``unbalance_response`` (each shaft's unbalances exciting the whole
 train at that shaft's own frequency, in its own spin direction) at a node of each shaft. It must
@@ -24,7 +24,7 @@ Tolerance (relative to the largest displacement in the window):
 * so the orbit must match the harmonic solution to 1e-8, and the wrong variants must differ by
   more than 1e-2.
 
-Runtime: about 4 s (two RK4 runs of 25 000 and 50 000 steps on 60 states, one small compile).
+Runtime: ~4 s of RK4 (25 000 and 50 000 steps on 60 states) plus one small compile, on 2 cores.
 """
 
 from __future__ import annotations
@@ -48,22 +48,34 @@ NODES = [("driver", 1), ("driven", 2)]
 
 
 def small_geared_rotor() -> jr.System:
-    driver = jr.Shaft("driver", lengths=[0.15, 0.15], outer_diameters=[0.04, 0.04],
-                      material=STEEL)
-    driven = jr.Shaft("driven", lengths=[0.08, 0.08], outer_diameters=[0.025, 0.025],
-                      material=STEEL)
+    driver = jr.Shaft("driver", lengths=[0.15, 0.15], outer_diameters=[0.04, 0.04], material=STEEL)
+    driven = jr.Shaft(
+        "driven", lengths=[0.08, 0.08], outer_diameters=[0.025, 0.025], material=STEEL
+    )
     return jr.System(
         shafts=[driver, driven],
-        disks=[jr.Disk("driver", 1, mass=4.0, Ip=0.013, It=0.0065),
-               jr.Disk("driven", 1, mass=0.6, Ip=3.6e-4, It=1.8e-4)],
+        disks=[
+            jr.Disk("driver", 1, mass=4.0, Ip=0.013, It=0.0065),
+            jr.Disk("driven", 1, mass=0.6, Ip=3.6e-4, It=1.8e-4),
+        ],
         bearings=[
             jr.Bearing("driver", 0, kxx=2e7, kyy=3e7, kxy=1e6, kyx=-1e6, cxx=6e3, cyy=7.2e3),
             jr.Bearing("driver", 2, kxx=2.5e7, kyy=2e7, cxx=6e3, cyy=6e3),
             jr.Bearing("driven", 0, kxx=8e6, kyy=1e7, cxx=2.5e3, cyy=2.5e3),
             jr.Bearing("driven", 2, kxx=1e7, kyy=8e6, cxx=2.5e3, cyy=2.75e3),
         ],
-        gears=[jr.GearMesh("driver", 1, "driven", 1, driving_base_radius=RB1,
-                           driven_base_radius=RB2, stiffness=2e8, damping=1.5e4)],
+        gears=[
+            jr.GearMesh(
+                "driver",
+                1,
+                "driven",
+                1,
+                driving_base_radius=RB1,
+                driven_base_radius=RB2,
+                stiffness=2e8,
+                damping=1.5e4,
+            )
+        ],
     )
 
 
@@ -112,8 +124,16 @@ def case():
     t_c, y_c = rk4(A, b_of_t, T_END, STEP)
     t_f, y_f = rk4(A, b_of_t, T_END, STEP / 2)
     resp = jr.unbalance_response(system, [jr.Unbalance(*u) for u in UNBALANCES], [SPEED])
-    return dict(system=system, mats=(M, K, C, G), A=A, omega=omega, n=n, coarse=(t_c, y_c),
-                fine=(t_f, y_f), resp=resp)
+    return dict(
+        system=system,
+        mats=(M, K, C, G),
+        A=A,
+        omega=omega,
+        n=n,
+        coarse=(t_c, y_c),
+        fine=(t_f, y_f),
+        resp=resp,
+    )
 
 
 def _window(t: np.ndarray) -> np.ndarray:

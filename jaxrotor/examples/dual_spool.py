@@ -59,26 +59,42 @@ LP_DIAMETER = 0.05
 HP_LENGTHS = (0.125,) * 4
 HP_OUTER, HP_INNER = 0.12, 0.09
 #: Disks: (shaft, node, mass kg, Ip kg m^2, It kg m^2).
-DISKS = (("LP", 1, 30.0, 1.2, 0.65), ("LP", 7, 18.0, 0.45, 0.25),
-         ("HP", 1, 12.0, 0.18, 0.10), ("HP", 4, 15.0, 0.25, 0.14))
+DISKS = (
+    ("LP", 1, 30.0, 1.2, 0.65),
+    ("LP", 7, 18.0, 0.45, 0.25),
+    ("HP", 1, 12.0, 0.18, 0.10),
+    ("HP", 4, 15.0, 0.25, 0.14),
+)
 #: Bearings to ground: (shaft, node, stiffness N/m, damping N s/m), isotropic.
-BEARINGS = (("LP", 0, 2.0e7, 3.0e3), ("LP", 8, 1.5e7, 2.5e3),
-            ("HP", 0, 5.0e7, 4.0e3), ("HP", 4, 3.0e7, 3.0e3))
+BEARINGS = (
+    ("LP", 0, 2.0e7, 3.0e3),
+    ("LP", 8, 1.5e7, 2.5e3),
+    ("HP", 0, 5.0e7, 4.0e3),
+    ("HP", 4, 3.0e7, 3.0e3),
+)
 #: Inter-shaft bearing HP node 4 <-> LP node 6: stiffness (N/m), damping (N s/m), isotropic.
 ISB_NODES = (4, 6)
 ISB_STIFFNESS = 1.0e7
 ISB_DAMPING = 500.0
 #: Unbalances (kg m) and angles (rad): fan, LP turbine, HP compressor, HP turbine.
-UNBALANCES = (("LP", 1, 60e-6, 0.0), ("LP", 7, 30e-6, 1.0),
-              ("HP", 1, 20e-6, 0.5), ("HP", 4, 25e-6, 2.5))
+UNBALANCES = (
+    ("LP", 1, 60e-6, 0.0),
+    ("LP", 7, 30e-6, 1.0),
+    ("HP", 1, 20e-6, 0.5),
+    ("HP", 4, 25e-6, 2.5),
+)
 HP_RATIO = 1.4
 #: LP speed range and rated LP speed (rad/s): about 950-11500 rpm, rated 9550 rpm.
 SPEED_RANGE = (100.0, 1200.0)
 RATED_SPEED = 1000.0
 
 
-def build(*, hp_ratio: float = HP_RATIO, isb_stiffness: float = ISB_STIFFNESS,
-          isb_damping: float = ISB_DAMPING) -> Model:
+def build(
+    *,
+    hp_ratio: float = HP_RATIO,
+    isb_stiffness: float = ISB_STIFFNESS,
+    isb_damping: float = ISB_DAMPING,
+) -> Model:
     """The dual-spool model (SI; see the module docstring).
 
     Args:
@@ -91,32 +107,56 @@ def build(*, hp_ratio: float = HP_RATIO, isb_stiffness: float = ISB_STIFFNESS,
     """
     if hp_ratio == 0:
         raise ValueError("dual_spool.build: hp_ratio must be non-zero (signed HP/LP speed).")
-    lp = Shaft("LP", lengths=list(LP_LENGTHS), outer_diameters=[LP_DIAMETER] * len(LP_LENGTHS),
-               material=MATERIAL)
-    hp = Shaft("HP", lengths=list(HP_LENGTHS), outer_diameters=[HP_OUTER] * len(HP_LENGTHS),
-               inner_diameters=[HP_INNER] * len(HP_LENGTHS), material=MATERIAL,
-               speed_ratio=float(hp_ratio))
+    lp = Shaft(
+        "LP",
+        lengths=list(LP_LENGTHS),
+        outer_diameters=[LP_DIAMETER] * len(LP_LENGTHS),
+        material=MATERIAL,
+    )
+    hp = Shaft(
+        "HP",
+        lengths=list(HP_LENGTHS),
+        outer_diameters=[HP_OUTER] * len(HP_LENGTHS),
+        inner_diameters=[HP_INNER] * len(HP_LENGTHS),
+        material=MATERIAL,
+        speed_ratio=float(hp_ratio),
+    )
     system = System(
         shafts=[lp, hp],
         disks=[Disk(s, n, mass=m, Ip=ip, It=it) for s, n, m, ip, it in DISKS],
         bearings=[Bearing(s, n, kxx=k, kyy=k, cxx=c, cyy=c) for s, n, k, c in BEARINGS],
-        inter_shaft_bearings=[InterShaftBearing(
-            "HP", ISB_NODES[0], "LP", ISB_NODES[1], kxx=isb_stiffness, kyy=isb_stiffness,
-            cxx=isb_damping, cyy=isb_damping)],
+        inter_shaft_bearings=[
+            InterShaftBearing(
+                "HP",
+                ISB_NODES[0],
+                "LP",
+                ISB_NODES[1],
+                kxx=isb_stiffness,
+                kyy=isb_stiffness,
+                cxx=isb_damping,
+                cyy=isb_damping,
+            )
+        ],
     )
     sense = "co-rotating" if hp_ratio > 0 else "counter-rotating"
     return Model(
         name="dual_spool",
         system=system,
         unbalances=tuple(Unbalance(s, n, me, a) for s, n, me, a in UNBALANCES),
-        probes=(Probe("fan", "LP", 1), Probe("LP turbine", "LP", 7),
-                Probe("HP compressor", "HP", 1), Probe("HP turbine", "HP", 4),
-                Probe("ISB (LP side)", "LP", ISB_NODES[1])),
+        probes=(
+            Probe("fan", "LP", 1),
+            Probe("LP turbine", "LP", 7),
+            Probe("HP compressor", "HP", 1),
+            Probe("HP turbine", "HP", 4),
+            Probe("ISB (LP side)", "LP", ISB_NODES[1]),
+        ),
         speed_range=SPEED_RANGE,
         rated_speed=RATED_SPEED,
-        description=(f"Dual-spool engine rotor: LP inner shaft and HP outer tube, HP {sense} at "
-                     f"{hp_ratio:g} x LP, joined by an inter-shaft bearing (HP node 4 - LP node "
-                     f"6), four bearings to ground."),
+        description=(
+            f"Dual-spool engine rotor: LP inner shaft and HP outer tube, HP {sense} at "
+            f"{hp_ratio:g} x LP, joined by an inter-shaft bearing (HP node 4 - LP node "
+            f"6), four bearings to ground."
+        ),
         assumptions=(
             "Representative dimensions and masses of a small two-spool engine, not a specific "
             "engine; titanium-like material (rho 4430 kg/m^3, E 114 GPa, G 44 GPa).",

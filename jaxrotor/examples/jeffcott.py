@@ -77,8 +77,15 @@ def damping(mass: float = MASS, stiffness: float = STIFFNESS, zeta: float = ZETA
     return 2.0 * zeta * math.sqrt(stiffness * mass)
 
 
-def closed_form(w, *, mass: float = MASS, kx: float = STIFFNESS, ky: float | None = None,
-                zeta: float = ZETA, eccentricity: float = ECCENTRICITY):
+def closed_form(
+    w,
+    *,
+    mass: float = MASS,
+    kx: float = STIFFNESS,
+    ky: float | None = None,
+    zeta: float = ZETA,
+    eccentricity: float = ECCENTRICITY,
+):
     """Complex amplitudes ``(X, Y)`` (m) at speed ``w`` (rad/s), module-docstring formulas.
 
     The damping is ``c = 2 zeta sqrt(k_x m)`` in both directions (notes 5.2: same m, c, e).
@@ -89,9 +96,15 @@ def closed_form(w, *, mass: float = MASS, kx: float = STIFFNESS, ky: float | Non
     return f / (kx - mass * w**2 + 1j * c * w), -1j * f / (ky - mass * w**2 + 1j * c * w)
 
 
-def build(*, mass: float = MASS, kx: float = STIFFNESS, ky: float | None = None,
-          zeta: float = ZETA, eccentricity: float = ECCENTRICITY,
-          speed_range: tuple[float, float] | None = None) -> Model:
+def build(
+    *,
+    mass: float = MASS,
+    kx: float = STIFFNESS,
+    ky: float | None = None,
+    zeta: float = ZETA,
+    eccentricity: float = ECCENTRICITY,
+    speed_range: tuple[float, float] | None = None,
+) -> Model:
     """The Jeffcott rotor as a ``Model`` (SI): shaft ``"rotor"``, disk, bearing and unbalance at
     node 0, probe ``"disk"``.
 
@@ -106,8 +119,9 @@ def build(*, mass: float = MASS, kx: float = STIFFNESS, ky: float | None = None,
     ky = kx if ky is None else ky
     c = damping(mass, kx, zeta)
     wn = natural_frequency(mass, kx)
-    stub = Shaft("rotor", lengths=[STUB_LENGTH], outer_diameters=[STUB_DIAMETER],
-                 material=STUB_MATERIAL)
+    stub = Shaft(
+        "rotor", lengths=[STUB_LENGTH], outer_diameters=[STUB_DIAMETER], material=STUB_MATERIAL
+    )
     it = mass * DISK_RADIUS**2 / 4.0
     system = System(
         shafts=[stub],

@@ -1,0 +1,301 @@
+"""Time and peak memory of the jaxrotor sweep against the number of DOFs and of speeds.
+
+Model: one uniform steel shaft (1.5 m, 80 mm) of ``n`` equal Timoshenko elements
+(``5 (n + 1)`` DOFs: 50 to 2000), a 20 kg disk at mid-span and two damped bearings at the ends
+(constant coefficients, so every speed grid is valid); one harmonic. Each case runs in a fresh
+subprocess: build, first call (trace + compile + run), then warm calls. Peak memory is the peak
+resident set (``VmHWM`` from /proc/self/status, reset through /proc/self/clear_refs) during a
+warm call, minus the resident set just before it; so it is what the sweep itself needs: the
+result (complex amplitudes, ``16 speeds n_dof`` bytes, plus 3 diagnostics of 8 bytes per speed)
+and the working set of one batch (``harmonic.default_batch_size``: ``batch (32 n_h + 64)
+n_dof^2`` bytes, the complex D and its LU factors per harmonic and eight real matrices).
+
+ROSS (``Rotor.run_unbalance_response``) keeps, for every speed, the full complex transfer matrix
+three times (displacement, velocity, acceleration: ``3 x 16 ndof^2`` bytes per speed, ndof =
+6 per node): it is estimated from that formula, not run (bench_ross.py measures it on the
+compressor).
+
+Two series: DOFs 50..2000 (fewer speeds for the large models: a dense complex LU of 2000 DOFs
+is ~2e10 flops per speed), and speeds 100..100000 at 50 DOFs, the largest also through
+``jaxrotor.sweeps.chunked_unbalance_response``. Medians of repeated warm calls. Writes the
+section "## Scaling with DOFs and speeds" of benchmarks/RESULTS.md (unless ``--no-write`` or
+``--quick``). Runtime about 5 min (``--quick``: up to 500 DOFs and 10000 speeds, about 1 min).
+
+Run: ``.venv/bin/python benchmarks/bench_scaling.py [--quick] [--no-write] [--json PATH]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common as C  # noqa: E402
+import numpy as np  # noqa: E402
+
+HEADING = "## Scaling with DOFs and speeds"
+SCRIPT = str(Path(__file__).resolve())
+MIB = 2.0**20
+
+#: (elements, speeds, warm repeats): DOFs = 5 (elements + 1).
+DOF_SERIES = [(9, 200, 3), (19, 200, 3), (39, 200, 3), (99, 100, 3), (199, 20, 2), (399, 8, 2)]
+SPEED_SERIES = [(9, 100, 5), (9, 1000, 5), (9, 10000, 3), (9, 100000, 2)]
+QUICK_DOF = [(9, 100, 2), (39, 100, 2), (99, 50, 2)]
+QUICK_SPEED = [(9, 100, 2), (9, 1000, 2), (9, 10000, 2)]
+
+
+def build(n_elements: int):
+    import jaxrotor as jr
+
+    shaft = jr.Shaft(
+        "shaft",
+        lengths=np.full(n_elements, 1.5 / n_elements),
+        outer_diameters=np.full(n_elements, 0.08),
+    )
+    mid = (n_elements + 1) // 2
+    system = jr.System(
+        shafts=[shaft],
+        disks=[jr.Disk("shaft", mid, mass=20.0, Ip=0.2, It=0.1)],
+        bearings=[
+            jr.Bearing("shaft", node, kxx=5e7, kyy=7e7, kxy=2e6, kyx=-2e6, cxx=5e3, cyy=6e3)
+            for node in (0, n_elements)
+        ],
+    )
+    return system, [jr.Unbalance("shaft", mid, 1e-4, 0.0)]
+
+
+def worker(args) -> None:
+    import jaxrotor as jr
+    from jaxrotor import harmonic, sweeps
+
+    system, unb = build(args.n_elements)
+    speeds = np.linspace(10.0, 2000.0, args.n_speeds)
+    n_dof, n_h = system.n_dof, 1
+    if args.chunk:
+
+        def call(s):
+            return sweeps.chunked_unbalance_response(system, unb, s, chunk=args.chunk).amplitudes
+    else:
+
+        def call(s):
+            return np.asarray(jr.unbalance_response(system, unb, s).amplitudes)
+
+    gc.collect()
+    C.reset_peak_rss()
+    base = C.rss_bytes()
+    t0 = time.perf_counter()
+    z = call(speeds)
+    first = time.perf_counter() - t0
+    peak_first = C.peak_rss_bytes() - base
+    assert z.shape == (args.n_speeds, n_h, n_dof)
+    del z
+    warm, peaks = [], []
+    for i in range(args.repeats):
+        gc.collect()
+        C.reset_peak_rss()
+        base = C.rss_bytes()
+        t0 = time.perf_counter()
+        z = call(speeds * (1.0 + 1e-13 * (i + 1)))
+        warm.append(time.perf_counter() - t0)
+        peaks.append(C.peak_rss_bytes() - base)
+        del z
+    per_call = args.chunk or args.n_speeds
+    batch = min(harmonic.default_batch_size(n_dof, n_h), per_call)
+    C.emit(
+        {
+            "n_dof": n_dof,
+            "n_speeds": args.n_speeds,
+            "chunk": args.chunk,
+            "batch": batch,
+            "first": first,
+            "warm": warm,
+            "peak_first": peak_first,
+            "peak_warm": peaks,
+            "result_bytes": args.n_speeds * n_h * (16 * n_dof + 3 * 8),
+            "working_bytes": batch * (32 * n_h + 64) * n_dof**2,
+            "ross_bytes": 3 * 16 * (6 * n_dof // 5) ** 2 * args.n_speeds,
+        }
+    )
+
+
+def run_case(n_elements: int, n_speeds: int, repeats: int, chunk: int = 0) -> dict:
+    args = [
+        SCRIPT,
+        "--worker",
+        "--n-elements",
+        str(n_elements),
+        "--n-speeds",
+        str(n_speeds),
+        "--repeats",
+        str(repeats),
+        "--chunk",
+        str(chunk),
+    ]
+    r = C.run_worker(args, env=C.MALLOC_ENV, timeout=900)
+    r["warm_median"] = C.median(r["warm"])
+    r["peak_warm_max"] = max(r["peak_warm"])
+    print(
+        f"  {r['n_dof']:5d} DOFs x {n_speeds:6d} speeds{f' (chunk {chunk})' if chunk else ''}:"
+        f" first {r['first']:.2f} s, warm {r['warm_median']:.3f} s, peak "
+        f"{r['peak_warm_max'] / MIB:.1f} MiB (predicted result "
+        f"{r['result_bytes'] / MIB:.1f} + working {r['working_bytes'] / MIB:.1f})",
+        flush=True,
+    )
+    return r
+
+
+def _mib(x: float) -> str:
+    return f"{x / MIB:.1f}" if x < 100 * MIB else f"{x / MIB:.0f}"
+
+
+def _ross(x: float) -> str:
+    return f"{x / MIB:.0f} MiB" if x < 2**30 else f"{x / 2**30:.1f} GiB"
+
+
+def _rows(cases: list[dict]) -> list[list[str]]:
+    rows = []
+    for r in cases:
+        pred = r["result_bytes"] + r["working_bytes"]
+        rows.append(
+            [
+                f"{r['n_dof']}",
+                f"{r['n_speeds']}" + (f" (chunk {r['chunk']})" if r["chunk"] else ""),
+                f"{r['batch']}",
+                f"{r['first']:.2f}",
+                f"{r['warm_median']:.3f}",
+                f"{1e3 * r['warm_median'] / r['n_speeds']:.3f}",
+                _mib(r["peak_warm_max"]),
+                _mib(r["result_bytes"]),
+                _mib(r["working_bytes"]),
+                f"{r['peak_warm_max'] / pred:.2f}",
+                _ross(r["ross_bytes"]),
+                f"{r['ross_bytes'] / max(r['peak_warm_max'], 1):.0f}",
+            ]
+        )
+    return rows
+
+
+HEADER = [
+    "DOFs",
+    "speeds",
+    "batch",
+    "first call (s)",
+    "warm (s)",
+    "warm per speed (ms)",
+    "peak, warm (MiB)",
+    "result (MiB)",
+    "batch working set (MiB)",
+    "peak / (result + working)",
+    "ROSS estimate",
+    "ROSS / jaxrotor",
+]
+
+
+def _slope(xs, ys) -> float:
+    return float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
+
+
+def report(s: dict) -> str:
+    dofs, spd = s["dofs"], s["speeds"]
+    big = [r for r in dofs if r["n_dof"] >= 500]
+    big = big if len(big) >= 2 else [r for r in dofs if r["n_dof"] >= 200]
+    slope_t = (
+        _slope([r["n_dof"] for r in big], [r["warm_median"] / r["n_speeds"] for r in big])
+        if len(big) >= 2
+        else float("nan")
+    )
+    plain = [r for r in spd if not r["chunk"]]
+    slope_s = _slope([r["n_speeds"] for r in plain], [r["warm_median"] for r in plain])
+    lines = [
+        HEADING,
+        "",
+        f"`benchmarks/bench_scaling.py`, {C.now()}; total runtime {s['elapsed_s'] / 60:.1f} min. "
+        f"{C.machine_line(s['machine'])} Load average {s['load_start']} at the start, "
+        f"{s['load_end']} at the end.",
+        "",
+        "One uniform shaft of n Timoshenko elements (5 (n + 1) DOFs), a disk, two damped "
+        "bearings, one harmonic; speeds 10..2000 rad/s. Each row is a fresh process; warm = "
+        "median of repeated compiled calls; peak = largest rise of the resident set (VmHWM) "
+        "during a warm call. Predicted: result = `speeds x (16 n_dof + 24)` bytes (amplitudes "
+        "and 3 diagnostics), batch working set = `batch x (32 n_h + 64) n_dof^2` bytes (the "
+        "budget behind `harmonic.default_batch_size`, 64 MB unless one speed needs more). "
+        "ROSS estimate = `3 x 16 (6 n_nodes)^2 x speeds` bytes (its stored transfer "
+        "matrices; not run).",
+        "",
+        "Against DOFs:",
+        "",
+        C.table(HEADER, _rows(dofs)),
+        "",
+        f"Time per speed grows as n_dof^{slope_t:.2f} from {big[0]['n_dof']} DOFs up (dense LU, "
+        "n^3). The "
+        "peak follows the working set once a single speed exceeds the 64 MB batch budget "
+        "(batch 1 from ~820 DOFs: 96 n_dof^2 bytes, 384 MB at 2000 DOFs), while ROSS's grows "
+        "with n_dof^2 x speeds.",
+        "",
+        "Against speeds (50 DOFs):",
+        "",
+        C.table(HEADER, _rows(spd)),
+        "",
+        f"Time grows as speeds^{slope_s:.2f}. The peak approaches the result (16 bytes per "
+        "speed and DOF) once that exceeds the fixed batch working set; ROSS's estimate is "
+        "`3 x 16 x 60^2 = 0.5 MB` per speed here, ~8,000 times the result's 0.8 kB per speed "
+        "(for the compressor's 336 DOFs, 5.4 MB per speed: 5.4 GB at 1000 speeds). "
+        "`chunked_unbalance_response` holds one chunk of device results at a time; on CPU the "
+        "device is the host, so its peak is the same result plus one chunk.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="smaller cases; no write")
+    ap.add_argument("--no-write", action="store_true", help="do not update RESULTS.md")
+    ap.add_argument("--json", help="write a machine-readable summary here (for run_all.py)")
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--n-elements", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--n-speeds", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--repeats", type=int, default=3, help=argparse.SUPPRESS)
+    ap.add_argument("--chunk", type=int, default=0, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.worker:
+        worker(args)
+        return
+
+    info = C.machine()
+    load_start = C.load_average()
+    t_start = time.perf_counter()
+    print(f"bench_scaling: {info['cpu']}, {info['cores']} cores, load {load_start}", flush=True)
+    print("against DOFs:", flush=True)
+    dofs = [run_case(*c) for c in (QUICK_DOF if args.quick else DOF_SERIES)]
+    print("against speeds:", flush=True)
+    series = QUICK_SPEED if args.quick else SPEED_SERIES
+    speeds = [run_case(*c) for c in series]
+    last = series[-1]
+    speeds.append(run_case(last[0], last[1], last[2], chunk=last[1] // 10))
+    summary = {
+        "dofs": dofs,
+        "speeds": speeds,
+        "machine": info,
+        "load_start": load_start,
+        "load_end": C.load_average(),
+        "elapsed_s": time.perf_counter() - t_start,
+    }
+    text = report(summary)
+    print(text)
+    if args.json:
+        Path(args.json).write_text(json.dumps(summary, indent=1))
+    if not (args.quick or args.no_write):
+        C.write_section(HEADING, text)
+        print(f"wrote the section '{HEADING}' of {C.RESULTS}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,238 @@
+"""Large sweeps (``jaxrotor.sweeps``): chunked grids, Monte Carlo unbalance sets, sharding.
+
+References: ``jr.unbalance_response`` on the same grid (chunking, sharding) and on each sample's
+unbalance set (Monte Carlo by superposition). Tolerances: the chunked sweep runs the same
+compiled code on the same speeds, so it is exact up to the rounding of a different batch
+composition (measured 0); superposition rounds differently from one solve with the summed force,
+so it agrees to the forward error of the solves (error estimate ~1e-15 on the rig) -> 1e-12.
+The two-device check runs in a subprocess with ``--xla_force_host_platform_device_count=2``
+(the device count is fixed when JAX starts).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxrotor as jr
+from helpers import cached_rig, replace_leaf
+from jaxrotor import harmonic, sweeps
+from jaxrotor.examples import jeffcott
+
+SPEEDS = np.linspace(50.0, 1500.0, 37)  # inside the rig's bearing tables (driven <= 6000)
+
+
+def _unbalances(scale: float = 1.0) -> list[jr.Unbalance]:
+    return [
+        jr.Unbalance("driver", 2, 2e-4 * scale, 0.3),
+        jr.Unbalance("driver", 1, 5e-5 * scale, 2.0),
+        jr.Unbalance("driven", 3, 1e-5 * scale, -1.0),
+    ]
+
+
+def _rel(a, b) -> float:
+    """Largest difference per (speed, harmonic), relative to the largest amplitude there."""
+    a, b = np.asarray(a), np.asarray(b)
+    return float(np.max(np.abs(a - b).max(axis=-1) / np.abs(b).max(axis=-1)))
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return jr.unbalance_response(cached_rig(), _unbalances(), SPEEDS)
+
+
+def test_chunked_equals_unchunked_with_one_compilation_and_progress(reference):
+    system = cached_rig()
+    calls = []
+    before = harmonic._sweep_jit._cache_size()
+    # chunk 10, batch 5: chunks of 10, 10, 10 and a last one of 7 speeds padded to 10.
+    resp = sweeps.chunked_unbalance_response(
+        system, _unbalances(), SPEEDS, chunk=10, batch_size=5, progress=lambda *a: calls.append(a)
+    )
+    assert harmonic._sweep_jit._cache_size() - before <= 1  # all four chunks: one program
+    assert calls == [(10, 37), (20, 37), (30, 37), (37, 37)]
+    assert isinstance(resp.amplitudes, np.ndarray) and resp.amplitudes.shape == (37, 2, 45)
+    np.testing.assert_array_equal(resp.speeds, SPEEDS)
+    assert _rel(resp.amplitudes, reference.amplitudes) <= 1e-12
+    for name in ("residual", "pivot_ratio", "error_estimate"):
+        np.testing.assert_allclose(getattr(resp, name), getattr(reference, name), rtol=1e-6,
+                                   atol=1e-15)
+    np.testing.assert_allclose(resp.max_radius("driven", 3), reference.max_radius("driven", 3),
+                               rtol=1e-12)
+    # New unbalance values of the same shapes: no compilation at all.
+    n = harmonic._sweep_jit._cache_size()
+    again = sweeps.chunked_unbalance_response(
+        system, _unbalances(2.0), SPEEDS, chunk=10, batch_size=5
+    )
+    assert harmonic._sweep_jit._cache_size() == n
+    assert _rel(again.amplitudes, 2.0 * reference.amplitudes) <= 1e-12
+
+
+def test_chunked_gradient_matches_central_differences():
+    model = jeffcott.build()
+    speeds = np.linspace(100.0, 600.0, 9)  # through the resonance at 316 rad/s
+
+    def loss(k):
+        system = replace_leaf(model.system, ".bearings[0].kxx", k)
+        resp = sweeps.chunked_unbalance_response(
+            system, model.unbalances, speeds, chunk=4, batch_size=2
+        )
+        return jnp.sum(jnp.abs(resp.amplitudes) ** 2)
+
+    k0 = jeffcott.STIFFNESS
+    h = 1e-5 * k0  # ~ sqrt(eps) relative
+    fd = (loss(k0 + h) - loss(k0 - h)) / (2 * h)
+    np.testing.assert_allclose(jax.grad(loss)(k0), fd, rtol=1e-6)
+
+
+def test_monte_carlo_equals_each_set_solved_directly(reference):
+    system = cached_rig()
+    speeds = SPEEDS  # the direct solves reuse the reference's compiled sweep
+    rng = np.random.default_rng(7)
+    mags = rng.uniform(0.0, 2e-4, (5, 3))
+    angs = rng.uniform(-np.pi, np.pi, (5, 3))
+    nodes = [("driver", 2), ("driven", 3), ("driven", 0)]
+    calls = []
+    mc = sweeps.monte_carlo_unbalance_response(
+        system, _unbalances(), speeds, mags, angs, nodes=nodes, chunk=16, sample_chunk=2,
+        batch_size=8, progress=lambda *a: calls.append(a),
+    )
+    assert calls == [(16, 37), (32, 37), (37, 37)]
+    assert mc.amplitudes.shape == (5, 37, 2, 3, 2)
+    lateral = system.dof_mask("lateral") & np.tile([1, 1, 0, 0, 0], 9).astype(bool)
+    for s in range(5):
+        unb = [jr.Unbalance(u.shaft, u.node, mags[s, j], angs[s, j])
+               for j, u in enumerate(_unbalances())]
+        ref = jr.unbalance_response(system, unb, speeds)
+        # Both sides are accurate to their error estimates (relative to the largest lateral
+        # amplitude); on this rig the driven harmonic's reach 1.6e-12 near a resonance.
+        scale = np.abs(np.asarray(ref.amplitudes)[:, :, lateral]).max(-1)
+        tol = (1e-13 + 4.0 * (mc.error_estimate + np.asarray(ref.error_estimate))) * scale
+        for shaft, node in nodes:
+            got = mc.complex_amplitudes(shaft, node)[s]
+            want = np.asarray(ref.complex_amplitudes(shaft, node))
+            assert np.all(np.abs(got - want).max(-1) <= tol), (s, shaft, node)
+            assert _rel(got, want) <= 1e-11
+    np.testing.assert_allclose(mc.peak_to_peak("driven", 3)[s], ref.peak_to_peak("driven", 3),
+                               rtol=1e-11)  # the last sample
+    # angles=None takes the template unbalances' angles.
+    mc0 = sweeps.monte_carlo_unbalance_response(
+        system, _unbalances(), speeds, mags[:2], nodes=nodes, chunk=16, batch_size=8
+    )
+    ref = jr.unbalance_response(
+        system, [jr.Unbalance(u.shaft, u.node, mags[1, j], u.angle)
+                 for j, u in enumerate(_unbalances())], speeds,
+    )
+    assert _rel(mc0.complex_amplitudes("driver", 2)[1],
+                ref.complex_amplitudes("driver", 2)) <= 1e-11
+
+
+def test_bad_input_raises():
+    system, unb = cached_rig(), _unbalances()
+    with pytest.raises(ValueError, match=r"magnitudes must have shape \(n_samples, 3\)"):
+        sweeps.monte_carlo_unbalance_response(system, unb, SPEEDS, np.ones((4, 2)), nodes=[])
+    with pytest.raises(ValueError, match="magnitudes must be >= 0"):
+        sweeps.monte_carlo_unbalance_response(
+            system, unb, SPEEDS, -np.ones((4, 3)), nodes=[("driver", 2)]
+        )
+    with pytest.raises(ValueError, match="angles must have shape"):
+        sweeps.monte_carlo_unbalance_response(
+            system, unb, SPEEDS, np.ones((4, 3)), np.ones((3, 3)), nodes=[("driver", 2)]
+        )
+    with pytest.raises(ValueError, match="node=9 is outside"):
+        sweeps.monte_carlo_unbalance_response(
+            system, unb, SPEEDS, np.ones((4, 3)), nodes=[("driver", 9)]
+        )
+    with pytest.raises(ValueError, match="chunk must be a positive integer"):
+        sweeps.chunked_unbalance_response(system, unb, SPEEDS, chunk=0)
+    with pytest.raises(ValueError, match="axis 'speeds'"):
+        sweeps.chunked_unbalance_response(
+            system, unb, SPEEDS, mesh=jax.make_mesh((1,), ("x",))
+        )
+    with pytest.raises(ValueError, match="speeds must be concrete"):
+        jax.jit(lambda s: sweeps.chunked_unbalance_response(system, unb, s).amplitudes)(SPEEDS)
+    with pytest.raises(ValueError, match="speed table covers"):
+        sweeps.chunked_unbalance_response(system, unb, [50.0, 5000.0])
+
+
+def test_text_progress_draws_a_bar():
+    out = io.StringIO()
+    bar = sweeps.text_progress("grid", file=out, width=10)
+    bar(5, 20)
+    bar(20, 20)
+    text = out.getvalue()
+    assert "\rgrid [##--------] 5/20 speeds, " in text
+    assert "[##########] 20/20 speeds" in text and text.endswith("\n")
+
+
+# Runs with two CPU devices: sharded results must equal the single-device sweep and be sharded.
+TWO_DEVICES = textwrap.dedent(
+    """
+    import jax, numpy as np
+    import jaxrotor as jr
+    from jaxrotor import sweeps
+
+    assert jax.device_count() == 2, jax.devices()
+    shaft = jr.Shaft("rotor", lengths=[0.2] * 6, outer_diameters=[0.05] * 6)
+    system = jr.System(
+        shafts=[shaft],
+        disks=[jr.Disk("rotor", 3, mass=8.0, Ip=0.04, It=0.02)],
+        bearings=[jr.Bearing("rotor", n, kxx=2e7, kyy=3e7, kxy=1e6, cxx=2e3, cyy=3e3)
+                  for n in (0, 6)],
+    )
+    unb = [jr.Unbalance("rotor", 3, 1e-4, 0.4), jr.Unbalance("rotor", 1, 3e-5, 2.5)]
+    speeds = np.linspace(10.0, 2000.0, 16)
+    ref = jr.unbalance_response(system, unb, speeds)  # default device only
+
+    def rel(a, b):
+        a, b = np.asarray(a), np.asarray(b)
+        return float(np.max(np.abs(a - b).max(-1) / np.abs(b).max(-1)))
+
+    mesh = sweeps.speed_mesh()
+    resp = sweeps.sharded_unbalance_response(system, unb, speeds, mesh=mesh)
+    z = resp.amplitudes
+    assert z.sharding.spec[0] == "speeds", z.sharding
+    assert z.sharding.device_set == set(jax.devices()), z.sharding
+    shards = sorted((s.index[0].start, s.data.shape) for s in z.addressable_shards)
+    assert shards == [(0, (8, 1, 35)), (8, (8, 1, 35))], shards
+    assert rel(z, ref.amplitudes) <= 1e-12, rel(z, ref.amplitudes)
+
+    odd = sweeps.sharded_unbalance_response(system, unb, speeds[:15], mesh=mesh)  # padded
+    assert rel(odd.amplitudes, ref.amplitudes[:15]) <= 1e-12
+
+    chunked = sweeps.chunked_unbalance_response(system, unb, speeds[:13], chunk=8, mesh=mesh)
+    assert isinstance(chunked.amplitudes, np.ndarray)
+    assert rel(chunked.amplitudes, ref.amplitudes[:13]) <= 1e-12
+
+    mags = np.array([[1e-4, 3e-5], [2e-5, 1e-4], [0.0, 5e-5]])
+    angs = np.array([[0.4, 2.5], [1.0, -1.0], [0.0, 3.0]])
+    mc = sweeps.monte_carlo_unbalance_response(
+        system, unb, speeds, mags, angs, nodes=[("rotor", 3)], chunk=8, mesh=mesh)
+    for s in range(3):
+        u = [jr.Unbalance("rotor", 3, mags[s, 0], angs[s, 0]),
+             jr.Unbalance("rotor", 1, mags[s, 1], angs[s, 1])]
+        want = jr.unbalance_response(system, u, speeds).complex_amplitudes("rotor", 3)
+        assert rel(mc.complex_amplitudes("rotor", 3)[s], want) <= 1e-12
+    print("OK", len(shards))
+    """
+)
+
+
+def test_sharded_equals_single_device_on_two_devices():
+    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2",
+               JAX_PLATFORMS="cpu")
+    env["PYTHONPATH"] = os.pathsep.join([str(Path(__file__).parents[1]),
+                                         env.get("PYTHONPATH", "")])
+    proc = subprocess.run([sys.executable, "-c", TWO_DEVICES], env=env, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.stdout.strip().endswith("OK 2")
