@@ -96,7 +96,7 @@ def main(argv=None) -> None:
     for method in ("pnorm", "grid", "refine"):
         rows.append(
             (
-                f"gradient ({method}), {n} params",
+                f"gradient ({method}), all {len(every)} leaves",
                 *timed(
                     lambda m=method: ob.peak_radius_grad(
                         system, unbalances, speeds, probe, method=m

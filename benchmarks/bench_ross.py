@@ -357,18 +357,18 @@ def main() -> None:
         with open(tmp / f"{case}.pkl", "wb") as f:
             pickle.dump(model.system, f)
 
-    blas = {t: _worker("blas", env={"OPENBLAS_NUM_THREADS": str(t)})["median"] for t in (1, 2)}
+    blas = {t: _worker("blas", env={"OPENBLAS_NUM_THREADS": t})["median"] for t in ("1", "2")}
     print(
-        f"ROSS kernel (LU + inverse, 336 complex): 1 thread {blas[1] * 1e3:.1f} ms, "
-        f"2 threads {blas[2] * 1e3:.1f} ms",
+        f"ROSS kernel (LU + inverse, 336 complex): 1 thread {blas['1'] * 1e3:.1f} ms, "
+        f"2 threads {blas['2'] * 1e3:.1f} ms",
         flush=True,
     )
 
     results = {}
     for case in CASES:
         heavy = case == "compressor_example"
-        ross_rep = (1 if args.quick else 2) if heavy else (2 if args.quick else 5)
-        jax_fresh, jax_rep = (1, 2) if args.quick else (3, 3)
+        ross_rep = (1 if args.quick else 3) if heavy else (2 if args.quick else 5)
+        jax_fresh, jax_rep = (1, 2) if args.quick else (2, 4)
         rout = tmp / f"{case}_ross.npy"
         ross = _worker(
             "ross",
@@ -591,6 +591,7 @@ def report(s: dict) -> str:
     comp_ratio = C.median(rraw["times"]["jaxrotor"]) / C.median(rraw["times"]["raw"])
     tc = raw["turbo_chiller"]
     tc_ratio = C.median(tc["times"]["jaxrotor"]) / C.median(tc["times"]["raw"])
+    np_ratio = C.median(rraw["times"]["numpy"]) / C.median(rraw["times"]["jaxrotor"])
     verdict = lambda ok: "met" if ok else "**not met**"  # noqa: E731
     lines = [
         HEADING,
@@ -619,7 +620,7 @@ def report(s: dict) -> str:
         f"`from_ross` took {comp['from_ross_s']:.2f} s "
         f"(compressor) and {res['rotor_example']['from_ross_s']:.2f} s (rotor_example), once per "
         f"model. ROSS's per-speed kernel (LU + inverse of a 336 x 336 complex matrix) took "
-        f"{s['blas'][1] * 1e3:.1f} ms with 1 OpenBLAS thread and {s['blas'][2] * 1e3:.1f} ms "
+        f"{s['blas']['1'] * 1e3:.1f} ms with 1 OpenBLAS thread and {s['blas']['2'] * 1e3:.1f} ms "
         f"with 2 in this run, so ROSS ran with 1. Runs (s): "
         + "; ".join(
             f"{c}: ROSS {', '.join(_fmt(t) for t in r['ross_times'])}, jaxrotor first "
@@ -650,7 +651,16 @@ def report(s: dict) -> str:
         "right-hand sides and three matrix-vector products) and the host-side singularity "
         "check; the raw solve gets its matrices for free, in one (n_speeds x n_h) batch "
         f"(jaxrotor: lax.map over batches of {rraw['batch']} speeds on the compressor, "
-        f"{tc['batch']} on the turbo-chiller).",
+        f"{tc['batch']} on the turbo-chiller). "
+        + (
+            "The numpy loop over the same precomputed matrices (LAPACK `zgesv`, one thread) "
+            f"is faster than both XLA paths here (numpy / jaxrotor = {np_ratio:.2f} on the "
+            "compressor): on this CPU, XLA's batched LU (`zgetrf` spread over its thread pool) "
+            "plus its own triangular solves costs more per matrix than `zgesv`; the dense "
+            "floor of a loop that gets its matrices for free."
+            if np_ratio < 1
+            else ""
+        ),
         "",
         "Why the warm target is missed, and what would meet it: both codes are dominated by a "
         "dense complex LU per speed (O(n^3)); jaxrotor's is close to what the raw batched "

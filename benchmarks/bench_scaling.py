@@ -198,6 +198,28 @@ HEADER = [
 ]
 
 
+def _size(x: float) -> str:
+    for unit, f in (("GiB", 2**30), ("MiB", MIB), ("KiB", 1024)):
+        if x >= f:
+            return f"{x / f:.1f} {unit}"
+    return f"{x:.0f} B"
+
+
+def projection() -> list[list[str]]:
+    """Predicted peak bytes of jaxrotor and ROSS for 1000 and 10000 speeds, one harmonic."""
+
+    def batch(n: int) -> int:  # harmonic.default_batch_size, without importing jax
+        return int(max(1, min(256, 64e6 // ((32 + 64) * n**2))))
+
+    rows = []
+    for n in (50, 200, 500, 1000, 2000):
+        for speeds in (1000, 10000):
+            ours = speeds * (16 * n + 24) + batch(n) * 96 * n**2
+            ross = 3 * 16 * (6 * n // 5) ** 2 * speeds
+            rows.append([str(n), str(speeds), _size(ours), _size(ross), f"{ross / ours:.0f}"])
+    return rows
+
+
 def _slope(xs, ys) -> float:
     return float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
 
@@ -213,10 +235,15 @@ def report(s: dict) -> str:
     )
     plain = [r for r in spd if not r["chunk"]]
     slope_s = _slope([r["n_speeds"] for r in plain], [r["warm_median"] for r in plain])
+    unchunked = [r for r in spd if not r["chunk"]][-1]
+    chunked = [r for r in spd if r["chunk"]][-1]
+    n50 = spd[0]["n_dof"]
+    ross50 = 3 * 16 * (6 * n50 // 5) ** 2
     lines = [
         HEADING,
         "",
-        f"`benchmarks/bench_scaling.py`, {C.now()}; total runtime {s['elapsed_s'] / 60:.1f} min. "
+        f"`benchmarks/bench_scaling.py`, {s.get('date') or C.now()}; total runtime "
+        f"{s['elapsed_s'] / 60:.1f} min. "
         f"{C.machine_line(s['machine'])} Load average {s['load_start']} at the start, "
         f"{s['load_end']} at the end.",
         "",
@@ -244,11 +271,21 @@ def report(s: dict) -> str:
         C.table(HEADER, _rows(spd)),
         "",
         f"Time grows as speeds^{slope_s:.2f}. The peak approaches the result (16 bytes per "
-        "speed and DOF) once that exceeds the fixed batch working set; ROSS's estimate is "
-        "`3 x 16 x 60^2 = 0.5 MB` per speed here, ~8,000 times the result's 0.8 kB per speed "
-        "(for the compressor's 336 DOFs, 5.4 MB per speed: 5.4 GB at 1000 speeds). "
-        "`chunked_unbalance_response` holds one chunk of device results at a time; on CPU the "
-        "device is the host, so its peak is the same result plus one chunk.",
+        "speed and DOF) once that exceeds the fixed batch working set. Without chunking, "
+        f"{unchunked['n_speeds']} speeds (not a multiple of the batch of {unchunked['batch']}) "
+        f"peak at {unchunked['peak_warm_max'] / unchunked['result_bytes']:.1f}x the result: "
+        "`lax.map` solves the remainder batch separately and concatenates, which copies the "
+        f"result; `chunked_unbalance_response` (chunk {chunked['chunk']}, equal batches, no "
+        f"remainder) peaks at {chunked['peak_warm_max'] / chunked['result_bytes']:.1f}x: the "
+        "host result plus one chunk. ROSS's estimate is "
+        f"`3 x 16 x {6 * n50 // 5}^2` = {ross50 / 1e3:.0f} kB per speed here, "
+        f"{ross50 / (16 * n50):.0f}x the result's {16 * n50} bytes per speed.",
+        "",
+        "Projected for larger grids (jaxrotor: result + `harmonic.default_batch_size` working "
+        "set, which bounds the measured peaks above within 1.2x; ROSS: its stored transfer "
+        "matrices):",
+        "",
+        C.table(["DOFs", "speeds", "jaxrotor", "ROSS", "ROSS / jaxrotor"], projection()),
         "",
     ]
     return "\n".join(lines)
@@ -281,6 +318,7 @@ def main() -> None:
     last = series[-1]
     speeds.append(run_case(last[0], last[1], last[2], chunk=last[1] // 10))
     summary = {
+        "date": C.now(),
         "dofs": dofs,
         "speeds": speeds,
         "machine": info,
