@@ -333,6 +333,12 @@ def main() -> None:
         ](args)
         return
 
+    if C.version("ross-rotordynamics") == "not installed":
+        print(
+            "bench_ross: ROSS is not installed (pip install 'ross-rotordynamics==2.3.0' "
+            "'plotly<7', or the project's [test] extra); skipped."
+        )
+        return
     n = 200 if args.quick else args.n_speeds
     write = not (args.quick or args.no_write)
     info = C.machine()

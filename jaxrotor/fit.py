@@ -29,6 +29,14 @@ Methods (each iteration is ONE jit-compiled step, shared by both methods):
 * ``"adam"``: ``optax.adam`` on the cost with the gradient ``J^T r`` (learning rate in
   ``theta``, i.e. a relative step).
 
+Stages: a lightly damped resonance that the starting model puts at the wrong speed makes the
+least-squares landscape non-convex (the misfit around the misplaced peak stays huge until the
+parameters are within a few per cent). So ``fit`` first minimises a Cauchy loss
+``sum c^2/2 ln(1 + r^2/c^2)`` (``robust=c``, default 3 sigma; iteratively reweighted
+Gauss-Newton), which discounts those residuals and lets the rest of the data pull the parameters
+into the basin, then finishes with plain least squares (maximum likelihood, covariance). Each
+parameter is searched within ``[p0 / max_change, p0 max_change]``.
+
 Uncertainty and identifiability, from the Gauss-Newton Hessian at the solution
 (``J = U diag(s) V^T``): covariance of ``theta`` = ``(J^T J)^-1 = V diag(1/s^2) V^T``, so
 ``log_std = sqrt(diag)`` is the standard error of ``ln p`` (~ the relative standard error of
@@ -36,7 +44,8 @@ p), ``correlation`` its normalised form, ``condition_number = (s_max/s_min)^2``.
 *not identifiable* if it has a component above 0.1 in a direction with
 ``s < rcond s_max`` (the data do not constrain it at all: it has no effect on the measured
 response, or only in a fixed combination with other parameters) or if ``log_std > max_log_std``
-(the data constrain it too weakly: e.g. a bearing far from every probe), or if the fit ends
+(the data constrain it too weakly: e.g. a bearing far from every probe, or a mesh stiffness
+when the speed range never brings a harmonic near the coupled torsional mode), or if the fit ends
 on the edge of its search box ``[p0 / max_change, p0 max_change]``. ``fit`` then raises
 ``IdentifiabilityError`` naming the parameters and what the data do fix (or returns a flagged
 result with ``on_unidentifiable="flag"``). With the true ``sigma`` the covariance needs no

@@ -30,10 +30,12 @@ devices should share the work:
   same compiled sweep on its part of the grid (``jax.shard_map``), so the results equal the
   single-device sweep. Monte Carlo sample batches are split over the same mesh axis.
 
-These are host-side drivers for concrete inputs. ``chunked_unbalance_response`` and
-``sharded_unbalance_response`` also work under ``jax.grad`` with respect to the system and the
-unbalances (the chunks are then kept as JAX arrays and concatenated; speeds stay concrete), and
-give the same gradients as ``unbalance_response``.
+These are host-side drivers for concrete speed grids. ``chunked_unbalance_response`` also works
+under ``jax.grad`` with respect to the system and the unbalances (the chunks are then kept as JAX
+arrays and concatenated; tested against central differences). With ``jax.distributed`` (one
+process per host or GPU) the same calls run over the devices of every process; results come back
+gathered onto every process (``multihost_utils.process_allgather``), except the still-sharded
+arrays that ``sharded_unbalance_response`` returns.
 """
 
 from __future__ import annotations
@@ -157,7 +159,12 @@ def _layout(
     n_dev = _mesh_size(mesh, owner)
     local = -(-min(_positive_int(chunk, "chunk", owner), n) // n_dev)
     if batch_size is None:
-        cpu_devices = n_dev > 1 and all(d.platform == "cpu" for d in mesh.devices.flat)
+        here = (
+            []
+            if mesh is None
+            else [d for d in mesh.devices.flat if d.process_index == jax.process_index()]
+        )
+        cpu_devices = len(here) > 1 and all(d.platform == "cpu" for d in here)
         n_h = len(system.shafts)
         batch_size = 1 if cpu_devices else harmonic.default_batch_size(system.n_dof, n_h)
     k = -(-local // _positive_int(batch_size, "batch_size", owner))
@@ -172,6 +179,15 @@ def _padded(x: np.ndarray, lo: int, size: int) -> np.ndarray:
         return part
     pad = np.repeat(part[-1:], size - part.shape[0], axis=0)
     return np.concatenate([part, pad])
+
+
+def _host(x) -> np.ndarray:
+    """A JAX array as one numpy array on this host; gathers shards held by other processes."""
+    if isinstance(x, jax.Array) and not x.is_fully_addressable:
+        from jax.experimental import multihost_utils
+
+        return np.asarray(multihost_utils.process_allgather(x, tiled=True))
+    return np.asarray(x)
 
 
 def _any_traced(tree) -> bool:
@@ -245,7 +261,7 @@ def chunked_unbalance_response(
             parts.append(tuple(x[:m] for x in out))
         else:
             for dst, x in zip(host, out, strict=True):
-                dst[lo : lo + m] = np.asarray(x)[:m]
+                dst[lo : lo + m] = _host(x)[:m]
         if progress is not None:
             progress(lo + m, n)
 
@@ -322,7 +338,8 @@ def sharded_unbalance_response(
         error_estimate=err,
     )
     if check and not _any_traced((system, unbalances)):
-        harmonic._raise_if_singular(resp, singular_tol)
+        host = [_host(x) for x in (z, resid, piv, err)]
+        harmonic._raise_if_singular(Response(system, sp, resp.ratios, *host), singular_tol)
     return resp
 
 
@@ -570,11 +587,11 @@ def monte_carlo_unbalance_response(
             )
             unit = jax.device_put(unit, NamedSharding(mesh, P()))  # replicated for the samples
         for dst, x in zip((resid, piv, err, finite), diag, strict=True):
-            dst[lo : lo + m] = np.asarray(x)[:m]
+            dst[lo : lo + m] = _host(x)[:m]
         for s0 in range(0, n_s, s_size):
             c = _padded(coef, s0, s_size)
             c = jnp.asarray(c) if mesh is None else jax.device_put(c, NamedSharding(mesh, P(AXIS)))
-            z = np.asarray(_combine(c, onehot, unit))  # (s_size, size, n_h, 2 n_nodes)
+            z = _host(_combine(c, onehot, unit))  # (s_size, size, n_h, 2 n_nodes)
             ms = min(s_size, n_s - s0)
             out[s0 : s0 + ms, lo : lo + m] = z[:ms, :m].reshape(ms, m, n_h, len(nodes), 2)
         if progress is not None:

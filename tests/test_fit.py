@@ -148,3 +148,32 @@ def test_fit_validation():
         F.fit(system, unbalances, meas, WHICH, method="bfgs")
     chosen = F.select(system, unbalances, lambda p: p.name.startswith("gears[0].stiff"))
     assert [p.name for p in chosen] == ["gears[0].stiffness"]
+
+
+def test_analysis_of_a_jacobian():
+    """The identifiability analysis on hand-made Jacobians: independent columns give the
+    textbook covariance; a repeated column is a free combination; the box edge is flagged."""
+    system, unbalances = geared_model()
+    params = F.select(system, unbalances, ["bearings[0].kxx", "bearings[0].kyy"])
+    names = [p.name for p in params]
+    J = np.array([[2.0, 0.0], [0.0, 0.5], [0.0, 0.0]])
+    ok = F._analyse(J, names, params, scale=1.0, max_log_std=0.5, rcond=1e-10)
+    np.testing.assert_allclose(ok.log_std, [0.5, 2.0])
+    np.testing.assert_allclose(ok.correlation, np.eye(2), atol=1e-15)
+    assert ok.condition_number == pytest.approx(16.0)
+    assert list(ok.identifiable) == [True, False] and "bearings[0].kyy" in ok.message
+    same = F._analyse(
+        np.array([[1.0, 1.0], [2.0, 2.0]]), names, params, scale=1.0, max_log_std=0.5, rcond=1e-10
+    )
+    assert not same.identifiable.any() and "combination" in same.message
+    edge = F._analyse(
+        4.0 * np.eye(2),
+        names,
+        params,
+        scale=1.0,
+        max_log_std=0.5,
+        rcond=1e-10,
+        theta=np.array([0.1, np.log(100.0)]),
+        bound=np.log(100.0),
+    )
+    assert list(edge.identifiable) == [True, False] and "edge of its search range" in edge.message

@@ -22,9 +22,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import cached_rig, replace_leaf
 
 import jaxrotor as jr
-from helpers import cached_rig, replace_leaf
 from jaxrotor import harmonic, sweeps
 from jaxrotor.examples import jeffcott
 
@@ -64,10 +64,12 @@ def test_chunked_equals_unchunked_with_one_compilation_and_progress(reference):
     np.testing.assert_array_equal(resp.speeds, SPEEDS)
     assert _rel(resp.amplitudes, reference.amplitudes) <= 1e-12
     for name in ("residual", "pivot_ratio", "error_estimate"):
-        np.testing.assert_allclose(getattr(resp, name), getattr(reference, name), rtol=1e-6,
-                                   atol=1e-15)
-    np.testing.assert_allclose(resp.max_radius("driven", 3), reference.max_radius("driven", 3),
-                               rtol=1e-12)
+        np.testing.assert_allclose(
+            getattr(resp, name), getattr(reference, name), rtol=1e-6, atol=1e-15
+        )
+    np.testing.assert_allclose(
+        resp.max_radius("driven", 3), reference.max_radius("driven", 3), rtol=1e-12
+    )
     # New unbalance values of the same shapes: no compilation at all.
     n = harmonic._sweep_jit._cache_size()
     again = sweeps.chunked_unbalance_response(
@@ -103,15 +105,25 @@ def test_monte_carlo_equals_each_set_solved_directly(reference):
     nodes = [("driver", 2), ("driven", 3), ("driven", 0)]
     calls = []
     mc = sweeps.monte_carlo_unbalance_response(
-        system, _unbalances(), speeds, mags, angs, nodes=nodes, chunk=16, sample_chunk=2,
-        batch_size=8, progress=lambda *a: calls.append(a),
+        system,
+        _unbalances(),
+        speeds,
+        mags,
+        angs,
+        nodes=nodes,
+        chunk=16,
+        sample_chunk=2,
+        batch_size=8,
+        progress=lambda *a: calls.append(a),
     )
     assert calls == [(16, 37), (32, 37), (37, 37)]
     assert mc.amplitudes.shape == (5, 37, 2, 3, 2)
     lateral = system.dof_mask("lateral") & np.tile([1, 1, 0, 0, 0], 9).astype(bool)
     for s in range(5):
-        unb = [jr.Unbalance(u.shaft, u.node, mags[s, j], angs[s, j])
-               for j, u in enumerate(_unbalances())]
+        unb = [
+            jr.Unbalance(u.shaft, u.node, mags[s, j], angs[s, j])
+            for j, u in enumerate(_unbalances())
+        ]
         ref = jr.unbalance_response(system, unb, speeds)
         # Both sides are accurate to their error estimates (relative to the largest lateral
         # amplitude); on this rig the driven harmonic's reach 1.6e-12 near a resonance.
@@ -122,18 +134,21 @@ def test_monte_carlo_equals_each_set_solved_directly(reference):
             want = np.asarray(ref.complex_amplitudes(shaft, node))
             assert np.all(np.abs(got - want).max(-1) <= tol), (s, shaft, node)
             assert _rel(got, want) <= 1e-11
-    np.testing.assert_allclose(mc.peak_to_peak("driven", 3)[s], ref.peak_to_peak("driven", 3),
-                               rtol=1e-11)  # the last sample
+    np.testing.assert_allclose(
+        mc.peak_to_peak("driven", 3)[s], ref.peak_to_peak("driven", 3), rtol=1e-11
+    )  # the last sample
     # angles=None takes the template unbalances' angles.
     mc0 = sweeps.monte_carlo_unbalance_response(
         system, _unbalances(), speeds, mags[:2], nodes=nodes, chunk=16, batch_size=8
     )
     ref = jr.unbalance_response(
-        system, [jr.Unbalance(u.shaft, u.node, mags[1, j], u.angle)
-                 for j, u in enumerate(_unbalances())], speeds,
+        system,
+        [jr.Unbalance(u.shaft, u.node, mags[1, j], u.angle) for j, u in enumerate(_unbalances())],
+        speeds,
     )
-    assert _rel(mc0.complex_amplitudes("driver", 2)[1],
-                ref.complex_amplitudes("driver", 2)) <= 1e-11
+    assert (
+        _rel(mc0.complex_amplitudes("driver", 2)[1], ref.complex_amplitudes("driver", 2)) <= 1e-11
+    )
 
 
 def test_bad_input_raises():
@@ -155,13 +170,18 @@ def test_bad_input_raises():
     with pytest.raises(ValueError, match="chunk must be a positive integer"):
         sweeps.chunked_unbalance_response(system, unb, SPEEDS, chunk=0)
     with pytest.raises(ValueError, match="axis 'speeds'"):
-        sweeps.chunked_unbalance_response(
-            system, unb, SPEEDS, mesh=jax.make_mesh((1,), ("x",))
-        )
+        sweeps.chunked_unbalance_response(system, unb, SPEEDS, mesh=jax.make_mesh((1,), ("x",)))
     with pytest.raises(ValueError, match="speeds must be concrete"):
         jax.jit(lambda s: sweeps.chunked_unbalance_response(system, unb, s).amplitudes)(SPEEDS)
     with pytest.raises(ValueError, match="speed table covers"):
         sweeps.chunked_unbalance_response(system, unb, [50.0, 5000.0])
+
+
+def test_docstring_examples_run():  # also the default batch size on the default device
+    import doctest
+
+    result = doctest.testmod(sweeps)
+    assert result.attempted > 0 and result.failed == 0
 
 
 def test_text_progress_draws_a_bar():
@@ -228,11 +248,69 @@ TWO_DEVICES = textwrap.dedent(
 
 
 def test_sharded_equals_single_device_on_two_devices():
-    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2",
-               JAX_PLATFORMS="cpu")
-    env["PYTHONPATH"] = os.pathsep.join([str(Path(__file__).parents[1]),
-                                         env.get("PYTHONPATH", "")])
-    proc = subprocess.run([sys.executable, "-c", TWO_DEVICES], env=env, capture_output=True,
-                          text=True, timeout=300)
+    env = dict(
+        os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2", JAX_PLATFORMS="cpu"
+    )
+    env["PYTHONPATH"] = os.pathsep.join([str(Path(__file__).parents[1]), env.get("PYTHONPATH", "")])
+    proc = subprocess.run(
+        [sys.executable, "-c", TWO_DEVICES], env=env, capture_output=True, text=True, timeout=300
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert proc.stdout.strip().endswith("OK 2")
+
+
+# Two processes with one CPU device each, joined by jax.distributed (the multi-host set-up).
+MULTI_PROCESS = textwrap.dedent(
+    """
+    import sys
+    import jax
+    jax.config.update("jax_cpu_collectives_implementation", "gloo")
+    jax.distributed.initialize(coordinator_address=sys.argv[1], num_processes=2,
+                               process_id=int(sys.argv[2]))
+    import numpy as np
+    import jaxrotor as jr
+    from jaxrotor import sweeps
+
+    assert jax.process_count() == 2 and len(jax.local_devices()) == 1
+    shaft = jr.Shaft("rotor", lengths=[0.2] * 6, outer_diameters=[0.05] * 6)
+    system = jr.System(shafts=[shaft], bearings=[
+        jr.Bearing("rotor", n, kxx=2e7, kyy=3e7, cxx=2e3, cyy=3e3) for n in (0, 6)])
+    unb = [jr.Unbalance("rotor", 3, 1e-4, 0.4)]
+    speeds = np.linspace(10.0, 2000.0, 16)
+    ref = np.asarray(jr.unbalance_response(system, unb, speeds).amplitudes)
+    mesh = sweeps.speed_mesh()
+    z = sweeps.sharded_unbalance_response(system, unb, speeds, mesh=mesh).amplitudes
+    assert not z.is_fully_addressable and len(z.addressable_shards) == 1
+    got = sweeps.chunked_unbalance_response(system, unb, speeds, chunk=6, mesh=mesh).amplitudes
+    for a in (sweeps._host(z), got):
+        assert np.max(np.abs(a - ref).max(-1) / np.abs(ref).max(-1)) <= 1e-12
+    print("OK")
+    """
+)
+
+
+@pytest.mark.skipif(
+    not os.environ.get("JAXROTOR_MULTIPROCESS"),
+    reason="set JAXROTOR_MULTIPROCESS=1 (starts two JAX processes, ~20 s)",
+)
+def test_sharded_over_two_processes_with_jax_distributed():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        address = f"localhost:{s.getsockname()[1]}"
+    env = dict(os.environ, JAX_PLATFORMS="cpu")
+    env["PYTHONPATH"] = os.pathsep.join([str(Path(__file__).parents[1]), env.get("PYTHONPATH", "")])
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", MULTI_PROCESS, address, str(i)],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        for i in range(2)
+    ]
+    outs = [p.communicate(timeout=300)[0] for p in procs]
+    for p, out in zip(procs, outs, strict=True):
+        assert p.returncode == 0 and out.strip().endswith("OK"), out
