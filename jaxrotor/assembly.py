@@ -30,6 +30,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._validate import is_traced
+from .components import InterShaftBearing
 from .elements.bearing import COEFFICIENTS, interpolate_coefficients, relative
 from .elements.disk import disk_element
 from .elements.gear import gear_mesh_element
@@ -273,7 +274,7 @@ def check_speed_range(system: System, speeds) -> None:
     for b, owner in items:
         if b.speeds is None or b.clamp or is_traced(b.speeds):
             continue
-        if isinstance(b, InterShaftBearingType):
+        if isinstance(b, InterShaftBearing):
             if b.speed_shaft is not None:
                 r = abs(ratios[system.shaft_index(b.speed_shaft)])
             else:
@@ -293,6 +294,3 @@ def check_speed_range(system: System, speeds) -> None:
                 f"table, narrow the speed range, or build the bearing with clamp=True to hold "
                 f"the end values."
             )
-
-
-from .components import InterShaftBearing as InterShaftBearingType  # noqa: E402
