@@ -54,6 +54,19 @@ def _scatter(n: int, idx: np.ndarray, blocks: jax.Array) -> jax.Array:
     return jnp.zeros((n, n), dtype=blocks.dtype).at[rows, cols].add(blocks.reshape(-1))
 
 
+class _Dense:
+    """Dense n x n storage (the default); ``jaxrotor.blocktri.BlockLayout`` is the other one."""
+
+    def __init__(self, n: int):
+        self.n = n
+
+    def zeros(self, dtype=jnp.float64) -> jax.Array:
+        return jnp.zeros((self.n, self.n), dtype=dtype)
+
+    def scatter(self, idx: np.ndarray, blocks: jax.Array) -> jax.Array:
+        return _scatter(self.n, idx, blocks)
+
+
 def _shaft_element_dofs(system: System) -> tuple[np.ndarray, np.ndarray]:
     """(element DOF indices (n_el, 10), shaft index of each element) for all shafts."""
     idx, owner = [], []
@@ -66,9 +79,8 @@ def _shaft_element_dofs(system: System) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(idx), np.concatenate(owner)
 
 
-def _shaft_matrices(system: System, ratios):
+def _shaft_matrices(system: System, ratios, out):
     """Shaft contributions: M, K and G per unit driving speed (sum of r_s G_s)."""
-    n = system.n_dof
     idx, owner = _shaft_element_dofs(system)
     ms, ks, gs = [], [], []
     for sh in system.shafts:  # one vmapped kernel per shaft (flags are per shaft, static)
@@ -86,13 +98,12 @@ def _shaft_matrices(system: System, ratios):
         ms.append(m), ks.append(k), gs.append(g)
     m, k, g = jnp.concatenate(ms), jnp.concatenate(ks), jnp.concatenate(gs)
     g = g * ratios[owner][:, None, None]
-    return _scatter(n, idx, m), _scatter(n, idx, k), _scatter(n, idx, g)
+    return out.scatter(idx, m), out.scatter(idx, k), out.scatter(idx, g)
 
 
-def _disk_matrices(system: System, ratios):
-    n = system.n_dof
+def _disk_matrices(system: System, ratios, out):
     if not system.disks:
-        z = jnp.zeros((n, n))
+        z = out.zeros()
         return z, z
     idx = np.stack([system.node_dofs(d.shaft, d.node) for d in system.disks])
     owner = np.array([system.shaft_index(d.shaft) for d in system.disks])
@@ -102,7 +113,7 @@ def _disk_matrices(system: System, ratios):
         jnp.stack([jnp.asarray(d.It) for d in system.disks]),
     )
     g = g * ratios[owner][:, None, None]
-    return _scatter(n, idx, m), _scatter(n, idx, g)
+    return out.scatter(idx, m), out.scatter(idx, g)
 
 
 def _table(b):
@@ -134,14 +145,13 @@ def _bearing_coefficients(items, shaft_speeds):
     return jnp.concatenate(ks)[inv], jnp.concatenate(cs)[inv]
 
 
-def _bearing_matrices(system: System, speed, ratios):
-    n = system.n_dof
-    k_tot, c_tot = jnp.zeros((n, n)), jnp.zeros((n, n))
+def _bearing_matrices(system: System, speed, ratios, out):
+    k_tot, c_tot = out.zeros(), out.zeros()
     if system.bearings:
         idx = np.stack([system.node_dofs(b.shaft, b.node)[:2] for b in system.bearings])
         owner = np.array([system.shaft_index(b.shaft) for b in system.bearings])
         k, c = _bearing_coefficients(system.bearings, jnp.abs(ratios[owner]) * speed)
-        k_tot, c_tot = k_tot + _scatter(n, idx, k), c_tot + _scatter(n, idx, c)
+        k_tot, c_tot = k_tot + out.scatter(idx, k), c_tot + out.scatter(idx, c)
     if system.inter_shaft_bearings:
         isb = system.inter_shaft_bearings
         idx = np.stack(
@@ -157,8 +167,8 @@ def _bearing_matrices(system: System, speed, ratios):
         )
         speeds = jnp.stack([_isb_speed(system, b, speed, ratios) for b in isb])
         k, c = _bearing_coefficients(isb, speeds)
-        k_tot = k_tot + _scatter(n, idx, jax.vmap(relative)(k))
-        c_tot = c_tot + _scatter(n, idx, jax.vmap(relative)(c))
+        k_tot = k_tot + out.scatter(idx, jax.vmap(relative)(k))
+        c_tot = c_tot + out.scatter(idx, jax.vmap(relative)(c))
     return k_tot, c_tot
 
 
@@ -169,10 +179,9 @@ def _isb_speed(system: System, b, speed, ratios):
     return jnp.abs(ra - rb) * speed
 
 
-def _gear_matrices(system: System):
-    n = system.n_dof
+def _gear_matrices(system: System, out):
     if not system.gears:
-        z = jnp.zeros((n, n))
+        z = out.zeros()
         return z, z
     idx, flank = [], []
     for g in system.gears:
@@ -193,17 +202,22 @@ def _gear_matrices(system: System):
         jnp.asarray(flank, dtype=jnp.float64),
     )
     idx = np.asarray(idx)
-    return _scatter(n, idx, k), _scatter(n, idx, c)
+    return out.scatter(idx, k), out.scatter(idx, c)
 
 
-def assemble_unjitted(system: System, speed) -> Matrices:
-    """``assemble`` without the jit boundary, for use inside other traced functions."""
+def assemble_unjitted(system: System, speed, layout=None) -> Matrices:
+    """``assemble`` without the jit boundary, for use inside other traced functions.
+
+    ``layout``: ``None`` for dense n x n matrices, or a ``jaxrotor.blocktri.BlockLayout`` for
+    block-tridiagonal storage (n_blocks, 3, b, b) of the same matrices.
+    """
     speed = jnp.asarray(speed, dtype=jnp.float64)
     ratios = system.speed_ratios()
-    m_s, k_s, g_s = _shaft_matrices(system, ratios)
-    m_d, g_d = _disk_matrices(system, ratios)
-    k_b, c_b = _bearing_matrices(system, speed, ratios)
-    k_g, c_g = _gear_matrices(system)
+    out = _Dense(system.n_dof) if layout is None else layout
+    m_s, k_s, g_s = _shaft_matrices(system, ratios, out)
+    m_d, g_d = _disk_matrices(system, ratios, out)
+    k_b, c_b = _bearing_matrices(system, speed, ratios, out)
+    k_g, c_g = _gear_matrices(system, out)
     return Matrices(M=m_s + m_d, K=k_s + k_b + k_g, C=c_b + c_g, G=speed * (g_s + g_d))
 
 

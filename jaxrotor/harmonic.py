@@ -42,7 +42,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from . import orbits
+from . import blocktri, orbits
 from ._pytree import pytree_dataclass
 from ._validate import float_array, is_traced, node_index, positive
 from .assembly import assemble_unjitted, check_speed_range
@@ -207,8 +207,78 @@ def _diagnostics(n_dof: int, K, M, CG, w, forces, z, lu, piv):
     return resid, pivot_ratio, err
 
 
-def _sweep(system: System, unbalances, speeds, batch_size: int):
-    """``_solve_one`` over the grid: ``lax.map`` in batches of ``batch_size`` speeds (vmapped).
+def _solve_one_block(system: System, layout, forces, speed):
+    """``_solve_one`` with the block-tridiagonal solver (``jaxrotor.blocktri``).
+
+    Same equations, same outputs (global DOF order) and the same three diagnostics, computed on
+    the block storage (``blocktri.solve_checked``): the solve is refined once, ``residual`` is
+    the backward error of the refined solution, which the caller checks against
+    ``BLOCK_BACKWARD_TOL`` before trusting it (there is no pivoting across blocks), and the
+    error estimate applies the block factors to the same kind of probes as the dense path.
+    """
+    mats = assemble_unjitted(system, speed, layout=layout)
+    pad = jnp.asarray(layout.padding_identity())
+    w = jnp.abs(system.speed_ratios()) * speed
+    cg = mats.C + mats.G
+    f_blk = jax.vmap(layout.to_blocks)(forces)  # (n_h, nb, b)
+    lateral = np.zeros(layout.size, dtype=bool)
+    lateral[layout.position] = np.tile([True, True, False, False, False], system.n_dof // 5)
+    lateral = lateral.reshape(layout.n_blocks, layout.block)
+    abs_k, abs_m, abs_cg = (jnp.abs(lax.stop_gradient(a)) for a in (mats.K, mats.M, cg))
+
+    def one(wk, fk):
+        d = mats.K - wk**2 * mats.M + 1j * wk * cg + pad
+        d = jnp.where(wk == 0, (mats.M + pad).astype(d.dtype), d)
+        ws = lax.stop_gradient(wk)
+        bound = jnp.where(ws == 0, abs_m, abs_k + ws**2 * abs_m + ws * abs_cg)
+        z, (resid, piv, err) = blocktri.solve_checked(d, (wk**2 * fk)[..., None], bound, lateral)
+        return layout.from_blocks(z[..., 0]), resid[0], piv[0], err[0]
+
+    return jax.vmap(one)(w, f_blk)
+
+
+#: Solvers of ``unbalance_response``: see ``choose_solver``.
+SOLVERS = ("auto", "block", "dense")
+#: Largest backward error of a refined block-tridiagonal solve that is accepted as is (about 45
+#: unit roundoffs; a dense LU with partial pivoting gives 1e-16 to 1e-15). Solves above it, or
+#: non-finite ones, are re-solved with the dense LU.
+BLOCK_BACKWARD_TOL = 1e-14
+#: ``solver="auto"`` takes the block solver when it needs at most this fraction of the dense
+#: LU's estimated flops (``BlockLayout.dense_cost_ratio`` >= 1 / fraction).
+_AUTO_MIN_GAIN = 3.0
+
+
+def choose_solver(system: System, solver: str = "auto") -> str:
+    """``"block"`` or ``"dense"``: the solver ``unbalance_response`` uses for ``system``.
+
+    * ``"dense"``: one LU with partial pivoting of the full ``n x n`` dynamic stiffness per
+      (speed, harmonic), O(n^3).
+    * ``"block"``: the block-tridiagonal LU of ``jaxrotor.blocktri`` on the node ordering that
+      makes the matrices block-tridiagonal (gear meshes and inter-shaft bearings included),
+      O(n b^2) with blocks of ``b`` DOFs; refined once and checked (``BLOCK_BACKWARD_TOL``);
+      any solve that fails the check is redone with the dense LU.
+    * ``"auto"`` (default): ``"block"`` when its estimated cost is at most a third of the dense
+      one (a single shaft of 8 nodes or more, the turbo-chiller, ROSS's examples), else
+      ``"dense"`` (small models, where the dense LU is as fast and compiles sooner).
+    """
+    if solver not in SOLVERS:
+        raise ValueError(f"solver: must be one of {SOLVERS}, got {solver!r}.")
+    if solver != "auto":
+        return solver
+    gain = blocktri.block_layout(system).dense_cost_ratio
+    return "block" if gain >= _AUTO_MIN_GAIN else "dense"
+
+
+def _sweep(
+    system: System,
+    unbalances,
+    speeds,
+    batch_size: int,
+    solver: str = "dense",
+    fallback: bool = False,
+):
+    """The solver's ``_solve_one`` over the grid: ``lax.map`` over batches of ``batch_size``
+    speeds (each batch vmapped).
 
     The grid is padded (with its last speed) to a whole number of batches, so the computation
     is ONE scan whose iterations run one after the other. ``lax.map`` would otherwise solve the
@@ -216,30 +286,84 @@ def _sweep(system: System, unbalances, speeds, batch_size: int):
     0.10's CPU LAPACK kernels, which wait for helpers from the same intra-op thread pool
     (``ParallelBatchMap``), two concurrent LU calls can take every thread of a small pool and
     deadlock (observed on 2 cores). The padded speeds are dropped from the result.
+
+    ``fallback`` (block solver only, for traced calls where the host cannot redo a solve): a
+    batch in which any solve fails the backward-error check is solved again with the dense LU
+    (``lax.cond``; under an outer ``vmap`` both branches run).
     """
     forces = force_vectors(system, unbalances)
     n = speeds.shape[0]
     n_pad = -n % batch_size
     if n_pad:
         speeds = jnp.concatenate([speeds, jnp.broadcast_to(speeds[-1], (n_pad,))])
-    out = jax.lax.map(lambda s: _solve_one(system, forces, s), speeds, batch_size=batch_size)
-    return tuple(x[:n] for x in out)
+    dense = jax.vmap(lambda s: _solve_one(system, forces, s))
+    if solver == "dense":
+        body = dense
+    else:
+        layout = blocktri.block_layout(system)
+        block = jax.vmap(lambda s: _solve_one_block(system, layout, forces, s))
+        if fallback:
+
+            def body(sb):
+                out = block(sb)
+                bad = jnp.any(~(out[1] <= BLOCK_BACKWARD_TOL))
+                return lax.cond(bad, dense, lambda _: out, sb)
+
+        else:
+            body = block
+    out = lax.map(body, speeds.reshape(-1, batch_size))
+    return tuple(x.reshape(-1, *x.shape[2:])[:n] for x in out)
 
 
-_sweep_jit = jax.jit(_sweep, static_argnames=("batch_size",))
+_sweep_jit = jax.jit(_sweep, static_argnames=("batch_size", "solver", "fallback"))
 
 
-def default_batch_size(n_dof: int, n_harmonics: int, budget_bytes: float = 64e6) -> int:
+def _redo_dense(system: System, unbalances, speeds: np.ndarray, out, batch_size: int):
+    """Host side: re-solve with the dense LU the speeds where a block solve failed its check.
+
+    ``out`` = (Z, residual, pivot ratio, error estimate) of the block sweep. Returns the
+    outputs (unchanged arrays if nothing failed, else numpy arrays with the failed speeds
+    replaced) and the number of speeds redone. The redone speeds are padded to a power of two
+    so that only a few sizes are ever compiled.
+    """
+    bad = np.flatnonzero(~np.all(np.asarray(out[1]) <= BLOCK_BACKWARD_TOL, axis=1))
+    if bad.size == 0:
+        return out, 0
+    m = 1 << int(np.ceil(np.log2(bad.size)))
+    sp = np.concatenate([speeds[bad], np.repeat(speeds[bad[-1:]], m - bad.size)])
+    batch = max(1, min(batch_size, m))
+    while m % batch:
+        batch -= 1
+    redo = _sweep_jit(system, unbalances, jnp.asarray(sp), batch_size=batch, solver="dense")
+    fixed = []
+    for x, y in zip(out, redo, strict=True):
+        x = np.array(x)
+        x[bad] = np.asarray(y)[: bad.size]
+        fixed.append(x)
+    return tuple(fixed), int(bad.size)
+
+
+def default_batch_size(
+    n_dof: int, n_harmonics: int, budget_bytes: float = 64e6, layout=None
+) -> int:
     """Speeds per vmapped batch so that the working matrices of a batch stay within a budget.
 
-    Per speed: a complex ``D`` and its LU factors per harmonic (2 x 16 n^2 bytes each) and eight
-    real n x n matrices (``M, K, C, G``, ``C + G`` and the magnitudes of the error estimate).
+    Dense, per speed: a complex ``D`` and its LU factors per harmonic (2 x 16 n^2 bytes each)
+    and eight real n x n matrices (``M, K, C, G``, ``C + G`` and the magnitudes of the error
+    estimate). Block (``layout`` given): the same count of block-storage arrays (``n_blocks x 3
+    x b^2`` numbers each) plus the factors (2 complex ``n_blocks x b^2`` per harmonic).
     """
-    per_speed = (2 * 16 * n_harmonics + 8 * 8) * n_dof**2
+    if layout is None:
+        per_speed = (2 * 16 * n_harmonics + 8 * 8) * n_dof**2
+    else:
+        nb, b = layout.n_blocks, layout.block
+        per_speed = (
+            2 * 16 * n_harmonics + 8 * 8
+        ) * 3 * nb * b**2 + 2 * 16 * n_harmonics * nb * b**2
     return int(max(1, min(256, budget_bytes // per_speed)))
 
 
-@pytree_dataclass()
+@pytree_dataclass(meta=("solver",))
 class Response:
     """Unbalance response over a speed grid.
 
@@ -253,6 +377,8 @@ class Response:
       error_estimate: (n_speeds, n_h) estimated relative error of the lateral (u, v)
         ``amplitudes``, normwise over the nodes (~1e-14 typically, O(1) at an undamped
         resonance). ``check=True`` raises where it exceeds ``singular_tol``.
+      solver: how the solves were done: ``"dense"``, ``"block"``, or ``"block+dense:N"`` when N
+        speeds failed the block solver's backward-error check and were redone densely.
     """
 
     system: System
@@ -262,6 +388,7 @@ class Response:
     residual: Any
     pivot_ratio: Any
     error_estimate: Any = None
+    solver: str = "dense"
 
     @property
     def frequencies(self):
@@ -384,6 +511,7 @@ def unbalance_response(
     batch_size: int | None = None,
     check: bool = True,
     singular_tol: float = 1e-6,
+    solver: str = "auto",
 ) -> Response:
     """Unbalance response of ``system`` over driving ``speeds`` (rad/s).
 
@@ -403,6 +531,12 @@ def unbalance_response(
         above ``singular_tol``, or non-finite amplitudes), naming the speeds, instead of
         returning meaningless numbers; ``check=False`` returns the raw values.
       singular_tol: the largest acceptable estimated relative error (default 1e-6).
+      solver: ``"auto"`` (default), ``"block"`` or ``"dense"``; see ``choose_solver``. The
+        block-tridiagonal solver costs O(n_dof) per solve instead of O(n_dof^3); every one of
+        its solves is checked (backward error at most ``BLOCK_BACKWARD_TOL``) and any that fail
+        are redone with the dense LU: on the host for concrete inputs, in the compiled code
+        (``lax.cond`` per batch) when called inside ``jit``/``grad``. Both solvers give the
+        same amplitudes to rounding and the same gradients.
 
     Returns:
       ``Response``. Example: the isotropic Jeffcott rotor of ``jaxrotor.examples.jeffcott``
@@ -428,10 +562,27 @@ def unbalance_response(
         check_speed_range(system, speeds)
     speeds = jnp.asarray(speeds, dtype=jnp.float64)
     n_h = len(system.shafts)
+    solver = choose_solver(system, solver)
+    layout = blocktri.block_layout(system) if solver == "block" else None
     if batch_size is None:
-        batch_size = default_batch_size(system.n_dof, n_h)
+        batch_size = default_batch_size(system.n_dof, n_h, layout=layout)
     batch_size = int(min(batch_size, speeds.shape[0]))
-    z, resid, piv, err = _sweep_jit(system, unbalances, speeds, batch_size=batch_size)
+    concrete = not traced and not _any_traced((system, unbalances))
+    out = _sweep_jit(
+        system,
+        unbalances,
+        speeds,
+        batch_size=batch_size,
+        solver=solver,
+        fallback=solver == "block" and not concrete,
+    )
+    label = solver
+    if solver == "block" and concrete:
+        out, redone = _redo_dense(system, unbalances, np.asarray(speeds), out, batch_size)
+        if redone:
+            out = tuple(jnp.asarray(x) for x in out)
+            label = f"block+dense:{redone}"
+    z, resid, piv, err = out
     resp = Response(
         system=system,
         speeds=speeds,
@@ -440,10 +591,15 @@ def unbalance_response(
         residual=resid,
         pivot_ratio=piv,
         error_estimate=err,
+        solver=label,
     )
     if check and not traced and not is_traced(z):
         _raise_if_singular(resp, singular_tol)
     return resp
+
+
+def _any_traced(tree) -> bool:
+    return any(is_traced(leaf) for leaf in jax.tree_util.tree_leaves(tree))
 
 
 def _raise_if_singular(resp: Response, tol: float) -> None:

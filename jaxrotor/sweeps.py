@@ -52,7 +52,7 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
-from . import harmonic, orbits
+from . import blocktri, harmonic, orbits
 from ._pytree import pytree_dataclass
 from ._validate import is_traced
 from .assembly import check_speed_range
@@ -92,23 +92,42 @@ def _mesh_size(mesh: Mesh | None, owner: str) -> int:
     return int(mesh.devices.size)
 
 
-def _sharded_sweep(system: System, unbalances, speeds, batch_size: int, mesh: Mesh):
+def _sharded_sweep(
+    system: System, unbalances, speeds, batch_size: int, mesh: Mesh, solver: str, fallback: bool
+):
     """``harmonic._sweep`` on each device's part of ``speeds`` (system and forces replicated)."""
-    body = functools.partial(harmonic._sweep, batch_size=batch_size)
+    body = functools.partial(
+        harmonic._sweep, batch_size=batch_size, solver=solver, fallback=fallback
+    )
     return jax.shard_map(body, mesh=mesh, in_specs=(P(), P(), P(AXIS)), out_specs=P(AXIS))(
         system, unbalances, speeds
     )
 
 
-_sharded_sweep_jit = jax.jit(_sharded_sweep, static_argnames=("batch_size", "mesh"))
+_sharded_sweep_jit = jax.jit(
+    _sharded_sweep, static_argnames=("batch_size", "mesh", "solver", "fallback")
+)
 
 
-def _run_sweep(system: System, unbalances, speeds: np.ndarray, batch_size: int, mesh: Mesh | None):
-    """(Z, residual, pivot ratio, error estimate) of ``speeds``, on one device or over a mesh."""
+def _run_sweep(
+    system: System,
+    unbalances,
+    speeds: np.ndarray,
+    batch_size: int,
+    mesh: Mesh | None,
+    solver: str = "dense",
+    fallback: bool = False,
+):
+    """(Z, residual, pivot ratio, error estimate) of ``speeds``, on one device or over a mesh.
+
+    ``solver``: ``"block"`` or ``"dense"``; ``fallback``: redo failed block solves densely in
+    the compiled code (``harmonic._sweep``).
+    """
+    kw = dict(batch_size=batch_size, solver=solver, fallback=fallback and solver == "block")
     if mesh is None:
-        return harmonic._sweep_jit(system, unbalances, jnp.asarray(speeds), batch_size=batch_size)
+        return harmonic._sweep_jit(system, unbalances, jnp.asarray(speeds), **kw)
     speeds = jax.device_put(speeds, NamedSharding(mesh, P(AXIS)))
-    return _sharded_sweep_jit(system, unbalances, speeds, batch_size=batch_size, mesh=mesh)
+    return _sharded_sweep_jit(system, unbalances, speeds, mesh=mesh, **kw)
 
 
 # ============================================================================= shared checks
@@ -141,6 +160,7 @@ def _layout(
     batch_size: int | None,
     mesh: Mesh | None,
     owner: str,
+    solver: str = "dense",
 ) -> tuple[int, int]:
     """(speeds per compiled call, speeds per vmapped batch on each device).
 
@@ -166,7 +186,10 @@ def _layout(
         )
         cpu_devices = len(here) > 1 and all(d.platform == "cpu" for d in here)
         n_h = len(system.shafts)
-        batch_size = 1 if cpu_devices else harmonic.default_batch_size(system.n_dof, n_h)
+        layout = blocktri.block_layout(system) if solver == "block" else None
+        batch_size = (
+            1 if cpu_devices else harmonic.default_batch_size(system.n_dof, n_h, layout=layout)
+        )
     k = -(-local // _positive_int(batch_size, "batch_size", owner))
     batch = -(-local // k)
     return k * batch * n_dev, batch
@@ -207,6 +230,7 @@ def chunked_unbalance_response(
     batch_size: int | None = None,
     check: bool = True,
     singular_tol: float = 1e-6,
+    solver: str = "auto",
 ) -> Response:
     """``jaxrotor.unbalance_response`` over ``speeds`` (rad/s), ``chunk`` speeds per compiled call.
 
@@ -216,7 +240,9 @@ def chunked_unbalance_response(
     device, one chunk's results and one batch's working set (see the module docstring).
 
     Args:
-      system, unbalances, coupled, check, singular_tol: as ``unbalance_response``.
+      system, unbalances, coupled, check, singular_tol, solver: as ``unbalance_response``
+        (block solves that fail their check are redone densely on the host, or in the
+        compiled code when the system or the unbalances are traced).
       speeds: (n,) concrete driving speeds (rad/s, >= 0).
       chunk: speeds per compiled call (default 1024, at most ``n``), rounded up by less than one
         speed per batch so that each device's share is a whole number of equal batches
@@ -246,8 +272,9 @@ def chunked_unbalance_response(
     """
     owner = "chunked_unbalance_response"
     system, unbalances, sp = _prepare(system, unbalances, speeds, coupled, owner)
+    solver = harmonic.choose_solver(system, solver)
     n = sp.size
-    size, batch = _layout(system, chunk, n, batch_size, mesh, owner)
+    size, batch = _layout(system, chunk, n, batch_size, mesh, owner, solver)
     traced = _any_traced((system, unbalances))
     n_h, n_dof = len(system.shafts), system.n_dof
     shapes = ((n, n_h, n_dof), (n, n_h), (n, n_h), (n, n_h))
@@ -269,12 +296,21 @@ def chunked_unbalance_response(
     # at once, which deadlocks jaxlib 0.10.2 on CPU (see ``_layout``); chunk i + 1 is only
     # dispatched once chunk i has been copied out.
     for lo in range(0, n, size):
-        collect(lo, _run_sweep(system, unbalances, _padded(sp, lo, size), batch, mesh))
+        collect(
+            lo,
+            _run_sweep(
+                system, unbalances, _padded(sp, lo, size), batch, mesh, solver, fallback=traced
+            ),
+        )
 
+    label = solver
     if traced:
         z, resid, piv, err = (jnp.concatenate(xs) for xs in zip(*parts, strict=True))
         speeds_out = jnp.asarray(sp)
     else:
+        if solver == "block":
+            host, redone = harmonic._redo_dense(system, unbalances, sp, host, batch)
+            label = f"block+dense:{redone}" if redone else "block"
         z, resid, piv, err = host
         speeds_out = sp
     resp = Response(
@@ -285,6 +321,7 @@ def chunked_unbalance_response(
         residual=resid,
         pivot_ratio=piv,
         error_estimate=err,
+        solver=label,
     )
     if check and not traced:
         harmonic._raise_if_singular(resp, singular_tol)
@@ -301,6 +338,7 @@ def sharded_unbalance_response(
     batch_size: int | None = None,
     check: bool = True,
     singular_tol: float = 1e-6,
+    solver: str = "auto",
 ) -> Response:
     """``jaxrotor.unbalance_response`` with the speed grid split over the devices of ``mesh``.
 
@@ -313,6 +351,8 @@ def sharded_unbalance_response(
     Args:
       mesh: a 1-D mesh with axis ``"speeds"``; default ``speed_mesh()`` (all devices).
       batch_size: as ``chunked_unbalance_response``.
+      solver: as ``unbalance_response``; block solves that fail their check are redone
+        densely in the compiled code (``lax.cond`` per batch), so the result stays sharded.
       The others: as ``unbalance_response``.
 
     Returns:
@@ -321,10 +361,11 @@ def sharded_unbalance_response(
     """
     owner = "sharded_unbalance_response"
     system, unbalances, sp = _prepare(system, unbalances, speeds, coupled, owner)
+    solver = harmonic.choose_solver(system, solver)
     mesh = speed_mesh() if mesh is None else mesh
     n = sp.size
-    size, batch = _layout(system, n, n, batch_size, mesh, owner)
-    out = _run_sweep(system, unbalances, _padded(sp, 0, size), batch, mesh)
+    size, batch = _layout(system, n, n, batch_size, mesh, owner, solver)
+    out = _run_sweep(system, unbalances, _padded(sp, 0, size), batch, mesh, solver, fallback=True)
     if size != n:
         out = tuple(x[:n] for x in out)
     z, resid, piv, err = out
@@ -336,6 +377,7 @@ def sharded_unbalance_response(
         residual=resid,
         pivot_ratio=piv,
         error_estimate=err,
+        solver=solver,
     )
     if check and not _any_traced((system, unbalances)):
         host = [_host(x) for x in (z, resid, piv, err)]

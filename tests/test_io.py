@@ -135,33 +135,75 @@ def _full_model(bare: bool = False) -> Model:
     inter-shaft bearings (relative speed and a named speed shaft), a damped gear at odd angles,
     unbalances on every shaft, probes, odd strings."""
     steel = jr.Material(rho=7800.0, E=205e9, G=80e9)
-    graded = jr.Material(rho=np.array([7800.0, 7810.0, 7820.0]), E=205e9,
-                         G=np.array([80e9, 79e9, 78e9]))
-    lp = jr.Shaft("lp", mm([120.0, 130.5, 99.9]), mm([60.0, 62.5, 60.0]),
-                  mm([20.0, 0.0, 12.7]), material=graded)
-    hp = jr.Shaft("hp", mm([50.0, 50.0]), mm([90.0, 90.0]), mm([70.0, 70.0]), material=steel,
-                  speed_ratio=1.7, shear=False, rotary_inertia=False)
+    graded = jr.Material(
+        rho=np.array([7800.0, 7810.0, 7820.0]), E=205e9, G=np.array([80e9, 79e9, 78e9])
+    )
+    lp = jr.Shaft(
+        "lp",
+        mm([120.0, 130.5, 99.9]),
+        mm([60.0, 62.5, 60.0]),
+        mm([20.0, 0.0, 12.7]),
+        material=graded,
+    )
+    hp = jr.Shaft(
+        "hp",
+        mm([50.0, 50.0]),
+        mm([90.0, 90.0]),
+        mm([70.0, 70.0]),
+        material=steel,
+        speed_ratio=1.7,
+        shear=False,
+        rotary_inertia=False,
+    )
     out = jr.Shaft("out", mm([40.0, 45.0, 33.3]), mm([35.0, 55.0, 35.0]), material=steel)
     sp = rpm([0.0, 1500.0, 3000.0, 7250.5])
     bearings = [
         jr.Bearing("lp", 0, 1.1e8, 2e6, -3e6, 1.3e8, 1e3, 5.5, -5.5, 1.2e3),
-        jr.Bearing("lp", 3, kxx=np.array([1e8, 1.1e8, 1.3e8, 1.7e8]), kyy=2e8, cxx=300.0,
-                   speeds=sp, clamp=True),
+        jr.Bearing(
+            "lp",
+            3,
+            kxx=np.array([1e8, 1.1e8, 1.3e8, 1.7e8]),
+            kyy=2e8,
+            cxx=300.0,
+            speeds=sp,
+            clamp=True,
+        ),
         jr.Bearing("out", 0, kxx=3e7, kyy=3e7),
         jr.Bearing("out", 3, kxx=3e7, kyy=3.5e7, cyx=-1.25, speeds=rpm([100.0, 200.0])),
     ]
     isb = [
         jr.InterShaftBearing("lp", 1, "hp", 0, kxx=5e7, kyy=5e7, cxx=10.0, cyy=10.0),
-        jr.InterShaftBearing("hp", 2, "lp", 2, kxx=np.array([4e7, 6e7]), kyy=np.array([4e7, 6e7]),
-                             speeds=rpm([0.0, 20000.0]), speed_shaft="hp"),
+        jr.InterShaftBearing(
+            "hp",
+            2,
+            "lp",
+            2,
+            kxx=np.array([4e7, 6e7]),
+            kyy=np.array([4e7, 6e7]),
+            speeds=rpm([0.0, 20000.0]),
+            speed_shaft="hp",
+        ),
     ]
-    gear = jr.GearMesh("lp", 2, "out", 1, driving_base_radius=mm(141.0),
-                       driven_base_radius=mm(47.25), stiffness=6.5e8, damping=12.5,
-                       pressure_angle=deg(22.5), center_angle=deg(-30.0))
-    disks = [jr.Disk("lp", 1, 12.5, 0.1, 0.06), jr.Disk("hp", 1, 3.0, 0.0, 0.0),
-             jr.Disk("out", 2, 0.75, 1.5e-3, 9e-4)]
-    system = jr.System(shafts=[lp, hp, out], disks=disks, bearings=bearings,
-                       inter_shaft_bearings=isb, gears=[gear])
+    gear = jr.GearMesh(
+        "lp",
+        2,
+        "out",
+        1,
+        driving_base_radius=mm(141.0),
+        driven_base_radius=mm(47.25),
+        stiffness=6.5e8,
+        damping=12.5,
+        pressure_angle=deg(22.5),
+        center_angle=deg(-30.0),
+    )
+    disks = [
+        jr.Disk("lp", 1, 12.5, 0.1, 0.06),
+        jr.Disk("hp", 1, 3.0, 0.0, 0.0),
+        jr.Disk("out", 2, 0.75, 1.5e-3, 9e-4),
+    ]
+    system = jr.System(
+        shafts=[lp, hp, out], disks=disks, bearings=bearings, inter_shaft_bearings=isb, gears=[gear]
+    )
     if bare:
         return Model(name="bare", system=system, unbalances=())
     unbalances = (
@@ -170,9 +212,12 @@ def _full_model(bare: bool = False) -> Model:
         jr.Unbalance("out", 3, gmm(12.34), deg(359.99)),
     )
     return Model(
-        name="every-kind", system=system, unbalances=unbalances,
+        name="every-kind",
+        system=system,
+        unbalances=unbalances,
         probes=(Probe("lp mid", "lp", 1), Probe("out end", "out", 3)),
-        speed_range=(rpm(150.0), rpm(9000.0)), rated_speed=rpm(7250.5),
+        speed_range=(rpm(150.0), rpm(9000.0)),
+        rated_speed=rpm(7250.5),
         description='quotes " and \\ backslash,\nnew line, tab\t, µm ± 5 %, DEL \x7f, [[x]] # not',
         assumptions=("first", "", "multi\nline", "# not a comment"),
     )
@@ -194,8 +239,15 @@ def _round_trip(model: Model, tmp_path=None) -> Model:
 
 def test_round_trip_turbo_chiller(tmp_path):
     _round_trip(tc.build(), tmp_path)
-    _round_trip(tc.build(bull_gear_node=19, mesh_damping=250.0, pressure_angle=deg(25.0),
-                         center_angle=deg(270.0), mesh_stiffness=1.234e9))
+    _round_trip(
+        tc.build(
+            bull_gear_node=19,
+            mesh_damping=250.0,
+            pressure_angle=deg(25.0),
+            center_angle=deg(270.0),
+            mesh_stiffness=1.234e9,
+        )
+    )
 
 
 def test_round_trip_every_component_kind(tmp_path):
@@ -221,12 +273,22 @@ def test_differences_sees_one_bit():
     b = m.system.bearings[2]
     kxx = np.nextafter(np.asarray(b.kxx), np.inf)
     bearings = list(m.system.bearings)
-    bearings[2] = jr.Bearing(b.shaft, b.node, kxx, b.kxy, b.kyx, b.kyy, b.cxx, b.cxy, b.cyx,
-                             b.cyy)
+    bearings[2] = jr.Bearing(b.shaft, b.node, kxx, b.kxy, b.kyx, b.kyy, b.cxx, b.cxy, b.cyx, b.cyy)
     s = m.system
     other = jr.System(shafts=s.shafts, disks=s.disks, bearings=bearings, gears=s.gears)
-    diff = io.differences(Model(m.name, other, m.unbalances, m.probes, m.speed_range,
-                                m.rated_speed, m.description, m.assumptions), m)
+    diff = io.differences(
+        Model(
+            m.name,
+            other,
+            m.unbalances,
+            m.probes,
+            m.speed_range,
+            m.rated_speed,
+            m.description,
+            m.assumptions,
+        ),
+        m,
+    )
     assert diff and all("bearings[2].kxx" in d for d in diff)
 
 
@@ -338,8 +400,9 @@ def test_negative_length_names_table_key_line():
     e = _error(text)
     assert (e.table, e.index, e.key) == ("shaft", 0, "lengths_mm")
     assert e.line == _line(text, "lengths_mm = [100, -100")
-    assert str(e) == (f"m.toml:{e.line}: 1st [[shaft]], key 'lengths_mm': must be > 0 mm; "
-                      f"entry 1 is -100.0.")
+    assert str(e) == (
+        f"m.toml:{e.line}: 1st [[shaft]], key 'lengths_mm': must be > 0 mm; " f"entry 1 is -100.0."
+    )
     e = _error(_mutate("inner_diameters_mm = [10, 10, 10]", "inner_diameters_mm = [10, 40, 10]"))
     assert e.key == "inner_diameters_mm" and "entry 1 (40.0 mm) is not smaller" in str(e)
 
@@ -379,8 +442,12 @@ def test_references_and_constructor_errors():
     assert "Poisson's ratio" in str(e)
     e = _error(_mutate("rho = 7850, E", "rh0 = 7850, E"))
     assert e.key == "material" and "did you mean 'rho'?" in str(e)
-    e = _error(_mutate("driving_pitch_radius_mm = 150", "driving_pitch_radius_mm = 150\n"
-                                                       "driving_base_radius_mm = 140"))
+    e = _error(
+        _mutate(
+            "driving_pitch_radius_mm = 150",
+            "driving_pitch_radius_mm = 150\n" "driving_base_radius_mm = 140",
+        )
+    )
     assert "give exactly one of" in str(e)
     e = _error(_mutate("[model]\n", "[model]\nformat_version = 2\n"))
     assert e.key == "format_version"
@@ -414,9 +481,11 @@ def test_system_level_errors_point_at_the_table():
     e = _error(_mutate('name = "pinion"', 'name = "pinion"\nspeed_ratio = -3.0'))
     assert (e.table, e.index, e.key) == ("shaft", 1, "speed_ratio")
     assert "explicit 'speed_ratio'" in str(e)
-    loop = BASE + ('\n[[gear]]\ndriving_shaft = "pinion"\ndriving_node = 2\ndriven_shaft = "motor"'
-                   '\ndriven_node = 1\ndriving_base_radius_mm = 40\ndriven_base_radius_mm = 120'
-                   '\nstiffness = 1e8\n')
+    loop = BASE + (
+        '\n[[gear]]\ndriving_shaft = "pinion"\ndriving_node = 2\ndriven_shaft = "motor"'
+        "\ndriven_node = 1\ndriving_base_radius_mm = 40\ndriven_base_radius_mm = 120"
+        "\nstiffness = 1e8\n"
+    )
     e = _error(loop)
     assert (e.table, e.index) == ("gear", 1) and "loop" in str(e)
     assert e.line == _line(loop, "[[gear]]", count=2)

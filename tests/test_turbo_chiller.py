@@ -41,11 +41,20 @@ def test_table1_data_and_shafts(model):
     assert len(tc.DRIVEN_LENGTHS_MM) == len(tc.DRIVEN_DIAMETERS_MM) == 15
     driver, driven = model.system.shafts
     assert (driver.name, driver.n_elements, driven.name, driven.n_elements) == (
-        "driver", 19, "driven", 15)
+        "driver",
+        19,
+        "driven",
+        15,
+    )
     assert (float(tc.MATERIAL.rho), float(tc.MATERIAL.E), float(tc.MATERIAL.G)) == (
-        7833.0, 200e9, 79.3e9)
-    for sh, lengths, diam in ((driver, tc.DRIVER_LENGTHS_MM, tc.DRIVER_DIAMETERS_MM),
-                              (driven, tc.DRIVEN_LENGTHS_MM, tc.DRIVEN_DIAMETERS_MM)):
+        7833.0,
+        200e9,
+        79.3e9,
+    )
+    for sh, lengths, diam in (
+        (driver, tc.DRIVER_LENGTHS_MM, tc.DRIVER_DIAMETERS_MM),
+        (driven, tc.DRIVEN_LENGTHS_MM, tc.DRIVEN_DIAMETERS_MM),
+    ):
         np.testing.assert_array_equal(sh.lengths, units.mm_to_m(list(lengths)))
         np.testing.assert_array_equal(sh.outer_diameters, units.mm_to_m(list(diam)))
         np.testing.assert_array_equal(sh.inner_diameters, 0.0)  # solid sections
@@ -54,10 +63,46 @@ def test_table1_data_and_shafts(model):
 
 def test_node_positions_match_notes(model):
     # physics notes 1.2 (1-based nodes there; the same list, 0-based here)
-    driver_mm = [0, 50, 85, 195, 305, 415, 459, 504, 548, 561, 586, 641, 691, 746, 796, 834, 873,
-                 904.6, 937.6, 962.6]
-    driven_mm = [0, 34.3, 74.3, 99.3, 124.3, 161.3, 198.9, 235.9, 259.3, 284.5, 305.8, 325.9,
-                 346.0, 359.9, 388.3, 415.5]
+    driver_mm = [
+        0,
+        50,
+        85,
+        195,
+        305,
+        415,
+        459,
+        504,
+        548,
+        561,
+        586,
+        641,
+        691,
+        746,
+        796,
+        834,
+        873,
+        904.6,
+        937.6,
+        962.6,
+    ]
+    driven_mm = [
+        0,
+        34.3,
+        74.3,
+        99.3,
+        124.3,
+        161.3,
+        198.9,
+        235.9,
+        259.3,
+        284.5,
+        305.8,
+        325.9,
+        346.0,
+        359.9,
+        388.3,
+        415.5,
+    ]
     driver, driven = model.system.shafts
     np.testing.assert_allclose(units.m_to_mm(driver.node_positions()), driver_mm, atol=1e-9)
     np.testing.assert_allclose(units.m_to_mm(driven.node_positions()), driven_mm, atol=1e-9)
@@ -78,8 +123,10 @@ def test_api_test_unbalances_reproduce_paper(model):
     """Notes section 0: U = 2 x 6350 W/N (g mm, W kg, N rpm) gives the paper's U_I and
     U_M1 - U_M2 from the total rotor weights (shaft + lumps)."""
     driver, driven = model.system.shafts
-    w = {s.name: _mass_kg(s) + sum(float(d.mass) for d in model.system.disks
-                                   if d.shaft == s.name) for s in (driver, driven)}
+    w = {
+        s.name: _mass_kg(s) + sum(float(d.mass) for d in model.system.disks if d.shaft == s.name)
+        for s in (driver, driven)
+    }
     u_driven = 2 * 6350 * w["driven"] / tc.DRIVEN_RATED_SPEED_RPM
     u_driver = 2 * 6350 * w["driver"] / tc.RATED_SPEED_RPM
     u = tc.TEST_UNBALANCES_G_MM
@@ -111,8 +158,7 @@ def test_lumps_bearings_and_probes(model):
     assert (float(g1.mass), float(g1.Ip), float(g1.It)) == tuple(tc.BULL_GEAR)
     # motor core over the three 110 mm elements, 1/6 1/3 1/3 1/6
     core = [tc.DRIVER_LUMPS[k].mass for k in ("D1", "D2", "D3", "D4")]
-    np.testing.assert_allclose(np.array(core) / sum(core), [1 / 6, 1 / 3, 1 / 3, 1 / 6],
-                               atol=2e-4)
+    np.testing.assert_allclose(np.array(core) / sum(core), [1 / 6, 1 / 3, 1 / 3, 1 / 6], atol=2e-4)
     assert [tc.DRIVER_LENGTHS_MM[i] for i in (2, 3, 4)] == [110.0] * 3
     assert len(s.bearings) == 4
     for b, (name, coeffs) in zip(s.bearings, tc.TABLE2_BEARINGS.items(), strict=True):
@@ -122,9 +168,12 @@ def test_lumps_bearings_and_probes(model):
     assert tc.TABLE2_BEARINGS["B1"].kyx == -0.198e9  # the printed sign is kept
     probes = {p.name: (p.shaft, p.node) for p in model.probes}
     assert probes == {
-        "motor rotor": ("driver", 4), "motor side bearing": ("driver", 1),
-        "bull gear side bearing": ("driver", 15), "bull gear": ("driver", 18),
-        "pinion side bearing": ("driven", 1), "impeller side bearing": ("driven", 5),
+        "motor rotor": ("driver", 4),
+        "motor side bearing": ("driver", 1),
+        "bull gear side bearing": ("driver", 15),
+        "bull gear": ("driver", 18),
+        "pinion side bearing": ("driven", 1),
+        "impeller side bearing": ("driven", 5),
         "impeller": ("driven", 13),
     }
 
@@ -133,7 +182,11 @@ def test_gear_and_speeds(model):
     s = model.system
     (g,) = s.gears
     assert (g.driving_shaft, g.driving_node, g.driven_shaft, g.driven_node) == (
-        "driver", 18, "driven", 3)
+        "driver",
+        18,
+        "driven",
+        3,
+    )
     alpha = units.deg_to_rad(20.0)
     assert float(g.pressure_angle) == alpha
     assert float(g.center_angle) == units.deg_to_rad(90.0)
@@ -156,8 +209,18 @@ def test_gear_and_speeds(model):
 def test_build_options_and_assumptions(model):
     assert model.assumptions == tc.ASSUMPTIONS
     text = " ".join(model.assumptions)
-    for phrase in ("0-based", "constant over speed", "as printed", "142/41", "alpha = 20",
-                   "k_m = 8e+08", "gamma = 90", "U_M1", "in phase", "300-4000 rpm"):
+    for phrase in (
+        "0-based",
+        "constant over speed",
+        "as printed",
+        "142/41",
+        "alpha = 20",
+        "k_m = 8e+08",
+        "gamma = 90",
+        "U_M1",
+        "in phase",
+        "300-4000 rpm",
+    ):
         assert phrase in text, phrase
     m19 = tc.build(bull_gear_node=19, mesh_damping=100.0, center_angle=0.0)
     assert {(d.shaft, d.node) for d in m19.system.disks} >= {("driver", 19)}

@@ -35,10 +35,16 @@ def interpolate_coefficients(speeds, table, speed, clamp):
     Returns:
       ``(K, C)``, each 2 x 2.
     """
-    if speeds.shape[0] == 1:
+    n = speeds.shape[0]
+    if n == 1:
         values = table[:, 0]
     else:
-        values = jnp.stack([jnp.interp(speed, speeds, row) for row in table])
+        # Linear interpolation, as jnp.interp but one segment search for all 8 rows (a compare
+        # and sum over the n - 2 interior knots; cheaper to compile than n-row searchsorted).
+        i = jnp.sum(speed >= speeds[1:-1])
+        x0, x1 = speeds[i], speeds[i + 1]
+        t = jnp.clip((speed - x0) / (x1 - x0), 0.0, 1.0)
+        values = table[:, i] * (1.0 - t) + table[:, i + 1] * t
         if not clamp:
             tol = 1e-9 * jnp.maximum(jnp.abs(speeds[-1]), 1.0)
             outside = (speed < speeds[0] - tol) | (speed > speeds[-1] + tol)

@@ -52,14 +52,22 @@ class ModelFileError(ValueError):
     (0-based position among the tables of that name, or None), ``key`` (or None), ``reason``.
     """
 
-    def __init__(self, reason: str, *, path: str = "<string>", line: int | None = None,
-                 table: str | None = None, index: int | None = None, key: str | None = None):
+    def __init__(
+        self,
+        reason: str,
+        *,
+        path: str = "<string>",
+        line: int | None = None,
+        table: str | None = None,
+        index: int | None = None,
+        key: str | None = None,
+    ):
         self.path, self.line, self.table, self.index, self.key = path, line, table, index, key
         self.reason = reason
         where = f"{path}:{line}" if line is not None else path
         what = ""
         if table is not None:
-            what = (f"[{table}]" if index is None else f"{_ordinal(index + 1)} [[{table}]]")
+            what = f"[{table}]" if index is None else f"{_ordinal(index + 1)} [[{table}]]"
         if key is not None:
             what = f"{what}, key '{key}'" if what else f"key '{key}'"
         super().__init__(f"{where}: {what + ': ' if what else ''}{reason}")
@@ -75,48 +83,113 @@ def _ordinal(n: int) -> str:
 # num_or_nums, material (a [[material]] name or an inline table)
 _COEFFS = {c: ("num_or_nums", False) for c in COEFFICIENTS}
 _TABLES: dict[str, tuple[bool, dict[str, tuple[str, bool]]]] = {
-    "model": (False, {
-        "format_version": ("int", False), "name": ("str", True), "description": ("str", False),
-        "assumptions": ("strs", False), "speed_range_rpm": ("nums", False),
-        "rated_speed_rpm": ("num", False)}),
-    "material": (True, {
-        "name": ("str", True), "rho": ("num_or_nums", True), "E": ("num_or_nums", True),
-        "G": ("num_or_nums", True)}),
-    "shaft": (True, {
-        "name": ("str", True), "material": ("material", True), "lengths_mm": ("nums", True),
-        "outer_diameters_mm": ("nums", True), "inner_diameters_mm": ("nums", False),
-        "speed_ratio": ("num", False), "shear": ("bool", False),
-        "rotary_inertia": ("bool", False)}),
-    "disk": (True, {
-        "shaft": ("str", True), "node": ("int", True), "mass": ("num", True),
-        "Ip": ("num", True), "It": ("num", True)}),
-    "bearing": (True, {
-        "shaft": ("str", True), "node": ("int", True), **_COEFFS,
-        "speeds_rpm": ("nums", False), "clamp": ("bool", False)}),
-    "inter_shaft_bearing": (True, {
-        "shaft_a": ("str", True), "node_a": ("int", True), "shaft_b": ("str", True),
-        "node_b": ("int", True), **_COEFFS, "speeds_rpm": ("nums", False),
-        "speed_shaft": ("str", False), "clamp": ("bool", False)}),
-    "gear": (True, {
-        "driving_shaft": ("str", True), "driving_node": ("int", True),
-        "driven_shaft": ("str", True), "driven_node": ("int", True),
-        "driving_base_radius_mm": ("num", False), "driven_base_radius_mm": ("num", False),
-        "driving_pitch_radius_mm": ("num", False), "driven_pitch_radius_mm": ("num", False),
-        "stiffness": ("num", True), "damping": ("num", False),
-        "pressure_angle_deg": ("num", False), "center_angle_deg": ("num", False)}),
-    "unbalance": (True, {
-        "shaft": ("str", True), "node": ("int", True), "magnitude_g_mm": ("num", True),
-        "angle_deg": ("num", False)}),
+    "model": (
+        False,
+        {
+            "format_version": ("int", False),
+            "name": ("str", True),
+            "description": ("str", False),
+            "assumptions": ("strs", False),
+            "speed_range_rpm": ("nums", False),
+            "rated_speed_rpm": ("num", False),
+        },
+    ),
+    "material": (
+        True,
+        {
+            "name": ("str", True),
+            "rho": ("num_or_nums", True),
+            "E": ("num_or_nums", True),
+            "G": ("num_or_nums", True),
+        },
+    ),
+    "shaft": (
+        True,
+        {
+            "name": ("str", True),
+            "material": ("material", True),
+            "lengths_mm": ("nums", True),
+            "outer_diameters_mm": ("nums", True),
+            "inner_diameters_mm": ("nums", False),
+            "speed_ratio": ("num", False),
+            "shear": ("bool", False),
+            "rotary_inertia": ("bool", False),
+        },
+    ),
+    "disk": (
+        True,
+        {
+            "shaft": ("str", True),
+            "node": ("int", True),
+            "mass": ("num", True),
+            "Ip": ("num", True),
+            "It": ("num", True),
+        },
+    ),
+    "bearing": (
+        True,
+        {
+            "shaft": ("str", True),
+            "node": ("int", True),
+            **_COEFFS,
+            "speeds_rpm": ("nums", False),
+            "clamp": ("bool", False),
+        },
+    ),
+    "inter_shaft_bearing": (
+        True,
+        {
+            "shaft_a": ("str", True),
+            "node_a": ("int", True),
+            "shaft_b": ("str", True),
+            "node_b": ("int", True),
+            **_COEFFS,
+            "speeds_rpm": ("nums", False),
+            "speed_shaft": ("str", False),
+            "clamp": ("bool", False),
+        },
+    ),
+    "gear": (
+        True,
+        {
+            "driving_shaft": ("str", True),
+            "driving_node": ("int", True),
+            "driven_shaft": ("str", True),
+            "driven_node": ("int", True),
+            "driving_base_radius_mm": ("num", False),
+            "driven_base_radius_mm": ("num", False),
+            "driving_pitch_radius_mm": ("num", False),
+            "driven_pitch_radius_mm": ("num", False),
+            "stiffness": ("num", True),
+            "damping": ("num", False),
+            "pressure_angle_deg": ("num", False),
+            "center_angle_deg": ("num", False),
+        },
+    ),
+    "unbalance": (
+        True,
+        {
+            "shaft": ("str", True),
+            "node": ("int", True),
+            "magnitude_g_mm": ("num", True),
+            "angle_deg": ("num", False),
+        },
+    ),
     "probe": (True, {"name": ("str", True), "shaft": ("str", True), "node": ("int", True)}),
 }
 _MATERIAL_KEYS = ("rho", "E", "G")
 #: Python field -> file key, to point constructor errors at the right key.
 _FIELD_KEYS = {
-    "lengths": "lengths_mm", "outer_diameters": "outer_diameters_mm",
-    "inner_diameters": "inner_diameters_mm", "speeds": "speeds_rpm",
-    "driving_base_radius": "driving_base_radius_mm", "driven_base_radius": "driven_base_radius_mm",
-    "pressure_angle": "pressure_angle_deg", "center_angle": "center_angle_deg",
-    "magnitude": "magnitude_g_mm", "angle": "angle_deg",
+    "lengths": "lengths_mm",
+    "outer_diameters": "outer_diameters_mm",
+    "inner_diameters": "inner_diameters_mm",
+    "speeds": "speeds_rpm",
+    "driving_base_radius": "driving_base_radius_mm",
+    "driven_base_radius": "driven_base_radius_mm",
+    "pressure_angle": "pressure_angle_deg",
+    "center_angle": "center_angle_deg",
+    "magnitude": "magnitude_g_mm",
+    "angle": "angle_deg",
 }
 
 
@@ -170,7 +243,7 @@ def _scan(text: str) -> list[_Block]:
             if c == "#":
                 break
             if line.startswith('"""', i) or line.startswith("'''", i):
-                ml, i = line[i:i + 3], i + 3
+                ml, i = line[i : i + 3], i + 3
                 continue
             if c in "\"'":
                 j = i + 1
@@ -226,8 +299,14 @@ class _Ctx:
         return b.line
 
     def fail(self, table: str | None, index: int | None, key: str | None, reason: str):
-        raise ModelFileError(reason, path=self.path, line=self.line(table, index, key),
-                             table=table, index=index, key=key)
+        raise ModelFileError(
+            reason,
+            path=self.path,
+            line=self.line(table, index, key),
+            table=table,
+            index=index,
+            key=key,
+        )
 
 
 # ============================================================================= reading
@@ -243,8 +322,9 @@ def loads(text: str, *, path: str = "<string>") -> Model:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         m = re.search(r"line (\d+)", str(exc))
-        raise ModelFileError(f"TOML syntax error: {exc}", path=path,
-                             line=int(m.group(1)) if m else None) from None
+        raise ModelFileError(
+            f"TOML syntax error: {exc}", path=path, line=int(m.group(1)) if m else None
+        ) from None
     return _Reader(doc, _Ctx(text, path)).model()
 
 
@@ -278,20 +358,34 @@ class _Reader:
         if v is None:
             return []
         if many and not (isinstance(v, list) and all(isinstance(e, dict) for e in v)):
-            self.fail(table, None, None, f"'{table}' must be an array of tables: write each one "
-                                         f"under a [[{table}]] header.")
+            self.fail(
+                table,
+                None,
+                None,
+                f"'{table}' must be an array of tables: write each one "
+                f"under a [[{table}]] header.",
+            )
         if not many and not isinstance(v, dict):
-            self.fail(table, 0, None, f"'{table}' must be a single table: write [{table}], "
-                                      f"not [[{table}]].")
+            self.fail(
+                table,
+                0,
+                None,
+                f"'{table}' must be a single table: write [{table}], " f"not [[{table}]].",
+            )
         return v if many else [v]
 
     def check_keys(self, table: str, index: int | None, entry: dict) -> None:
         spec = _TABLES[table][1]
         for key in entry:
             if key not in spec:
-                self.fail(table, index, key, f"unknown key '{key}' in {_header(table)}"
-                                             f"{_suggest(key, spec)} Allowed keys: "
-                                             f"{', '.join(spec)}.")
+                self.fail(
+                    table,
+                    index,
+                    key,
+                    f"unknown key '{key}' in {_header(table)}"
+                    f"{_suggest(key, spec)} Allowed keys: "
+                    f"{', '.join(spec)}.",
+                )
         for key, (_, required) in spec.items():
             if required and key not in entry:
                 self.fail(table, index, None, f"missing required key '{key}'.")
@@ -368,14 +462,20 @@ class _Reader:
             if x < 0 or (x == 0 and not allow_zero):
                 which = f"entry {j} is {x!r}" if isinstance(values, list) else f"got {x!r}"
                 rel = ">= 0" if allow_zero else "> 0"
-                self.fail(table, index, key, f"must be {rel}{' ' + unit if unit else ''}; "
-                                             f"{which}.")
+                self.fail(
+                    table, index, key, f"must be {rel}{' ' + unit if unit else ''}; " f"{which}."
+                )
 
     def shaft_ref(self, table, index, key, name) -> Shaft:
         if name not in self.shafts:
-            self.fail(table, index, key, f"'{name}' is not a shaft of this file"
-                                         f"{_suggest(name, self.shafts)} Shafts: "
-                                         f"{list(self.shafts)}.")
+            self.fail(
+                table,
+                index,
+                key,
+                f"'{name}' is not a shaft of this file"
+                f"{_suggest(name, self.shafts)} Shafts: "
+                f"{list(self.shafts)}.",
+            )
         return self.shafts[name]
 
     def node_ref(self, table, index, shaft_key, node_key, entry) -> tuple[str, int]:
@@ -383,9 +483,13 @@ class _Reader:
         sh = self.shaft_ref(table, index, shaft_key, name)
         node = self.get(table, index, entry, node_key)
         if not 0 <= node < sh.n_nodes:
-            self.fail(table, index, node_key,
-                      f"node {node} is outside shaft '{name}' (nodes 0..{sh.n_nodes - 1}; nodes "
-                      f"are numbered from 0 at the shaft's start, one more than its elements).")
+            self.fail(
+                table,
+                index,
+                node_key,
+                f"node {node} is outside shaft '{name}' (nodes 0..{sh.n_nodes - 1}; nodes "
+                f"are numbered from 0 at the shaft's start, one more than its elements).",
+            )
         return name, node
 
     def speed_table(self, table, index, entry) -> tuple[Any, dict[str, Any]]:
@@ -394,25 +498,43 @@ class _Reader:
         if speeds is None:
             for c, v in coeffs.items():
                 if isinstance(v, list):
-                    self.fail(table, index, c, f"is an array of {len(v)} values but there is no "
-                                               f"'speeds_rpm' table; give a number, or add "
-                                               f"speeds_rpm with {len(v)} speeds.")
+                    self.fail(
+                        table,
+                        index,
+                        c,
+                        f"is an array of {len(v)} values but there is no "
+                        f"'speeds_rpm' table; give a number, or add "
+                        f"speeds_rpm with {len(v)} speeds.",
+                    )
             return None, coeffs
         if len(speeds) < 2:
-            self.fail(table, index, "speeds_rpm", "needs at least two speeds; for constant "
-                                                  "coefficients leave speeds_rpm out.")
+            self.fail(
+                table,
+                index,
+                "speeds_rpm",
+                "needs at least two speeds; for constant " "coefficients leave speeds_rpm out.",
+            )
         self.positive(table, index, "speeds_rpm", speeds, allow_zero=True, unit="rpm")
         for j in range(1, len(speeds)):
             if not speeds[j] > speeds[j - 1]:
-                self.fail(table, index, "speeds_rpm",
-                          f"must be strictly increasing; entry {j} ({speeds[j]!r} rpm) is not "
-                          f"above entry {j - 1} ({speeds[j - 1]!r} rpm). Sort the rows by speed "
-                          f"and remove repeats.")
+                self.fail(
+                    table,
+                    index,
+                    "speeds_rpm",
+                    f"must be strictly increasing; entry {j} ({speeds[j]!r} rpm) is not "
+                    f"above entry {j - 1} ({speeds[j - 1]!r} rpm). Sort the rows by speed "
+                    f"and remove repeats.",
+                )
         for c, v in coeffs.items():
             if isinstance(v, list) and len(v) != len(speeds):
-                self.fail(table, index, c, f"has {len(v)} values but speeds_rpm has "
-                                           f"{len(speeds)}; give one value per speed (or a "
-                                           f"single number).")
+                self.fail(
+                    table,
+                    index,
+                    c,
+                    f"has {len(v)} values but speeds_rpm has "
+                    f"{len(speeds)}; give one value per speed (or a "
+                    f"single number).",
+                )
         return units.rpm_to_rad_s(speeds), coeffs
 
     # ------------------------------------------------------------------ the model
@@ -420,11 +542,15 @@ class _Reader:
         for key, v in self.doc.items():
             if key not in _TABLES:
                 if isinstance(v, dict | list):
-                    reason = (f"unknown table '{key}'{_suggest(key, _TABLES)} Tables: "
-                              f"{', '.join(map(_header, _TABLES))}.")
+                    reason = (
+                        f"unknown table '{key}'{_suggest(key, _TABLES)} Tables: "
+                        f"{', '.join(map(_header, _TABLES))}."
+                    )
                 else:
-                    reason = (f"key '{key}' is outside any table; keys go under a table header "
-                              f"such as [model] or [[shaft]].")
+                    reason = (
+                        f"key '{key}' is outside any table; keys go under a table header "
+                        f"such as [model] or [[shaft]]."
+                    )
                 line = self.ctx.line(None, None, key)
                 err = ModelFileError(reason, path=self.ctx.path, line=line)
                 err.key = key
@@ -460,13 +586,23 @@ class _Reader:
         vals = {}
         for k, v in spec.items():
             if k not in _MATERIAL_KEYS:
-                self.fail("shaft", i, "material", f"unknown key '{k}' in the inline material"
-                                                  f"{_suggest(k, _MATERIAL_KEYS)} Give rho, E "
-                                                  f"and G.")
+                self.fail(
+                    "shaft",
+                    i,
+                    "material",
+                    f"unknown key '{k}' in the inline material"
+                    f"{_suggest(k, _MATERIAL_KEYS)} Give rho, E "
+                    f"and G.",
+                )
             ok = _is_num(v) or (isinstance(v, list) and v and all(_is_num(x) for x in v))
             if not ok:
-                self.fail("shaft", i, "material", f"inline material '{k}' must be a number or "
-                                                  f"an array of numbers, got {_describe(v)}.")
+                self.fail(
+                    "shaft",
+                    i,
+                    "material",
+                    f"inline material '{k}' must be a number or "
+                    f"an array of numbers, got {_describe(v)}.",
+                )
             vals[k] = [float(x) for x in v] if isinstance(v, list) else float(v)
             self.positive("shaft", i, "material", vals[k], unit=f"(inline '{k}', SI)")
         missing = [k for k in _MATERIAL_KEYS if k not in vals]
@@ -478,6 +614,7 @@ class _Reader:
     def read_shafts(self) -> None:
         self.shafts: dict[str, Shaft] = {}
         for i, e in enumerate(self.entries("shaft")):
+
             def g(k, d=None, e=e, i=i):
                 return self.get("shaft", i, e, k, d)
 
@@ -485,48 +622,80 @@ class _Reader:
             if not name:
                 self.fail("shaft", i, "name", "must be a non-empty string.")
             if name in self.shafts:
-                self.fail("shaft", i, "name", f"shaft '{name}' is defined twice; shaft names "
-                                              f"must be unique.")
+                self.fail(
+                    "shaft",
+                    i,
+                    "name",
+                    f"shaft '{name}' is defined twice; shaft names " f"must be unique.",
+                )
             lengths, d_o, d_i = g("lengths_mm"), g("outer_diameters_mm"), g("inner_diameters_mm")
             n = len(lengths)
             self.positive("shaft", i, "lengths_mm", lengths, unit="mm")
             for key, arr in (("outer_diameters_mm", d_o), ("inner_diameters_mm", d_i)):
                 if arr is not None and len(arr) != n:
-                    self.fail("shaft", i, key, f"has {len(arr)} entries but lengths_mm has {n}; "
-                                               f"give one per element.")
+                    self.fail(
+                        "shaft",
+                        i,
+                        key,
+                        f"has {len(arr)} entries but lengths_mm has {n}; " f"give one per element.",
+                    )
             self.positive("shaft", i, "outer_diameters_mm", d_o, unit="mm")
             if d_i is not None:
                 self.positive("shaft", i, "inner_diameters_mm", d_i, allow_zero=True, unit="mm")
                 for j in range(n):
                     if d_i[j] >= d_o[j]:
-                        self.fail("shaft", i, "inner_diameters_mm",
-                                  f"entry {j} ({d_i[j]!r} mm) is not smaller than the outer "
-                                  f"diameter ({d_o[j]!r} mm).")
+                        self.fail(
+                            "shaft",
+                            i,
+                            "inner_diameters_mm",
+                            f"entry {j} ({d_i[j]!r} mm) is not smaller than the outer "
+                            f"diameter ({d_o[j]!r} mm).",
+                        )
             mat = g("material")
             if isinstance(mat, str):
                 if mat not in self.materials:
-                    self.fail("shaft", i, "material", f"'{mat}' is not a [[material]] of this "
-                                                      f"file{_suggest(mat, self.materials)} "
-                                                      f"Materials: {list(self.materials)}.")
+                    self.fail(
+                        "shaft",
+                        i,
+                        "material",
+                        f"'{mat}' is not a [[material]] of this "
+                        f"file{_suggest(mat, self.materials)} "
+                        f"Materials: {list(self.materials)}.",
+                    )
                 mat = self.materials[mat]
             else:
                 mat = self.inline_material(i, mat)
             for k in _MATERIAL_KEYS:
                 shape = np.shape(getattr(mat, k))
                 if shape not in ((), (n,)):
-                    self.fail("shaft", i, "material", f"material '{k}' has {shape[0]} values; "
-                                                      f"give one number or one per element "
-                                                      f"({n}).")
+                    self.fail(
+                        "shaft",
+                        i,
+                        "material",
+                        f"material '{k}' has {shape[0]} values; "
+                        f"give one number or one per element "
+                        f"({n}).",
+                    )
             ratio = g("speed_ratio")
             if ratio == 0.0:
-                self.fail("shaft", i, "speed_ratio", "must be non-zero (signed: negative for a "
-                                                     "shaft spinning about -Z).")
+                self.fail(
+                    "shaft",
+                    i,
+                    "speed_ratio",
+                    "must be non-zero (signed: negative for a " "shaft spinning about -Z).",
+                )
             shear, rotary = g("shear", True), g("rotary_inertia", True)
             with self.wrapping("shaft", i):
                 self.shafts[name] = Shaft(
-                    name, lengths=units.mm_to_m(lengths), outer_diameters=units.mm_to_m(d_o),
-                    inner_diameters=None if d_i is None else units.mm_to_m(d_i), material=mat,
-                    speed_ratio=ratio, shear=shear, rotary_inertia=rotary)
+                    name,
+                    lengths=units.mm_to_m(lengths),
+                    outer_diameters=units.mm_to_m(d_o),
+                    inner_diameters=None if d_i is None else units.mm_to_m(d_i),
+                    material=mat,
+                    speed_ratio=ratio,
+                    shear=shear,
+                    rotary_inertia=rotary,
+                )
 
     def read_system(self) -> System:
         disks, bearings, isbs, gears = [], [], [], []
@@ -549,21 +718,34 @@ class _Reader:
             sa, na = self.node_ref(t, i, "shaft_a", "node_a", e)
             sb, nb = self.node_ref(t, i, "shaft_b", "node_b", e)
             if sa == sb:
-                self.fail(t, i, "shaft_b", f"both nodes are on shaft '{sa}'; an inter-shaft "
-                                           f"bearing joins two different shafts.")
+                self.fail(
+                    t,
+                    i,
+                    "shaft_b",
+                    f"both nodes are on shaft '{sa}'; an inter-shaft "
+                    f"bearing joins two different shafts.",
+                )
             speeds, coeffs = self.speed_table(t, i, e)
             ss = self.get(t, i, e, "speed_shaft")
             if ss is not None:
                 self.shaft_ref(t, i, "speed_shaft", ss)
             clamp = self.get(t, i, e, "clamp", False)
             with self.wrapping(t, i):
-                isbs.append(InterShaftBearing(sa, na, sb, nb, **coeffs, speeds=speeds,
-                                              speed_shaft=ss, clamp=clamp))
+                isbs.append(
+                    InterShaftBearing(
+                        sa, na, sb, nb, **coeffs, speeds=speeds, speed_shaft=ss, clamp=clamp
+                    )
+                )
         for i, e in enumerate(self.entries("gear")):
             gears.append(self.read_gear(i, e))
         try:
-            return System(shafts=list(self.shafts.values()), disks=disks, bearings=bearings,
-                          inter_shaft_bearings=isbs, gears=gears)
+            return System(
+                shafts=list(self.shafts.values()),
+                disks=disks,
+                bearings=bearings,
+                inter_shaft_bearings=isbs,
+                gears=gears,
+            )
         except ValueError as exc:
             msg = str(exc)
             m = re.match(r"GearMesh (\d+)", msg)
@@ -582,20 +764,30 @@ class _Reader:
         s1, n1 = self.node_ref("gear", i, "driving_shaft", "driving_node", e)
         s2, n2 = self.node_ref("gear", i, "driven_shaft", "driven_node", e)
         if s1 == s2:
-            self.fail("gear", i, "driven_shaft", f"the driving and driven gears are both on "
-                                                 f"shaft '{s1}'; a mesh couples two shafts.")
+            self.fail(
+                "gear",
+                i,
+                "driven_shaft",
+                f"the driving and driven gears are both on "
+                f"shaft '{s1}'; a mesh couples two shafts.",
+            )
         alpha_deg = g("pressure_angle_deg", 20.0)
         if not 0.0 <= alpha_deg < 90.0:
-            self.fail("gear", i, "pressure_angle_deg", f"must be in [0, 90) deg, got "
-                                                       f"{alpha_deg!r}.")
+            self.fail(
+                "gear", i, "pressure_angle_deg", f"must be in [0, 90) deg, got " f"{alpha_deg!r}."
+            )
         alpha = units.deg_to_rad(alpha_deg)
         radii = []
         for side in ("driving", "driven"):
             base, pitch = g(f"{side}_base_radius_mm"), g(f"{side}_pitch_radius_mm")
             if (base is None) == (pitch is None):
-                self.fail("gear", i, f"{side}_base_radius_mm" if base is not None else None,
-                          f"give exactly one of '{side}_base_radius_mm' and "
-                          f"'{side}_pitch_radius_mm' (base = pitch x cos(pressure angle)).")
+                self.fail(
+                    "gear",
+                    i,
+                    f"{side}_base_radius_mm" if base is not None else None,
+                    f"give exactly one of '{side}_base_radius_mm' and "
+                    f"'{side}_pitch_radius_mm' (base = pitch x cos(pressure angle)).",
+                )
             key = f"{side}_base_radius_mm" if base is not None else f"{side}_pitch_radius_mm"
             val = base if base is not None else pitch
             self.positive("gear", i, key, val, unit="mm")
@@ -605,9 +797,18 @@ class _Reader:
         self.positive("gear", i, "damping", c_m, allow_zero=True, unit="N s/m")
         gamma = units.deg_to_rad(g("center_angle_deg", 90.0))
         with self.wrapping("gear", i):
-            return GearMesh(s1, n1, s2, n2, driving_base_radius=radii[0],
-                            driven_base_radius=radii[1], stiffness=k_m, damping=c_m,
-                            pressure_angle=alpha, center_angle=gamma)
+            return GearMesh(
+                s1,
+                n1,
+                s2,
+                n2,
+                driving_base_radius=radii[0],
+                driven_base_radius=radii[1],
+                stiffness=k_m,
+                damping=c_m,
+                pressure_angle=alpha,
+                center_angle=gamma,
+            )
 
     def read_unbalances(self) -> list[Unbalance]:
         out = []
@@ -625,8 +826,12 @@ class _Reader:
         for i, e in enumerate(self.entries("probe")):
             name = self.get("probe", i, e, "name")
             if name in seen:
-                self.fail("probe", i, "name", f"probe '{name}' is defined twice; probe names "
-                                              f"must be unique.")
+                self.fail(
+                    "probe",
+                    i,
+                    "name",
+                    f"probe '{name}' is defined twice; probe names " f"must be unique.",
+                )
             seen.add(name)
             shaft, node = self.node_ref("probe", i, "shaft", "node", e)
             out.append(Probe(name, shaft, node))
@@ -634,27 +839,44 @@ class _Reader:
 
     def read_settings(self, system, unbalances, probes) -> Model:
         e = self.entries("model")[0]
+
         def g(k, d=None):
             return self.get("model", None, e, k, d)
 
         version = g("format_version", FORMAT_VERSION)
         if version != FORMAT_VERSION:
-            self.fail("model", None, "format_version", f"this jaxrotor reads format version "
-                                                       f"{FORMAT_VERSION}, the file has "
-                                                       f"{version}.")
+            self.fail(
+                "model",
+                None,
+                "format_version",
+                f"this jaxrotor reads format version "
+                f"{FORMAT_VERSION}, the file has "
+                f"{version}.",
+            )
         sr = g("speed_range_rpm")
         if sr is not None:
             if len(sr) != 2 or not 0 <= sr[0] < sr[1]:
-                self.fail("model", None, "speed_range_rpm", f"must be [lo, hi] rpm with "
-                                                            f"0 <= lo < hi, got {sr}.")
+                self.fail(
+                    "model",
+                    None,
+                    "speed_range_rpm",
+                    f"must be [lo, hi] rpm with " f"0 <= lo < hi, got {sr}.",
+                )
             sr = (units.rpm_to_rad_s(sr[0]), units.rpm_to_rad_s(sr[1]))
         rated = g("rated_speed_rpm")
         if rated is not None:
             self.positive("model", None, "rated_speed_rpm", rated, unit="rpm")
             rated = units.rpm_to_rad_s(rated)
-        return Model(name=g("name"), system=system, unbalances=tuple(unbalances),
-                     probes=tuple(probes), speed_range=sr, rated_speed=rated,
-                     description=g("description", ""), assumptions=tuple(g("assumptions", [])))
+        return Model(
+            name=g("name"),
+            system=system,
+            unbalances=tuple(unbalances),
+            probes=tuple(probes),
+            speed_range=sr,
+            rated_speed=rated,
+            description=g("description", ""),
+            assumptions=tuple(g("assumptions", [])),
+        )
 
 
 # ============================================================================= writing
@@ -690,8 +912,11 @@ class _Writer:
     def values(self, x, to_eng, to_si, where: str):
         """Scalar or list in engineering units (``to_eng=None``: SI as is)."""
         arr = np.asarray(x, dtype=np.float64)
-        conv = (lambda v, w: float(v)) if to_eng is None else (
-            lambda v, w: self.eng(v, to_eng, to_si, w))
+        conv = (
+            (lambda v, w: float(v))
+            if to_eng is None
+            else (lambda v, w: self.eng(v, to_eng, to_si, w))
+        )
         if arr.ndim == 0:
             return conv(arr, where)
         return [conv(v, f"{where}[{j}]") for j, v in enumerate(arr.reshape(-1))]
@@ -719,8 +944,15 @@ class _Writer:
 
 def _quote(s: str) -> str:
     out = ['"']
-    esc = {'"': '\\"', "\\": "\\\\", "\n": "\\n", "\t": "\\t", "\r": "\\r", "\b": "\\b",
-           "\f": "\\f"}
+    esc = {
+        '"': '\\"',
+        "\\": "\\\\",
+        "\n": "\\n",
+        "\t": "\\t",
+        "\r": "\\r",
+        "\b": "\\b",
+        "\f": "\\f",
+    }
     for ch in s:
         if ch in esc:
             out.append(esc[ch])
@@ -759,8 +991,13 @@ def _toml_value(v: Any) -> str:
 
 
 def _material_key(m: Material) -> tuple:
-    return tuple((np.asarray(getattr(m, k), np.float64).shape,
-                  np.asarray(getattr(m, k), np.float64).tobytes()) for k in _MATERIAL_KEYS)
+    return tuple(
+        (
+            np.asarray(getattr(m, k), np.float64).shape,
+            np.asarray(getattr(m, k), np.float64).tobytes(),
+        )
+        for k in _MATERIAL_KEYS
+    )
 
 
 def dumps(model: Model, *, strict: bool = False) -> str:
@@ -803,8 +1040,11 @@ def dumps(model: Model, *, strict: bool = False) -> str:
         key = _material_key(sh.material)
         if key in materials:
             continue
-        name = "steel" if key == steel and "steel" not in materials.values() else (
-            f"material_{len(materials) + 1}")
+        name = (
+            "steel"
+            if key == steel and "steel" not in materials.values()
+            else (f"material_{len(materials) + 1}")
+        )
         materials[key] = name
         w.header("material")
         w.kv("name", name)
@@ -858,8 +1098,10 @@ def dumps(model: Model, *, strict: bool = False) -> str:
 
     for i, g in enumerate(s.gears):
         where = f"gears[{i}]"
-        w.header("gear", f"{at(g.driving_shaft, g.driving_node)} -> "
-                         f"{at(g.driven_shaft, g.driven_node)}")
+        w.header(
+            "gear",
+            f"{at(g.driving_shaft, g.driving_node)} -> " f"{at(g.driven_shaft, g.driven_node)}",
+        )
         w.kv("driving_shaft", g.driving_shaft)
         w.kv("driving_node", int(g.driving_node))
         w.kv("driven_shaft", g.driven_shaft)
@@ -868,19 +1110,29 @@ def dumps(model: Model, *, strict: bool = False) -> str:
         w.kv("driven_base_radius_mm", mm(g.driven_base_radius, f"{where}.driven_base_radius"))
         w.kv("stiffness", _scalar(g.stiffness))
         w.kv("damping", _scalar(g.damping))
-        w.kv("pressure_angle_deg", w.values(g.pressure_angle, units.rad_to_deg,
-                                            units.deg_to_rad, f"{where}.pressure_angle"))
-        w.kv("center_angle_deg", w.values(g.center_angle, units.rad_to_deg, units.deg_to_rad,
-                                          f"{where}.center_angle"))
+        w.kv(
+            "pressure_angle_deg",
+            w.values(
+                g.pressure_angle, units.rad_to_deg, units.deg_to_rad, f"{where}.pressure_angle"
+            ),
+        )
+        w.kv(
+            "center_angle_deg",
+            w.values(g.center_angle, units.rad_to_deg, units.deg_to_rad, f"{where}.center_angle"),
+        )
 
     for i, u in enumerate(model.unbalances):
         w.header("unbalance", at(u.shaft, u.node))
         w.kv("shaft", u.shaft)
         w.kv("node", int(u.node))
-        w.kv("magnitude_g_mm", w.values(u.magnitude, units.kgm_to_gmm, units.gmm_to_kgm,
-                                        f"unbalances[{i}].magnitude"))
-        w.kv("angle_deg", w.values(u.angle, units.rad_to_deg, units.deg_to_rad,
-                                   f"unbalances[{i}].angle"))
+        w.kv(
+            "magnitude_g_mm",
+            w.values(u.magnitude, units.kgm_to_gmm, units.gmm_to_kgm, f"unbalances[{i}].magnitude"),
+        )
+        w.kv(
+            "angle_deg",
+            w.values(u.angle, units.rad_to_deg, units.deg_to_rad, f"unbalances[{i}].angle"),
+        )
 
     for p in model.probes:
         w.header("probe", at(p.shaft, p.node))
@@ -889,12 +1141,16 @@ def dumps(model: Model, *, strict: bool = False) -> str:
         w.kv("node", int(p.node))
 
     if w.inexact:
-        msg = (f"dumps: {len(w.inexact)} SI value(s) have no engineering-unit value that converts "
-               f"back to them exactly; they are written to the nearest double (relative change "
-               f"< 2.3e-16): " + "; ".join(w.inexact[:8]) + ("; ..." if len(w.inexact) > 8 else ""))
+        msg = (
+            f"dumps: {len(w.inexact)} SI value(s) have no engineering-unit value that converts "
+            f"back to them exactly; they are written to the nearest double (relative change "
+            f"< 2.3e-16): " + "; ".join(w.inexact[:8]) + ("; ..." if len(w.inexact) > 8 else "")
+        )
         if strict:
-            raise ValueError(msg + ". Give these values in engineering units (e.g. "
-                                   "jaxrotor.units.mm_to_m(50.0)) or pass strict=False.")
+            raise ValueError(
+                msg + ". Give these values in engineering units (e.g. "
+                "jaxrotor.units.mm_to_m(50.0)) or pass strict=False."
+            )
         warnings.warn(msg, stacklevel=2)
     return "\n".join(w.lines) + "\n"
 

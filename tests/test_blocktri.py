@@ -1,0 +1,328 @@
+"""Tests for jaxrotor.blocktri, the block-tridiagonal solver, and its use in unbalance_response.
+
+Every block solve is validated against the dense LU at every speed of the grids here: the
+amplitudes agree to rounding (relative to the conditioning the dense error estimate reports), and
+an independent numpy residual ``|D z - F| / (|D| |z| + |F|)`` of the block solution, with ``D``
+from ``jr.dynamic_stiffness`` (dense assembly), is at rounding level. Gradients of the two solvers
+agree (reverse and forward mode) and match central differences. A case built so that a Schur
+complement of the block LU is exactly singular (the frequency of an unsupported end segment)
+shows that the check is not vacuous: the block solve fails it there and the dense redo gives the
+right answer.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import scipy.linalg
+from helpers import cached_rig, replace_leaf, uniform_shaft
+
+import jaxrotor as jr
+from jaxrotor import assembly, blocktri, harmonic
+from jaxrotor.examples import dual_spool, jeffcott, turbo_chiller
+from jaxrotor.io.ross import load_ross_toml
+
+ROSS_FIXTURE = Path(__file__).parent / "data" / "ross_rotor_example.toml"
+
+
+def _four_shaft_train() -> jr.System:
+    """Bull gear driving two pinions (two meshes on one gear node) plus a coaxial stub shaft
+    joined by an inter-shaft bearing: every coupling kind in one train."""
+    steel = jr.STEEL
+    bull = jr.Shaft("bull", lengths=[0.1] * 6, outer_diameters=[0.08] * 6, material=steel)
+    p1 = jr.Shaft("p1", lengths=[0.05] * 5, outer_diameters=[0.04] * 5, material=steel)
+    p2 = jr.Shaft("p2", lengths=[0.05] * 4, outer_diameters=[0.035] * 4, material=steel)
+    stub = jr.Shaft(
+        "stub", lengths=[0.05] * 3, outer_diameters=[0.03] * 3, material=steel, speed_ratio=1.0
+    )
+
+    def brg(s, n, k=5e7, c=2e3):
+        return jr.Bearing(s, n, kxx=k, kyy=1.2 * k, kxy=0.1 * k, kyx=-0.1 * k, cxx=c, cyy=c)
+
+    return jr.System(
+        shafts=[bull, p1, p2, stub],
+        disks=[
+            jr.Disk("bull", 3, mass=20.0, Ip=0.4, It=0.2),
+            jr.Disk("p1", 4, mass=1.0, Ip=2e-3, It=1e-3),
+            jr.Disk("p2", 0, mass=0.8, Ip=1.5e-3, It=8e-4),
+        ],
+        bearings=[
+            brg("bull", 0),
+            brg("bull", 6),
+            brg("p1", 0),
+            brg("p1", 2),
+            brg("p2", 2),
+            brg("p2", 4),
+            brg("stub", 3),
+        ],
+        inter_shaft_bearings=[
+            jr.InterShaftBearing("bull", 5, "stub", 0, kxx=2e7, kyy=2e7, cxx=500.0, cyy=500.0)
+        ],
+        gears=[
+            jr.GearMesh(
+                "bull",
+                3,
+                "p1",
+                1,
+                driving_base_radius=0.2,
+                driven_base_radius=0.05,
+                stiffness=4e8,
+                damping=1e3,
+            ),
+            jr.GearMesh(
+                "bull",
+                3,
+                "p2",
+                3,
+                driving_base_radius=0.2,
+                driven_base_radius=0.04,
+                stiffness=3e8,
+                damping=1e3,
+                center_angle=2.0,
+            ),
+        ],
+    )
+
+
+def _cases():
+    tc = turbo_chiller.build()
+    ds = dual_spool.build()
+    ross = load_ross_toml(ROSS_FIXTURE)
+    rig = cached_rig()
+    train = _four_shaft_train()
+    return {
+        "turbo_chiller": (tc.system, list(tc.unbalances), np.linspace(*tc.speed_range, 41)),
+        "turbo_chiller_uncoupled": (
+            jr.uncoupled(tc.system),
+            list(tc.unbalances),
+            np.linspace(*tc.speed_range, 41),
+        ),
+        "dual_spool": (ds.system, list(ds.unbalances), np.linspace(50.0, 1500.0, 41)),
+        "ross_rotor_example": (
+            ross.system,
+            [jr.Unbalance("rotor", 3, 2e-4, 0.5)],
+            np.linspace(10.0, 1000.0, 41),
+        ),
+        "geared_rig": (
+            rig,
+            [jr.Unbalance("driver", 2, 1e-4, 0.3), jr.Unbalance("driven", 3, 2e-5, 1.0)],
+            np.linspace(110.0, 190.0, 41),
+        ),
+        "four_shaft_train": (
+            train,
+            [
+                jr.Unbalance("bull", 3, 1e-4),
+                jr.Unbalance("p1", 4, 1e-5, 0.5),
+                jr.Unbalance("p2", 0, 1e-5, 2.0),
+                jr.Unbalance("stub", 1, 1e-5),
+            ],
+            np.linspace(10.0, 800.0, 41),
+        ),
+    }
+
+
+CASES = _cases()
+
+
+# ----------------------------------------------------------------------------- layout
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_layout_is_a_permutation_and_block_assembly_equals_dense(name):
+    system = CASES[name][0]
+    lay = blocktri.block_layout(system)
+    pos = np.concatenate([lay.position, lay.padding])
+    assert sorted(pos.tolist()) == list(range(lay.size))
+    assert lay.block % 5 == 0
+    for speed in (0.0, 123.4):
+        dense = assembly.assemble_unjitted(system, speed)
+        block = assembly.assemble_unjitted(system, speed, layout=lay)
+        for a, b in zip(dense, block, strict=True):
+            np.testing.assert_array_equal(np.asarray(lay.dense(b)), np.asarray(a))
+
+
+def test_layout_block_sizes():
+    # a single shaft is tridiagonal by node; the gear puts two nodes in a level; the
+    # uncoupled train (no couplings at all) is back to single nodes
+    assert blocktri.block_layout(CASES["ross_rotor_example"][0]).block == 5
+    assert blocktri.block_layout(CASES["turbo_chiller"][0]).block == 10
+    assert blocktri.block_layout(CASES["turbo_chiller_uncoupled"][0]).block == 5
+    # four shafts meeting at one gear node and an inter-shaft bearing: levels of up to 4 nodes
+    lay = blocktri.block_layout(CASES["four_shaft_train"][0])
+    assert lay.block == 20 and lay.n_blocks == 12
+    # the layout is cached per structure: a new system of the same structure reuses it
+    assert blocktri.block_layout(turbo_chiller.build().system) is blocktri.block_layout(
+        CASES["turbo_chiller"][0]
+    )
+
+
+def test_choose_solver():
+    assert harmonic.choose_solver(jeffcott.build().system) == "dense"
+    assert harmonic.choose_solver(CASES["turbo_chiller"][0]) == "block"
+    assert harmonic.choose_solver(jeffcott.build().system, "block") == "block"
+    with pytest.raises(ValueError, match="solver: must be one of"):
+        harmonic.choose_solver(CASES["turbo_chiller"][0], "banded")
+
+
+# ----------------------------------------------------------------------------- agreement
+def _numpy_residual(system, unb, resp) -> np.ndarray:
+    """Independent backward error of every (speed, harmonic) solve, dense numpy."""
+    out = np.zeros(resp.amplitudes.shape[:2])
+    ratios = np.abs(np.asarray(system.speed_ratios()))
+    forces = np.asarray(harmonic.force_vectors(system, unb))
+    for i, s in enumerate(np.asarray(resp.speeds)):
+        for k, r in enumerate(ratios):
+            w = r * s
+            d = np.asarray(jr.dynamic_stiffness(system, float(s), float(w)))
+            z = np.asarray(resp.amplitudes[i, k])
+            f = w**2 * forces[k]
+            res = np.abs(d @ z - f).max()
+            out[i, k] = res / (np.abs(d).sum(axis=1).max() * np.abs(z).max() + np.abs(f).max())
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_block_equals_dense_at_every_speed(name):
+    system, unb, speeds = CASES[name]
+    block = jr.unbalance_response(system, unb, speeds, solver="block")
+    dense = jr.unbalance_response(system, unb, speeds, solver="dense")
+    assert block.solver == "block", block.solver  # no speed needed the dense redo
+    assert np.all(np.asarray(block.residual) <= harmonic.BLOCK_BACKWARD_TOL)
+    # the lateral (u, v) amplitudes, which the error estimates measure (at low speed a geared
+    # train's free rigid twist makes the twist amplitudes ill-conditioned in both solvers)
+    uv = np.flatnonzero(np.isin(np.arange(system.n_dof) % 5, (0, 1)))
+    zb, zd = np.asarray(block.amplitudes)[..., uv], np.asarray(dense.amplitudes)[..., uv]
+    scale = np.abs(zd).max(axis=2)
+    rel = np.abs(zb - zd).max(axis=2) / scale
+    # both are accurate to about their error estimates (the conditioning); allow 10x that
+    bound = 10 * np.maximum(np.asarray(dense.error_estimate), 1e-13)
+    assert np.all(rel <= bound), (rel.max(), bound.min())
+    assert np.all(rel <= 1e-8), rel.max()
+    # independent residual check of the block solution, at every speed and harmonic
+    res = _numpy_residual(system, unb, block)
+    assert res.max() <= 1e-14, res.max()
+    # the diagnostics tell the same story as the dense ones
+    eb, ed = np.asarray(block.error_estimate), np.asarray(dense.error_estimate)
+    assert np.all(eb <= 100 * np.maximum(ed, 1e-14)) and np.all(ed <= 100 * np.maximum(eb, 1e-14))
+
+
+def test_block_default_for_large_models_and_chunked():
+    from jaxrotor import sweeps
+
+    system, unb, speeds = CASES["turbo_chiller"]
+    auto = jr.unbalance_response(system, unb, speeds)
+    assert auto.solver == "block"
+    chunked = sweeps.chunked_unbalance_response(system, unb, speeds, chunk=16)
+    assert chunked.solver == "block"
+    np.testing.assert_allclose(chunked.amplitudes, auto.amplitudes, rtol=1e-12, atol=0)
+
+
+# ----------------------------------------------------------------------------- gradients
+def _objective(solver, path, speeds):
+    system, unb, _ = CASES["geared_rig"]
+
+    def f(x):
+        s = replace_leaf(system, path, x)
+        resp = jr.unbalance_response(s, unb, speeds, solver=solver)
+        z = resp.complex_amplitudes("driven", 3)
+        return jnp.sum(jnp.abs(z) ** 2) * 1e12
+
+    return f
+
+
+@pytest.mark.parametrize("path", [".gears[0].stiffness", ".bearings[3].kxx"])
+def test_block_gradients_equal_dense_and_finite_differences(path):
+    speeds = np.array([120.0, 150.0, 185.0])
+    (x0,) = [
+        float(leaf)
+        for p, leaf in jax.tree_util.tree_leaves_with_path(CASES["geared_rig"][0])
+        if jax.tree_util.keystr(p) == path
+    ]
+    fb, fd = _objective("block", path, speeds), _objective("dense", path, speeds)
+    gb, gd = jax.grad(fb)(x0), jax.grad(fd)(x0)
+    gf = jax.jacfwd(fb)(x0)
+    h = 1e-4 * x0
+    fdiff = (fd(x0 + h) - fd(x0 - h)) / (2 * h)
+    assert abs(gb - gd) <= 1e-9 * abs(gd), (gb, gd)
+    assert abs(gf - gb) <= 1e-9 * abs(gb), (gf, gb)
+    assert abs(gb - fdiff) <= 1e-5 * abs(fdiff), (gb, fdiff)
+
+
+def test_solve_gradients_with_respect_to_matrix_and_rhs():
+    rng = np.random.default_rng(3)
+    system = CASES["ross_rotor_example"][0]
+    lay = blocktri.block_layout(system)
+    mats = assembly.assemble_unjitted(system, 300.0, layout=lay)
+    w = 250.0
+    t = mats.K - w**2 * mats.M + 1j * w * (mats.C + mats.G) + lay.padding_identity()
+    rhs = jnp.asarray(rng.standard_normal((lay.n_blocks, lay.block, 2)) + 0j)
+    a = np.asarray(lay.dense(t))
+    f_glob = np.asarray(lay.from_blocks(rhs))
+    c = jnp.asarray(rng.standard_normal(f_glob.shape))
+
+    def via_block(scale_t, scale_f):
+        x = blocktri.solve(t * scale_t, rhs * scale_f)
+        return jnp.sum(c * jnp.abs(lay.from_blocks(x)) ** 2)
+
+    def via_dense(scale_t, scale_f):
+        x = jnp.linalg.solve(jnp.asarray(a) * scale_t, jnp.asarray(f_glob) * scale_f)
+        return jnp.sum(c * jnp.abs(x) ** 2)
+
+    gb = jax.grad(via_block, argnums=(0, 1))(1.0, 1.0)
+    gd = jax.grad(via_dense, argnums=(0, 1))(1.0, 1.0)
+    np.testing.assert_allclose(gb, gd, rtol=1e-9)
+    np.testing.assert_allclose(
+        np.asarray(lay.from_blocks(blocktri.solve(t, rhs))),
+        scipy.linalg.solve(a, f_glob),
+        rtol=1e-10,
+        atol=1e-12 * np.abs(scipy.linalg.solve(a, f_glob)).max(),
+    )
+
+
+# ----------------------------------------------------------------------------- the check
+def _end_segment_case():
+    """A shaft supported only from node 6 on: the nodes before it are an unsupported beam
+    clamped where the rest of the shaft holds it, and at that segment's natural frequency a
+    Schur complement of the block LU (nodes in order from node 0) is singular."""
+    shaft = uniform_shaft(10, name="rotor", diameter=0.06, shear=False, rotary_inertia=False)
+    brg = dict(kxx=1e7, kyy=1e7, cxx=1e3, cyy=1e3)
+    system = jr.System(
+        shafts=[shaft],
+        bearings=[jr.Bearing("rotor", 6, **brg), jr.Bearing("rotor", 10, **brg)],
+        disks=[jr.Disk("rotor", 8, mass=3.0, Ip=0.0, It=0.0)],
+    )
+    lay = blocktri.block_layout(system)
+    assert lay.block == 5
+    # the level order starts at an end node; find which and take the leading 3 blocks
+    m = assembly.assemble(system, 0.0)
+    lead = np.flatnonzero(lay.position < 3 * lay.block)
+    kk = np.asarray(m.K)[np.ix_(lead, lead)]
+    mm = np.asarray(m.M)[np.ix_(lead, lead)]
+    # D of the leading blocks is K - w^2 M there (no damping, no gyroscopics: Ip = 0, no
+    # rotary inertia); it is singular at the segment's lowest natural frequency
+    w2 = scipy.linalg.eigh(kk, mm, eigvals_only=True)
+    w_star = float(np.sqrt(w2[0]))
+    return system, w_star
+
+
+def test_check_catches_a_singular_schur_complement_and_dense_redo_fixes_it():
+    system, w_star = _end_segment_case()
+    unb = [jr.Unbalance("rotor", 8, 1e-4)]
+    speeds = np.array([0.5 * w_star, w_star, 1.3 * w_star])
+    raw = harmonic._sweep_jit(
+        system, unb, jnp.asarray(speeds), batch_size=3, solver="block", fallback=False
+    )
+    resid = np.asarray(raw[1])[:, 0]
+    assert resid[1] > harmonic.BLOCK_BACKWARD_TOL, resid  # the block LU breaks down there
+    assert resid[0] <= harmonic.BLOCK_BACKWARD_TOL and resid[2] <= harmonic.BLOCK_BACKWARD_TOL
+    dense = jr.unbalance_response(system, unb, speeds, solver="dense")
+    block = jr.unbalance_response(system, unb, speeds, solver="block")
+    assert block.solver == "block+dense:1"
+    np.testing.assert_allclose(block.amplitudes, dense.amplitudes, rtol=1e-9, atol=0)
+    # inside jit (traced), the redo happens in the compiled code
+    jitted = jax.jit(lambda sp: jr.unbalance_response(system, unb, sp, solver="block").amplitudes)(
+        jnp.asarray(speeds)
+    )
+    np.testing.assert_allclose(jitted, dense.amplitudes, rtol=1e-9, atol=0)
