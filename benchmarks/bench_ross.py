@@ -12,7 +12,9 @@ synchronous unbalance response at the same speeds:
   multiplies by the force. ``Rotor._run_freq_response`` is ``lru_cache``-d, so its cache is
   cleared before every timed call (a repeated call would otherwise return the cached result).
 * jaxrotor: ``jr.unbalance_response(system, [Unbalance("rotor", node, magnitude, phase)],
-  speeds)``, result copied to the host (``np.asarray``), singularity check included.
+  speeds)``, result copied to the host (``np.asarray``), singularity check included, with its
+  default ``solver="auto"`` (the block-tridiagonal LU of ``jaxrotor.blocktri`` on both models);
+  the same process then times ``solver="dense"`` (one dense LU per speed) for comparison.
 
 "first call" is each code's first call in a fresh process (worker subprocesses; imports and
 model building are not timed): for jaxrotor that includes tracing and XLA compilation. "warm"
@@ -29,8 +31,9 @@ the amplitude most; the measured value is reported).
 Part 2, raw solve. On the compressor and on ``jaxrotor.examples.turbo_chiller.build()`` (180
 DOFs, 2 harmonics), ``D = K - w^2 M + i w (C + G)`` is precomputed with numpy for every speed
 and harmonic (``jr.assemble`` per speed, not timed), then timed: ``jax.jit(jnp.linalg.solve)``
-on the stacked batch (what jaxrotor's assembly and bookkeeping cost on top of the bare dense
-solve), a numpy per-speed ``np.linalg.solve`` loop, and a per-speed banded LAPACK solve
+on the stacked batch (against jaxrotor's ``solver="dense"`` sweep: what assembly and
+bookkeeping cost on top of the bare dense solve; and against the default block solver), a numpy
+per-speed ``np.linalg.solve`` loop, and a per-speed banded LAPACK solve
 (``scipy.linalg.solve_banded``, after a reverse Cuthill-McKee ordering) to show what a banded
 solver could reach. All must agree to 1e-10; timings interleaved per repeat, medians reported.
 
@@ -147,8 +150,11 @@ def worker_jax(args) -> None:
     unb = [jr.Unbalance("rotor", node, mag, phase)]
     speeds = _speeds(args.case, args.n_speeds)
 
-    def call(s):
-        resp = jr.unbalance_response(system, unb, s)
+    solver = []
+
+    def call(s, which="auto"):
+        resp = jr.unbalance_response(system, unb, s, solver=which)
+        solver.append(resp.solver)
         return np.asarray(resp.complex_amplitudes("rotor", node))[:, 0]
 
     C.reset_peak_rss()
@@ -165,12 +171,23 @@ def worker_jax(args) -> None:
         t0 = time.perf_counter()
         call(s)
         warm.append(time.perf_counter() - t0)
+    # the dense LU path in the same process, for the block / dense ratio (compiled first)
+    zd = call(speeds, "dense")
+    dense_warm = []
+    for i in range(max(2, args.repeats // 2)):
+        s = speeds * (1.0 + 1e-13 * (i + 1))
+        t0 = time.perf_counter()
+        call(s, "dense")
+        dense_warm.append(time.perf_counter() - t0)
     np.save(args.out, z)
     C.emit(
         {
             "import_s": t_import,
             "first": first,
             "warm": warm,
+            "solver": solver[0],
+            "dense_warm": dense_warm,
+            "block_vs_dense": float(np.max(np.abs(z - zd)) / np.max(np.abs(zd))),
             "n_dof": int(system.n_dof),
             "peak_first_bytes": peak_first,
             "peak_warm_bytes": C.peak_rss_bytes() - base,
@@ -197,7 +214,7 @@ def worker_raw(args) -> None:
     import scipy.linalg
 
     import jaxrotor as jr
-    from jaxrotor import harmonic
+    from jaxrotor import blocktri, harmonic
 
     if args.case == "turbo_chiller":
         from jaxrotor.examples import turbo_chiller
@@ -244,6 +261,9 @@ def worker_raw(args) -> None:
     def t_jaxrotor(s=speeds):
         return np.asarray(jr.unbalance_response(system, unb, s).amplitudes)
 
+    def t_jaxrotor_dense(s=speeds):
+        return np.asarray(jr.unbalance_response(system, unb, s, solver="dense").amplitudes)
+
     def t_raw():
         return np.asarray(solve(d_dev, rhs_dev))[..., 0]
 
@@ -259,7 +279,13 @@ def worker_raw(args) -> None:
         )
         return out[:, inv_perm]
 
-    methods = {"jaxrotor": t_jaxrotor, "raw": t_raw, "numpy": t_numpy, "banded": t_banded}
+    methods = {
+        "jaxrotor": t_jaxrotor,
+        "jaxrotor_dense": t_jaxrotor_dense,
+        "raw": t_raw,
+        "numpy": t_numpy,
+        "banded": t_banded,
+    }
     ref = t_numpy().reshape(len(speeds), n_h, n_dof)
     agree = {}
     for name, fn in methods.items():  # warm-up (compilation) and agreement
@@ -269,7 +295,7 @@ def worker_raw(args) -> None:
     for rep in range(args.repeats):
         for name, fn in methods.items():
             t0 = time.perf_counter()
-            fn() if name != "jaxrotor" else fn(speeds * (1.0 + 1e-13 * (rep + 1)))
+            fn() if not name.startswith("jaxrotor") else fn(speeds * (1.0 + 1e-13 * (rep + 1)))
             times[name].append(time.perf_counter() - t0)
     C.emit(
         {
@@ -280,7 +306,10 @@ def worker_raw(args) -> None:
             "band": [lo, up],
             "times": times,
             "agree": agree,
-            "batch": harmonic.default_batch_size(n_dof, n_h),
+            "solver": jr.unbalance_response(system, unb, speeds[:64]).solver,
+            "block": [blocktri.block_layout(system).block, blocktri.block_layout(system).n_blocks],
+            "batch": harmonic.default_batch_size(n_dof, n_h, layout=blocktri.block_layout(system)),
+            "batch_dense": harmonic.default_batch_size(n_dof, n_h),
             "jax": jax.__version__,
         }
     )
@@ -452,6 +481,9 @@ def main() -> None:
             "rtol": rtol,
             "jax_first_cache_cold": cached[0],
             "jax_first_cache_hit": cached[1],
+            "jax_solver": jaxs[0]["solver"],
+            "jax_dense_warm": C.median([t for j in jaxs for t in j["dense_warm"]]),
+            "block_vs_dense": max(j["block_vs_dense"] for j in jaxs),
         }
         r = results[case]
         r["speedup_warm"] = r["ross_warm"] / r["jax_warm"]
@@ -514,6 +546,7 @@ def report(s: dict) -> str:
         rows.append(
             [
                 f"`{case}` ({r['ross_ndof']} / {r['jax_ndof']} DOFs)",
+                r["jax_solver"],
                 _fmt(r["ross_first"]),
                 _fmt(r["ross_warm"]),
                 _fmt(r["jax_first"]),
@@ -521,12 +554,14 @@ def report(s: dict) -> str:
                 f"**{r['speedup_first']:.1f}x**",
                 f"**{r['speedup_warm']:.0f}x**",
                 f"{_fmt(r['jax_first_cache_hit'])} ({r['speedup_first_cached']:.0f}x)",
+                f"{_fmt(r['jax_dense_warm'])} ({r['ross_warm'] / r['jax_dense_warm']:.0f}x)",
                 f"{r['agreement']:.1e} ({r['rtol']:.0e})",
             ]
         )
     t1 = C.table(
         [
             "model (ROSS / jaxrotor DOFs)",
+            "jaxrotor solver",
             "ROSS first (s)",
             "ROSS warm (s)",
             "jaxrotor first (s)",
@@ -534,6 +569,7 @@ def report(s: dict) -> str:
             "first: ROSS / jaxrotor",
             "warm: ROSS / jaxrotor",
             "jaxrotor first, XLA cache hit (s) (ROSS / it)",
+            "jaxrotor warm, dense LU (s) (ROSS / it)",
             "agreement (rtol)",
         ],
         rows,
@@ -565,39 +601,43 @@ def report(s: dict) -> str:
     raw_rows = []
     for case, r in raw.items():
         t = {k: C.median(v) for k, v in r["times"].items()}
-        per_rep = [a / b for a, b in zip(r["times"]["jaxrotor"], r["times"]["raw"], strict=True)]
+        times = r["times"]
+        per_rep = [a / b for a, b in zip(times["jaxrotor_dense"], times["raw"], strict=True)]
         raw_rows.append(
             [
-                f"`{case}` ({r['n_dof']} DOFs x {r['n_h']} harm.)",
-                _fmt(t["jaxrotor"]),
+                f"`{case}` ({r['n_dof']} DOFs x {r['n_h']} harm.; blocks {r['block'][1]} x "
+                f"{r['block'][0]})",
+                _fmt(t["jaxrotor_dense"]),
                 _fmt(t["raw"]),
-                f"**{t['jaxrotor'] / t['raw']:.2f}** ({min(per_rep):.2f}-{max(per_rep):.2f})",
+                f"**{t['jaxrotor_dense'] / t['raw']:.2f}** ({min(per_rep):.2f}-{max(per_rep):.2f})",
                 _fmt(t["numpy"]),
-                f"{t['numpy'] / t['jaxrotor']:.2f}",
                 f"{_fmt(t['banded'])} (band {r['band'][0]}/{r['band'][1]})",
-                f"{t['jaxrotor'] / t['banded']:.0f}",
+                f"{_fmt(t['jaxrotor'])} ({r['solver']})",
+                f"**{t['raw'] / t['jaxrotor']:.0f}x**",
+                f"{t['banded'] / t['jaxrotor']:.2f}",
                 f"{max(r['agree'].values()):.0e}",
             ]
         )
     t2 = C.table(
         [
             "model",
-            "jaxrotor sweep (s)",
+            "jaxrotor sweep, dense LU (s)",
             "raw jit(jnp.linalg.solve) (s)",
-            "jaxrotor / raw (per-repeat range)",
+            "jaxrotor dense / raw (per-repeat range)",
             "numpy loop (s)",
-            "numpy / jaxrotor",
             "banded LAPACK loop (s)",
-            "jaxrotor / banded",
+            "jaxrotor sweep, default solver (s)",
+            "raw / jaxrotor default",
+            "banded LAPACK / jaxrotor default",
             "agreement",
         ],
         raw_rows,
     )
     rraw = raw["compressor_example"]
-    comp_ratio = C.median(rraw["times"]["jaxrotor"]) / C.median(rraw["times"]["raw"])
+    med = lambda r, k: C.median(r["times"][k])  # noqa: E731
+    comp_ratio = med(rraw, "jaxrotor_dense") / med(rraw, "raw")
     tc = raw["turbo_chiller"]
-    tc_ratio = C.median(tc["times"]["jaxrotor"]) / C.median(tc["times"]["raw"])
-    np_ratio = C.median(rraw["times"]["numpy"]) / C.median(rraw["times"]["jaxrotor"])
+    tc_ratio = med(tc, "jaxrotor_dense") / med(tc, "raw")
     verdict = lambda ok: "met" if ok else "**not met**"  # noqa: E731
     lines = [
         HEADING,
@@ -650,34 +690,25 @@ def report(s: dict) -> str:
         "",
         t2,
         "",
-        f"Target jaxrotor within 1.3x of the raw solve: {verdict(comp_ratio <= 1.3)} on the "
+        f"Target jaxrotor within 1.3x of the raw solve (the same dense LU algorithm, so the "
+        f"ratio is what assembly and bookkeeping cost): {verdict(comp_ratio <= 1.3)} on the "
         f"compressor ({comp_ratio:.2f}x), {verdict(tc_ratio <= 1.3)} on the turbo-chiller "
         f"({tc_ratio:.2f}x). jaxrotor's time includes, per speed, assembly (bearing "
-        "interpolation, gyroscopics), the error estimate (a second triangular solve with 3 "
-        "right-hand sides and three matrix-vector products) and the host-side singularity "
-        "check; the raw solve gets its matrices for free, in one (n_speeds x n_h) batch "
-        f"(jaxrotor: lax.map over batches of {rraw['batch']} speeds on the compressor, "
-        f"{tc['batch']} on the turbo-chiller). "
-        + (
-            "The numpy loop over the same precomputed matrices (LAPACK `zgesv`, one thread) "
-            f"is faster than both XLA paths here (numpy / jaxrotor = {np_ratio:.2f} on the "
-            "compressor): on this CPU, XLA's batched LU (`zgetrf` spread over its thread pool) "
-            "plus its own triangular solves costs more per matrix than `zgesv`; the dense "
-            "floor of a loop that gets its matrices for free."
-            if np_ratio < 1
-            else ""
-        ),
-        "",
-        "Why the warm target is missed, and what would meet it: both codes are dominated by a "
-        "dense complex LU per speed (O(n^3)); jaxrotor's is close to what the raw batched "
-        "solve costs, and ROSS additionally forms the inverse and copies it three times. The "
-        "matrices of a shaft line are banded (a node couples only to its neighbours; a gear "
-        "mesh or an inter-shaft bearing adds a few off-band entries, which reverse "
-        "Cuthill-McKee folds back into a narrow band). The banded LAPACK column shows that a "
-        "banded solve of the same systems, even as a Python loop, is "
-        f"{C.median(rraw['times']['jaxrotor']) / C.median(rraw['times']['banded']):.0f}x faster "
-        "than the dense sweep on the compressor: a banded (or block-tridiagonal) solver inside "
-        "`harmonic._solve_one` is what a >= 100x margin over ROSS needs.",
+        "interpolation, gyroscopics), the error estimate and the host-side singularity check; "
+        "the raw solve gets its matrices for free, in one (n_speeds x n_h) batch (jaxrotor's "
+        f"dense path: lax.map over batches of {rraw['batch_dense']} speeds on the compressor, "
+        f"{tc['batch_dense']} on the turbo-chiller). The default solver (`solver='auto'`) is "
+        "the block-tridiagonal LU of `jaxrotor.blocktri` on both models (blocks of "
+        f"{rraw['block'][0]} DOFs on the compressor, {tc['block'][0]} on the geared "
+        "turbo-chiller, whose gear mesh puts two nodes in a block): it does the same "
+        "assembly, refines each solve once, checks its backward error and runs the same error "
+        "estimate, and is "
+        f"{med(rraw, 'raw') / med(rraw, 'jaxrotor'):.0f}x (compressor) and "
+        f"{med(tc, 'raw') / med(tc, 'jaxrotor'):.0f}x (turbo-chiller) faster than the raw "
+        "dense solve that gets its matrices for free. The banded LAPACK column "
+        "(`scipy.linalg.solve_banded` after reverse Cuthill-McKee, a per-speed Python loop "
+        "over precomputed matrices, no error estimate) is the structured floor of a loop that "
+        "gets its matrices for free.",
         "",
     ]
     return "\n".join(lines)

@@ -73,19 +73,22 @@ def build(n_elements: int):
 
 def worker(args) -> None:
     import jaxrotor as jr
-    from jaxrotor import harmonic, sweeps
+    from jaxrotor import blocktri, harmonic, sweeps
 
     system, unb = build(args.n_elements)
     speeds = np.linspace(10.0, 2000.0, args.n_speeds)
     n_dof, n_h = system.n_dof, 1
+    solver = harmonic.choose_solver(system, args.solver)
     if args.chunk:
 
         def call(s):
-            return sweeps.chunked_unbalance_response(system, unb, s, chunk=args.chunk).amplitudes
+            return sweeps.chunked_unbalance_response(
+                system, unb, s, chunk=args.chunk, solver=solver
+            ).amplitudes
     else:
 
         def call(s):
-            return np.asarray(jr.unbalance_response(system, unb, s).amplitudes)
+            return np.asarray(jr.unbalance_response(system, unb, s, solver=solver).amplitudes)
 
     gc.collect()
     C.reset_peak_rss()
@@ -107,9 +110,11 @@ def worker(args) -> None:
         peaks.append(C.peak_rss_bytes() - base)
         del z
     per_call = args.chunk or args.n_speeds
-    batch = min(harmonic.default_batch_size(n_dof, n_h), per_call)
+    layout = blocktri.block_layout(system) if solver == "block" else None
+    batch = min(harmonic.default_batch_size(n_dof, n_h, layout=layout), per_call)
     C.emit(
         {
+            "solver": solver,
             "n_dof": n_dof,
             "n_speeds": args.n_speeds,
             "chunk": args.chunk,
@@ -119,13 +124,15 @@ def worker(args) -> None:
             "peak_first": peak_first,
             "peak_warm": peaks,
             "result_bytes": args.n_speeds * n_h * (16 * n_dof + 3 * 8),
-            "working_bytes": batch * (32 * n_h + 64) * n_dof**2,
+            "working_bytes": batch * harmonic.working_bytes_per_speed(n_dof, n_h, layout),
             "ross_bytes": 3 * 16 * (6 * n_dof // 5) ** 2 * args.n_speeds,
         }
     )
 
 
-def run_case(n_elements: int, n_speeds: int, repeats: int, chunk: int = 0) -> dict:
+def run_case(
+    n_elements: int, n_speeds: int, repeats: int, chunk: int = 0, solver: str = "auto"
+) -> dict:
     args = [
         SCRIPT,
         "--worker",
@@ -137,12 +144,15 @@ def run_case(n_elements: int, n_speeds: int, repeats: int, chunk: int = 0) -> di
         str(repeats),
         "--chunk",
         str(chunk),
+        "--solver",
+        solver,
     ]
     r = C.run_worker(args, env=C.MALLOC_ENV, timeout=900)
     r["warm_median"] = C.median(r["warm"])
     r["peak_warm_max"] = max(r["peak_warm"])
     print(
-        f"  {r['n_dof']:5d} DOFs x {n_speeds:6d} speeds{f' (chunk {chunk})' if chunk else ''}:"
+        f"  {r['solver']:5s} {r['n_dof']:5d} DOFs x {n_speeds:6d} speeds"
+        f"{f' (chunk {chunk})' if chunk else ''}:"
         f" first {r['first']:.2f} s, warm {r['warm_median']:.3f} s, peak "
         f"{r['peak_warm_max'] / MIB:.1f} MiB (predicted result "
         f"{r['result_bytes'] / MIB:.1f} + working {r['working_bytes'] / MIB:.1f})",
@@ -165,6 +175,7 @@ def _rows(cases: list[dict]) -> list[list[str]]:
         pred = r["result_bytes"] + r["working_bytes"]
         rows.append(
             [
+                r["solver"],
                 f"{r['n_dof']}",
                 f"{r['n_speeds']}" + (f" (chunk {r['chunk']})" if r["chunk"] else ""),
                 f"{r['batch']}",
@@ -183,6 +194,7 @@ def _rows(cases: list[dict]) -> list[list[str]]:
 
 
 HEADER = [
+    "solver",
     "DOFs",
     "speeds",
     "batch",
@@ -226,13 +238,25 @@ def _slope(xs, ys) -> float:
 
 def report(s: dict) -> str:
     dofs, spd = s["dofs"], s["speeds"]
-    big = [r for r in dofs if r["n_dof"] >= 500]
-    big = big if len(big) >= 2 else [r for r in dofs if r["n_dof"] >= 200]
-    slope_t = (
-        _slope([r["n_dof"] for r in big], [r["warm_median"] / r["n_speeds"] for r in big])
-        if len(big) >= 2
-        else float("nan")
-    )
+    dense = [r for r in dofs if r["solver"] == "dense"]
+    block = [r for r in dofs if r["solver"] == "block"]
+    big = [r for r in dense if r["n_dof"] >= 500]
+    big = big if len(big) >= 2 else [r for r in dense if r["n_dof"] >= 200]
+
+    def slope_of(rows):
+        if len(rows) < 2:
+            return float("nan")
+        return _slope([r["n_dof"] for r in rows], [r["warm_median"] / r["n_speeds"] for r in rows])
+
+    slope_t = slope_of(big)
+    big_b = [r for r in block if r["n_dof"] >= 200]
+    slope_b = slope_of(big_b if len(big_b) >= 2 else block)
+    gain = {
+        r["n_dof"]: (r["warm_median"] / r["n_speeds"]) / (b["warm_median"] / b["n_speeds"])
+        for r in dense
+        for b in block
+        if b["n_dof"] == r["n_dof"]
+    }
     plain = [r for r in spd if not r["chunk"]]
     slope_s = _slope([r["n_speeds"] for r in plain], [r["warm_median"] for r in plain])
     unchunked = [r for r in spd if not r["chunk"]][-1]
@@ -260,30 +284,33 @@ def report(s: dict) -> str:
         "",
         C.table(HEADER, _rows(dofs)),
         "",
-        f"Time per speed grows as n_dof^{slope_t:.2f} from {big[0]['n_dof']} DOFs up (dense LU, "
-        "n^3). The "
-        "peak follows the working set once a single speed exceeds the 64 MB batch budget "
-        "(batch 1 from ~820 DOFs: 96 n_dof^2 bytes, 384 MB at 2000 DOFs), while ROSS's grows "
-        "with n_dof^2 x speeds.",
+        f"With the dense LU, time per speed grows as n_dof^{slope_t:.2f} from "
+        f"{big[0]['n_dof'] if big else '?'} DOFs up (n^3); with the block-tridiagonal solver "
+        f"(blocks of 5 DOFs on a single shaft) as n_dof^{slope_b:.2f} "
+        f"({', '.join(f'{k}: {v:.0f}x' for k, v in sorted(gain.items()))} faster per speed "
+        "than the dense LU, at the DOFs above). The dense peak follows the working set once a "
+        "single speed exceeds the 64 MB batch budget (batch 1 from ~820 DOFs: 96 n_dof^2 "
+        "bytes, 384 MB at 2000 DOFs); the block solver's working set is linear in the DOFs "
+        "(`harmonic.working_bytes_per_speed`), while ROSS's grows with n_dof^2 x speeds.",
         "",
         "Against speeds (50 DOFs):",
         "",
         C.table(HEADER, _rows(spd)),
         "",
-        f"Time grows as speeds^{slope_s:.2f}. The peak approaches the result (16 bytes per "
-        "speed and DOF) once that exceeds the fixed batch working set. Without chunking, "
-        f"{unchunked['n_speeds']} speeds (not a multiple of the batch of {unchunked['batch']}) "
-        f"peak at {unchunked['peak_warm_max'] / unchunked['result_bytes']:.1f}x the result: "
-        "`lax.map` solves the remainder batch separately and concatenates, which copies the "
-        f"result; `chunked_unbalance_response` (chunk {chunked['chunk']}, equal batches, no "
-        f"remainder) peaks at {chunked['peak_warm_max'] / chunked['result_bytes']:.1f}x: the "
-        "host result plus one chunk. ROSS's estimate is "
+        f"Default solver ({spd[0]['solver']}). Time grows as speeds^{slope_s:.2f}. The peak "
+        "approaches the result (16 bytes per speed and DOF) once that exceeds the fixed batch "
+        f"working set. Without chunking, {unchunked['n_speeds']} speeds peak at "
+        f"{unchunked['peak_warm_max'] / unchunked['result_bytes']:.1f}x the result (the "
+        "device result, its copy without the padded speeds, and the host copy); "
+        f"`chunked_unbalance_response` (chunk {chunked['chunk']}) peaks at "
+        f"{chunked['peak_warm_max'] / chunked['result_bytes']:.1f}x: the host result plus "
+        "one chunk. ROSS's estimate is "
         f"`3 x 16 x {6 * n50 // 5}^2` = {ross50 / 1e3:.0f} kB per speed here, "
         f"{ross50 / (16 * n50):.0f}x the result's {16 * n50} bytes per speed.",
         "",
-        "Projected for larger grids (jaxrotor: result + `harmonic.default_batch_size` working "
-        "set, which bounds the measured peaks above within 1.2x; ROSS: its stored transfer "
-        "matrices):",
+        "Projected for larger grids (jaxrotor with the dense solver, an upper bound for the "
+        "block one: result + `harmonic.default_batch_size` working set, which bounds the "
+        "measured dense peaks above within 1.2x; ROSS: its stored transfer matrices):",
         "",
         C.table(["DOFs", "speeds", "jaxrotor", "ROSS", "ROSS / jaxrotor"], projection()),
         "",
@@ -301,6 +328,7 @@ def main() -> None:
     ap.add_argument("--n-speeds", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--repeats", type=int, default=3, help=argparse.SUPPRESS)
     ap.add_argument("--chunk", type=int, default=0, help=argparse.SUPPRESS)
+    ap.add_argument("--solver", default="auto", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
         worker(args)
@@ -311,7 +339,9 @@ def main() -> None:
     t_start = time.perf_counter()
     print(f"bench_scaling: {info['cpu']}, {info['cores']} cores, load {load_start}", flush=True)
     print("against DOFs:", flush=True)
-    dofs = [run_case(*c) for c in (QUICK_DOF if args.quick else DOF_SERIES)]
+    dof_series = QUICK_DOF if args.quick else DOF_SERIES
+    dofs = [run_case(n, max(s, 200), r, solver="block") for n, s, r in dof_series]
+    dofs += [run_case(*c, solver="dense") for c in dof_series]
     print("against speeds:", flush=True)
     series = QUICK_SPEED if args.quick else SPEED_SERIES
     speeds = [run_case(*c) for c in series]

@@ -155,8 +155,11 @@ def main() -> None:
         f"{info['cores']} cores, load {info['load']}; jax {info['jax']}, numpy {info['numpy']}"
     )
 
-    def jax_call(s=speeds):
-        resp = jr.unbalance_response(system, unbalances, s)
+    solver_used = []
+
+    def jax_call(s=speeds, solver="auto"):
+        resp = jr.unbalance_response(system, unbalances, s, solver=solver)
+        solver_used.append(resp.solver)
         return np.asarray(resp.amplitudes)  # blocks until the result is there
 
     # First calls: a new structure each time (caches cleared), then the warm runs interleaved
@@ -164,7 +167,8 @@ def main() -> None:
     t_first, ts_first, z_first = timed(jax_call, args.repeats, setup=jax.clear_caches)
     print(f"jaxrotor first:    median {t_first:8.3f} s  {[round(t, 3) for t in ts_first]}")
     jax_call()
-    ts_np, ts_np1, ts_warm = [], [], []
+    jax_call(solver="dense")
+    ts_np, ts_np1, ts_warm, ts_dense = [], [], [], []
     for _ in range(args.repeats):
         t0 = time.perf_counter()
         z_np = numpy_loop(mats, ratios, forces, speeds)
@@ -177,16 +181,24 @@ def main() -> None:
         t0 = time.perf_counter()
         jax_call(speeds * (1 + 1e-12))
         ts_warm.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        jax_call(speeds * (1 + 2e-12), solver="dense")
+        ts_dense.append(time.perf_counter() - t0)
     t_np, t_warm = statistics.median(ts_np), statistics.median(ts_warm)
+    t_dense = statistics.median(ts_dense)
+    solver = solver_used[0]
     t_np1 = statistics.median(ts_np1) if ts_np1 else float("inf")
     print(f"numpy loop:        median {t_np:8.3f} s  {[round(t, 3) for t in ts_np]}")
     print(f"numpy, 1 thread:   median {t_np1:8.3f} s  {[round(t, 3) for t in ts_np1]}")
     print(f"jaxrotor warm:     median {t_warm:8.3f} s  {[round(t, 3) for t in ts_warm]}")
+    print(f"jaxrotor dense LU: median {t_dense:8.3f} s  {[round(t, 3) for t in ts_dense]}")
     z_warm = jax_call()
+    z_dense = jax_call(solver="dense")
     load_end = machine()["load"]
     err = np.abs(z_warm - z_np).max(axis=-1) / np.abs(z_np).max(axis=-1)
     err_first = np.abs(z_first - z_np).max(axis=-1) / np.abs(z_np).max(axis=-1)
-    worst = float(max(err.max(), err_first.max()))
+    err_dense = np.abs(z_dense - z_np).max(axis=-1) / np.abs(z_np).max(axis=-1)
+    worst = float(max(err.max(), err_first.max(), err_dense.max()))
     print(f"agreement: max relative difference {worst:.2e} (per speed and harmonic)")
     if not worst <= 1e-10:
         raise SystemExit(f"the compiled sweep and the numpy loop disagree ({worst:.2e} > 1e-10)")
@@ -195,8 +207,9 @@ def main() -> None:
     rows = [
         (f"numpy loop, default BLAS threads ({blas_threads})", t_np),
         ("numpy loop, 1 BLAS thread", t_np1),
-        ("jaxrotor, first call (trace + compile + run)", t_first),
-        ("jaxrotor, warm (compiled)", t_warm),
+        (f"jaxrotor ({solver} solver), first call (trace + compile + run)", t_first),
+        (f"jaxrotor ({solver} solver), warm (compiled)", t_warm),
+        ("jaxrotor (dense LU), warm (compiled)", t_dense),
     ]
     rows = [r for r in rows if np.isfinite(r[1])]
     table = [
@@ -236,23 +249,29 @@ def main() -> None:
             + ", ".join(f"{t:.3f}" for t in ts_first)
             + "; warm "
             + ", ".join(f"{t:.3f}" for t in ts_warm)
+            + "; warm dense LU "
+            + ", ".join(f"{t:.3f}" for t in ts_dense)
             + ".",
             "",
             "The jaxrotor times include, per speed, the assembly of M, K, C, G (bearing tables, "
-            "gyroscopics at each shaft's speed), the error estimate (one extra triangular solve "
-            "with 3 right-hand sides) and the host-side singularity check; the numpy loop gets its "
+            "gyroscopics at each shaft's speed), the error estimate (one extra solve with 3 "
+            "right-hand sides) and the host-side singularity check; the numpy loop gets its "
             'matrices for free. "first call" is after `jax.clear_caches()`, so it is the cost of a '
             "new model structure or grid length; a new parameter value of the same shapes runs at "
             "the warm speed.",
             "",
-            f"Reading: warm, the compiled sweep takes {t_warm / best_np:.2f} x the time of the "
-            f"faster numpy loop and {t_warm / t_np:.2f} x that of the default-threaded one; the "
-            f"first call costs {t_first / t_warm:.1f} warm calls. Both sides spend most of their "
-            f"time in the same LAPACK LU (zgetrf, OpenBLAS), so on a CPU the per-solve cost is "
-            f"close to numpy's at best; what the compiled sweep adds is the per-speed assembly "
-            f"(speed tables, gyroscopics) and the accuracy check in the same call, gradients "
-            f"through it (jax.grad), no Python loop over speeds, and the same code on an "
-            f"accelerator.",
+            f"Reading: warm, the compiled sweep with its default solver ({solver}: the "
+            "block-tridiagonal LU of `jaxrotor.blocktri`, blocks of 10 DOFs here because the "
+            "gear mesh joins two nodes) takes "
+            f"{t_warm / best_np:.2f} x the time of the faster numpy loop and "
+            f"{t_warm / t_np:.2f} x that of the default-threaded one; the first call costs "
+            f"{t_first / t_warm:.1f} warm calls. With the dense LU (`solver='dense'`) it takes "
+            f"{t_dense / best_np:.2f} x the faster numpy loop: both then spend most of their "
+            "time in the same LAPACK LU (zgetrf), so the dense per-solve cost is close to "
+            "numpy's at best, and the structure is what makes the difference. On top of the "
+            "solve, the compiled sweep does the per-speed assembly (speed tables, gyroscopics) "
+            "and the accuracy check in the same call, gives gradients through it (jax.grad), "
+            "has no Python loop over speeds, and runs unchanged on an accelerator.",
             "",
         ]
     )

@@ -19,11 +19,16 @@ that excites a driven-shaft unbalance at the driver's frequency (as ROSS 2.3 doe
 rotors) gets both the frequency and the resonances wrong.
 
 The sweep is one compiled computation: ``lax.map`` over the speed grid in batches (each batch
-vmapped), one LU solve per (speed, harmonic), no matrix inverse, no Python loop over speeds. Peak
-memory is ``batch x (harmonics + 2) x n_dof^2`` numbers for the matrices and factorisations of a
-batch (see ``default_batch_size``) plus the result, ``speeds x harmonics x n_dof``. Gradients
-(``jax.grad`` with respect to any physical parameter: bearing coefficients, mesh stiffness,
-unbalances, ...) flow through the LU solves.
+vmapped), one LU solve per (speed, harmonic), no matrix inverse, no Python loop over speeds.
+Two solvers (``choose_solver``): the dense LU with partial pivoting of the n x n dynamic
+stiffness (O(n^3) per solve), and the default for all but small models, the block-tridiagonal
+LU of ``jaxrotor.blocktri`` (O(n b^2) with blocks of b DOFs: b = 5 on a single shaft, 10 on the
+geared turbo-chiller), whose every solve is refined once and checked, with a dense redo where
+the check fails. Peak memory is one batch's matrices and factorisations (``n^2`` numbers per
+matrix dense, ``3 n b`` block; ``working_bytes_per_speed``) plus the result, ``speeds x
+harmonics x n_dof``. Gradients (``jax.grad``/``jax.jacfwd`` with respect to any physical
+parameter: bearing coefficients, mesh stiffness, unbalances, ...) flow through the solves (by
+implicit differentiation in the block solver).
 
 Accuracy check: LU with partial pivoting is backward stable, so a residual is tiny even at an
 exact undamped resonance, where the amplitudes are meaningless. Each solve therefore also returns
@@ -343,23 +348,27 @@ def _redo_dense(system: System, unbalances, speeds: np.ndarray, out, batch_size:
     return tuple(fixed), int(bad.size)
 
 
+def working_bytes_per_speed(n_dof: int, n_harmonics: int, layout=None) -> int:
+    """Bytes of working matrices one speed of a batch needs (the budget ``default_batch_size``
+    divides).
+
+    Dense: a complex ``D`` and its LU factors per harmonic (2 x 16 n^2 bytes each) and eight
+    real n x n matrices (``M, K, C, G``, ``C + G`` and the magnitudes of the error estimate).
+    Block (``layout`` given): the same count of block-storage arrays (``n_blocks x 3 x b^2``
+    numbers each) plus the factors (2 complex ``n_blocks x b^2`` per harmonic).
+    """
+    if layout is None:
+        return (2 * 16 * n_harmonics + 8 * 8) * n_dof**2
+    nb, b = layout.n_blocks, layout.block
+    return (2 * 16 * n_harmonics + 8 * 8) * 3 * nb * b**2 + 2 * 16 * n_harmonics * nb * b**2
+
+
 def default_batch_size(
     n_dof: int, n_harmonics: int, budget_bytes: float = 64e6, layout=None
 ) -> int:
-    """Speeds per vmapped batch so that the working matrices of a batch stay within a budget.
-
-    Dense, per speed: a complex ``D`` and its LU factors per harmonic (2 x 16 n^2 bytes each)
-    and eight real n x n matrices (``M, K, C, G``, ``C + G`` and the magnitudes of the error
-    estimate). Block (``layout`` given): the same count of block-storage arrays (``n_blocks x 3
-    x b^2`` numbers each) plus the factors (2 complex ``n_blocks x b^2`` per harmonic).
-    """
-    if layout is None:
-        per_speed = (2 * 16 * n_harmonics + 8 * 8) * n_dof**2
-    else:
-        nb, b = layout.n_blocks, layout.block
-        per_speed = (
-            2 * 16 * n_harmonics + 8 * 8
-        ) * 3 * nb * b**2 + 2 * 16 * n_harmonics * nb * b**2
+    """Speeds per vmapped batch so that the working matrices of a batch stay within a budget
+    (``working_bytes_per_speed``; at most 256 speeds)."""
+    per_speed = working_bytes_per_speed(n_dof, n_harmonics, layout)
     return int(max(1, min(256, budget_bytes // per_speed)))
 
 

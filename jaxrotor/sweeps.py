@@ -465,43 +465,56 @@ class MonteCarloResponse:
         return 2.0 * self.max_radius(shaft, node)
 
 
-def _unit_solve(system: System, unit_forces, owner, dofs: np.ndarray, speed):
+def _unit_solve(system: System, unit_forces, owner, dofs: np.ndarray, speed, solver: str):
     """Unit-unbalance amplitudes at ``dofs`` (n_unb, n_out) and diagnostics (n_h,) at a speed.
 
-    ``vmap`` over the unbalance locations of ``harmonic._solve_one``: only the right-hand sides
-    are batched, so the matrices and their LU factors are computed once per harmonic.
+    ``vmap`` over the unbalance locations of the solver's ``_solve_one``: only the right-hand
+    sides are batched, so the matrices and their factors are computed once per harmonic.
     """
-    z, resid, piv, err = jax.vmap(harmonic._solve_one, in_axes=(None, 0, None))(
-        system, unit_forces, speed
-    )
+    if solver == "block":
+        layout = blocktri.block_layout(system)
+        z, resid, piv, err = jax.vmap(harmonic._solve_one_block, in_axes=(None, None, 0, None))(
+            system, layout, unit_forces, speed
+        )
+    else:
+        z, resid, piv, err = jax.vmap(harmonic._solve_one, in_axes=(None, 0, None))(
+            system, unit_forces, speed
+        )
     finite = jnp.all(jnp.isfinite(z), axis=(0, 2))
     zsel = z[np.arange(owner.size), owner][:, dofs]
     return zsel, jnp.max(resid, axis=0), piv[0], jnp.max(err, axis=0), finite
 
 
-def _unit_sweep(system: System, unbalances, speeds, dofs: tuple[int, ...], batch_size: int):
+def _unit_sweep(
+    system: System,
+    unbalances,
+    speeds,
+    dofs: tuple[int, ...],
+    batch_size: int,
+    solver: str = "dense",
+):
     owner = np.array([system.shaft_index(u.shaft) for u in unbalances])
     unit = jnp.stack(
         [harmonic.force_vectors(system, [Unbalance(u.shaft, u.node, 1.0, 0.0)]) for u in unbalances]
     )
     idx = np.asarray(dofs)
     return jax.lax.map(
-        lambda s: _unit_solve(system, unit, owner, idx, s), speeds, batch_size=batch_size
+        lambda s: _unit_solve(system, unit, owner, idx, s, solver), speeds, batch_size=batch_size
     )
 
 
-_unit_sweep_jit = jax.jit(_unit_sweep, static_argnames=("dofs", "batch_size"))
+_unit_sweep_jit = jax.jit(_unit_sweep, static_argnames=("dofs", "batch_size", "solver"))
 
 
-def _sharded_unit_sweep(system, unbalances, speeds, dofs, batch_size, mesh):
-    body = functools.partial(_unit_sweep, dofs=dofs, batch_size=batch_size)
+def _sharded_unit_sweep(system, unbalances, speeds, dofs, batch_size, mesh, solver="dense"):
+    body = functools.partial(_unit_sweep, dofs=dofs, batch_size=batch_size, solver=solver)
     return jax.shard_map(body, mesh=mesh, in_specs=(P(), P(), P(AXIS)), out_specs=P(AXIS))(
         system, unbalances, speeds
     )
 
 
 _sharded_unit_sweep_jit = jax.jit(
-    _sharded_unit_sweep, static_argnames=("dofs", "batch_size", "mesh")
+    _sharded_unit_sweep, static_argnames=("dofs", "batch_size", "mesh", "solver")
 )
 
 
@@ -547,6 +560,7 @@ def monte_carlo_unbalance_response(
     batch_size: int | None = None,
     check: bool = True,
     singular_tol: float = 1e-6,
+    solver: str = "auto",
 ) -> MonteCarloResponse:
     """Unbalance responses of ``n_samples`` unbalance sets at fixed locations, at ``nodes``.
 
@@ -558,6 +572,8 @@ def monte_carlo_unbalance_response(
 
     Args:
       system, coupled, batch_size, check, singular_tol: as ``unbalance_response``.
+      solver: as ``unbalance_response``; a speed chunk in which a block solve fails its
+        check is redone with the dense LU.
       unbalances: ``Unbalance`` objects giving the locations (shaft, node).
       speeds: (n_speeds,) concrete driving speeds (rad/s, >= 0).
       magnitudes: (n_samples, n_unbalances) kg m (1 g mm = 1e-6 kg m), >= 0.
@@ -601,7 +617,8 @@ def monte_carlo_unbalance_response(
 
     n_dev = _mesh_size(mesh, owner)
     n, n_h = sp.size, len(system.shafts)
-    size, batch = _layout(system, chunk, n, batch_size, mesh, owner)
+    solver = harmonic.choose_solver(system, solver)
+    size, batch = _layout(system, chunk, n, batch_size, mesh, owner, solver)
     s_size = -(-min(_positive_int(sample_chunk, "sample_chunk", owner), n_s) // n_dev) * n_dev
     k = np.array([system.shaft_index(u.shaft) for u in unbalances])
     sigma = np.array([float(system.topology.spin[i]) for i in k])
@@ -618,16 +635,26 @@ def monte_carlo_unbalance_response(
     for lo in range(0, n, size):
         m = min(size, n - lo)
         chunk_speeds = _padded(sp, lo, size)
-        if mesh is None:
-            unit, *diag = _unit_sweep_jit(
-                system, unbalances, jnp.asarray(chunk_speeds), dofs=dofs, batch_size=batch
-            )
-        else:
+
+        def unit_sweep(which, chunk_speeds=chunk_speeds):
+            if mesh is None:
+                return _unit_sweep_jit(
+                    system,
+                    unbalances,
+                    jnp.asarray(chunk_speeds),
+                    dofs=dofs,
+                    batch_size=batch,
+                    solver=which,
+                )
             placed = jax.device_put(chunk_speeds, NamedSharding(mesh, P(AXIS)))
             unit, *diag = _sharded_unit_sweep_jit(
-                system, unbalances, placed, dofs=dofs, batch_size=batch, mesh=mesh
+                system, unbalances, placed, dofs=dofs, batch_size=batch, mesh=mesh, solver=which
             )
-            unit = jax.device_put(unit, NamedSharding(mesh, P()))  # replicated for the samples
+            return jax.device_put(unit, NamedSharding(mesh, P())), *diag  # replicated
+
+        unit, *diag = unit_sweep(solver)
+        if solver == "block" and not np.all(_host(diag[0]) <= harmonic.BLOCK_BACKWARD_TOL):
+            unit, *diag = unit_sweep("dense")  # a block solve failed its check: redo the chunk
         for dst, x in zip((resid, piv, err, finite), diag, strict=True):
             dst[lo : lo + m] = _host(x)[:m]
         for s0 in range(0, n_s, s_size):

@@ -136,9 +136,11 @@ def test_layout_is_a_permutation_and_block_assembly_equals_dense(name):
     pos = np.concatenate([lay.position, lay.padding])
     assert sorted(pos.tolist()) == list(range(lay.size))
     assert lay.block % 5 == 0
+    dense_fn = jax.jit(assembly.assemble_unjitted)
+    block_fn = jax.jit(lambda s, v: assembly.assemble_unjitted(s, v, layout=lay))
     for speed in (0.0, 123.4):
-        dense = assembly.assemble_unjitted(system, speed)
-        block = assembly.assemble_unjitted(system, speed, layout=lay)
+        dense = dense_fn(system, speed)
+        block = block_fn(system, speed)
         for a, b in zip(dense, block, strict=True):
             np.testing.assert_array_equal(np.asarray(lay.dense(b)), np.asarray(a))
 
@@ -326,3 +328,22 @@ def test_check_catches_a_singular_schur_complement_and_dense_redo_fixes_it():
         jnp.asarray(speeds)
     )
     np.testing.assert_allclose(jitted, dense.amplitudes, rtol=1e-9, atol=0)
+
+
+def test_monte_carlo_block_equals_dense_per_sample():
+    from jaxrotor import sweeps
+
+    system, unb, speeds = CASES["turbo_chiller"]
+    speeds = speeds[:9]
+    rng = np.random.default_rng(7)
+    mags = np.array([float(u.magnitude) for u in unb]) * rng.uniform(0.2, 2.0, (3, len(unb)))
+    angs = rng.uniform(-np.pi, np.pi, (3, len(unb)))
+    probe = (unb[0].shaft, unb[0].node)
+    mc = sweeps.monte_carlo_unbalance_response(
+        system, unb, speeds, mags, angs, nodes=[probe], chunk=9, solver="block"
+    )
+    for s in range(3):
+        u = [jr.Unbalance(x.shaft, x.node, mags[s, i], angs[s, i]) for i, x in enumerate(unb)]
+        want = jr.unbalance_response(system, u, speeds, solver="dense").complex_amplitudes(*probe)
+        got = mc.complex_amplitudes(*probe)[s]
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
