@@ -205,20 +205,46 @@ def _gear_matrices(system: System, out):
     return out.scatter(idx, k), out.scatter(idx, c)
 
 
-def assemble_unjitted(system: System, speed, layout=None) -> Matrices:
-    """``assemble`` without the jit boundary, for use inside other traced functions.
+def constant_matrices(system: System, layout=None) -> Matrices:
+    """The speed-independent parts: ``M``, ``K`` and ``C`` of shafts, disks and gear meshes, and
+    ``G`` per unit driving speed (each shaft's ``G_s`` times its signed ratio).
 
     ``layout``: ``None`` for dense n x n matrices, or a ``jaxrotor.blocktri.BlockLayout`` for
     block-tridiagonal storage (n_blocks, 3, b, b) of the same matrices.
     """
-    speed = jnp.asarray(speed, dtype=jnp.float64)
     ratios = system.speed_ratios()
     out = _Dense(system.n_dof) if layout is None else layout
     m_s, k_s, g_s = _shaft_matrices(system, ratios, out)
     m_d, g_d = _disk_matrices(system, ratios, out)
-    k_b, c_b = _bearing_matrices(system, speed, ratios, out)
     k_g, c_g = _gear_matrices(system, out)
-    return Matrices(M=m_s + m_d, K=k_s + k_b + k_g, C=c_b + c_g, G=speed * (g_s + g_d))
+    return Matrices(M=m_s + m_d, K=k_s + k_g, C=c_g, G=g_s + g_d)
+
+
+def bearing_matrices(system: System, speed, layout=None):
+    """``(K, C)`` of the bearings and inter-shaft bearings at driving speed ``speed``."""
+    speed = jnp.asarray(speed, dtype=jnp.float64)
+    out = _Dense(system.n_dof) if layout is None else layout
+    return _bearing_matrices(system, speed, system.speed_ratios(), out)
+
+
+def combine(const: Matrices, bearings, speed) -> Matrices:
+    """The matrices at ``speed`` from ``constant_matrices`` and ``bearing_matrices``."""
+    k_b, c_b = bearings
+    return Matrices(M=const.M, K=const.K + k_b, C=const.C + c_b, G=speed * const.G)
+
+
+def assemble_unjitted(system: System, speed, layout=None, const: Matrices | None = None):
+    """``assemble`` without the jit boundary, for use inside other traced functions.
+
+    ``layout``: ``None`` for dense n x n matrices, or a ``jaxrotor.blocktri.BlockLayout`` for
+    block-tridiagonal storage (n_blocks, 3, b, b) of the same matrices. ``const``: the
+    ``constant_matrices`` of the same layout, if already computed (a sweep computes them once,
+    outside its loop over speeds).
+    """
+    speed = jnp.asarray(speed, dtype=jnp.float64)
+    if const is None:
+        const = constant_matrices(system, layout)
+    return combine(const, bearing_matrices(system, speed, layout), speed)
 
 
 _assemble_jit = jax.jit(assemble_unjitted)

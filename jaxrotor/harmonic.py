@@ -50,7 +50,7 @@ from jax import lax
 from . import blocktri, orbits
 from ._pytree import pytree_dataclass
 from ._validate import float_array, is_traced, node_index, positive
-from .assembly import assemble_unjitted, check_speed_range
+from .assembly import assemble_unjitted, check_speed_range, constant_matrices
 from .components import Shaft
 from .system import System
 
@@ -125,7 +125,7 @@ def _probe_signs(n: int) -> np.ndarray:
     return np.random.default_rng(_PROBE_SEED).choice([-1.0, 1.0], size=(n, 2))
 
 
-def _solve_one(system: System, forces, speed):
+def _solve_one(system: System, forces, speed, const=None):
     """Z (n_h, n_dof) and the diagnostics (n_h,) each at one driving speed.
 
     Per harmonic k: ``D_k Z_k = w_k^2 F_k`` with ``D_k = K - w_k^2 M + i w_k (C + G)``, one LU
@@ -134,7 +134,7 @@ def _solve_one(system: System, forces, speed):
     of ``D_k = K``, which is singular for every free-floating twist (all geared trains).
     The diagnostics are described in ``_diagnostics``.
     """
-    mats = assemble_unjitted(system, speed)
+    mats = assemble_unjitted(system, speed, const=const)
     w = jnp.abs(system.speed_ratios()) * speed
     cg = mats.C + mats.G
 
@@ -212,7 +212,7 @@ def _diagnostics(n_dof: int, K, M, CG, w, forces, z, lu, piv):
     return resid, pivot_ratio, err
 
 
-def _solve_one_block(system: System, layout, forces, speed):
+def _solve_one_block(system: System, layout, forces, speed, const=None):
     """``_solve_one`` with the block-tridiagonal solver (``jaxrotor.blocktri``).
 
     Same equations, same outputs (global DOF order) and the same three diagnostics, computed on
@@ -221,7 +221,7 @@ def _solve_one_block(system: System, layout, forces, speed):
     ``BLOCK_BACKWARD_TOL`` before trusting it (there is no pivoting across blocks), and the
     error estimate applies the block factors to the same kind of probes as the dense path.
     """
-    mats = assemble_unjitted(system, speed, layout=layout)
+    mats = assemble_unjitted(system, speed, layout=layout, const=const)
     pad = jnp.asarray(layout.padding_identity())
     w = jnp.abs(system.speed_ratios()) * speed
     cg = mats.C + mats.G
@@ -301,12 +301,15 @@ def _sweep(
     n_pad = -n % batch_size
     if n_pad:
         speeds = jnp.concatenate([speeds, jnp.broadcast_to(speeds[-1], (n_pad,))])
-    dense = jax.vmap(lambda s: _solve_one(system, forces, s))
+    # the speed-independent matrices once, outside the loop over speeds
+    const_dense = constant_matrices(system) if solver == "dense" or fallback else None
+    dense = jax.vmap(lambda s: _solve_one(system, forces, s, const_dense))
     if solver == "dense":
         body = dense
     else:
         layout = blocktri.block_layout(system)
-        block = jax.vmap(lambda s: _solve_one_block(system, layout, forces, s))
+        const = constant_matrices(system, layout)
+        block = jax.vmap(lambda s: _solve_one_block(system, layout, forces, s, const))
         if fallback:
 
             def body(sb):
