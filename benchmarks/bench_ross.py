@@ -18,9 +18,9 @@ synchronous unbalance response at the same speeds:
 
 "first call" is each code's first call in a fresh process (worker subprocesses; imports and
 model building are not timed): for jaxrotor that includes tracing and XLA compilation. "warm"
-is a later call in the same process (jaxrotor: compiled; ROSS: no cache). ROSS runs with one
-OpenBLAS thread (``OPENBLAS_NUM_THREADS=1``, as jaxrotor sets for itself): on this shared 2-core
-machine that is ROSS's faster setting (measured in the same run, see "ROSS BLAS threads").
+is a later call in the same process (jaxrotor: compiled; ROSS: no cache). ROSS runs with the
+OpenBLAS thread count (1 or 2) that ran its per-speed kernel (LU + inverse of a 336 x 336
+complex matrix) faster in the same run; on this shared 2-core machine that depends on the load.
 Agreement is checked in the same run on the complex response ``[x, y]`` at the unbalance node,
 per speed relative to its larger component: rotor_example's matrices equal ROSS's to 1e-15, so
 the solves agree to rounding (rtol 1e-8); the lumped compressor differs from ROSS's layered
@@ -399,6 +399,8 @@ def main() -> None:
         flush=True,
     )
 
+    # ROSS gets whichever OpenBLAS thread count ran its per-speed kernel faster in this run
+    ross_threads = min(blas, key=blas.get)
     results = {}
     for case in CASES:
         heavy = case == "compressor_example"
@@ -411,7 +413,7 @@ def main() -> None:
             n_speeds=n,
             repeats=ross_rep,
             out=rout,
-            env={"OPENBLAS_NUM_THREADS": "1"},
+            env={"OPENBLAS_NUM_THREADS": ross_threads},
         )
         print(f"{case}: ROSS {[round(t, 2) for t in ross['times']]} s", flush=True)
         jaxs = []
@@ -520,6 +522,7 @@ def main() -> None:
         "results": results,
         "raw": raw,
         "blas": blas,
+        "ross_threads": ross_threads,
         "machine": info,
         "load_start": load_start,
         "load_end": C.load_average(),
@@ -667,7 +670,7 @@ def report(s: dict) -> str:
         f"(compressor) and {res['rotor_example']['from_ross_s']:.2f} s (rotor_example), once per "
         f"model. ROSS's per-speed kernel (LU + inverse of a 336 x 336 complex matrix) took "
         f"{s['blas']['1'] * 1e3:.1f} ms with 1 OpenBLAS thread and {s['blas']['2'] * 1e3:.1f} ms "
-        f"with 2 in this run, so ROSS ran with 1. Runs (s): "
+        f"with 2 in this run, so ROSS ran with {s['ross_threads']} (the faster). Runs (s): "
         + "; ".join(
             f"{c}: ROSS {', '.join(_fmt(t) for t in r['ross_times'])}, jaxrotor first "
             f"{', '.join(_fmt(t) for t in r['jax_first_all'])}, warm "

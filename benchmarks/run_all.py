@@ -120,21 +120,27 @@ def _ross_rows(s: dict) -> list[list[str]]:
         rows += [
             [
                 src,
-                "sweep vs raw jit(jnp.linalg.solve)",
-                f"jaxrotor / raw = {t['jaxrotor'] / t['raw']:.2f}",
-                f"{t['jaxrotor']:.3f} s / {t['raw']:.3f} s",
+                "dense-LU sweep vs raw jit(jnp.linalg.solve)",
+                f"jaxrotor dense / raw = {t['jaxrotor_dense'] / t['raw']:.2f}",
+                f"{t['jaxrotor_dense']:.3f} s / {t['raw']:.3f} s",
             ],
             [
                 src,
-                "sweep vs numpy loop",
-                f"numpy / jaxrotor = {t['numpy'] / t['jaxrotor']:.2f}",
+                f"default ({r.get('solver', '?')}) sweep vs raw jit(jnp.linalg.solve)",
+                f"raw / jaxrotor = {t['raw'] / t['jaxrotor']:.1f}",
+                f"{t['raw']:.3f} s / {t['jaxrotor']:.3f} s",
+            ],
+            [
+                src,
+                "default sweep vs numpy loop",
+                f"numpy / jaxrotor = {t['numpy'] / t['jaxrotor']:.1f}",
                 f"{t['numpy']:.3f} s / {t['jaxrotor']:.3f} s",
             ],
             [
                 src,
-                "sweep vs banded LAPACK loop",
-                f"jaxrotor / banded = {t['jaxrotor'] / t['banded']:.1f}",
-                f"{t['jaxrotor']:.3f} s / {t['banded']:.3f} s",
+                "default sweep vs banded LAPACK loop",
+                f"banded / jaxrotor = {t['banded'] / t['jaxrotor']:.2f}",
+                f"{t['banded']:.3f} s / {t['jaxrotor']:.3f} s",
             ],
         ]
     return rows
