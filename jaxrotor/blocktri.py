@@ -365,40 +365,22 @@ _PROBE_SEED = 20050101
 
 
 def _impl(t, rhs, bound, lateral):
-    """The refined solve and its diagnostics; see ``solve_checked``.
-
-    Two passes of one loop body (so the forward and backward sweeps are compiled once): pass 1
-    solves for ``x0``; pass 2 applies the factors to the residual of ``x0`` (the refinement
-    correction) and to two random-sign versions of the componentwise rounding bound at
-    ``x0`` (the error estimate), stacked as right-hand sides.
-    """
     f = factor(t)
     t0, rhs0 = lax.stop_gradient(t), lax.stop_gradient(rhs)
+    x0 = apply_inverse(f, rhs0)
+    r0 = rhs0 - matvec(t0, x0)
     if bound is None:
-        return refined_solve(f, t0, rhs0), (), f
+        x = x0 + apply_inverse(f, r0)
+        return x, (), f
     nb, b, m = rhs.shape
-    bound = lax.stop_gradient(bound)
+    # componentwise size of the data behind each equation: |K| |x| + w^2 |M| |x| + ... + |rhs|
+    mag = matvec(lax.stop_gradient(bound), jnp.abs(x0)) + jnp.abs(rhs0)
     signs = np.random.default_rng(_PROBE_SEED).choice([-1.0, 1.0], size=(nb, b, 1, 2))
-    unit = float(np.finfo(np.float64).eps) / 2.0
-
-    def body(_, carry):
-        x, cols, _sol, _mag = carry
-        sol = apply_inverse(f, cols.reshape(nb, b, 3 * m)).reshape(nb, b, m, 3)
-        x = x + sol[..., 0]
-        r = rhs0 - matvec(t0, x)
-        # componentwise size of the data behind each equation: |K||x| + w^2 |M||x| + ... + |rhs|
-        mag = matvec(bound, jnp.abs(x)) + jnp.abs(rhs0)
-        probes = (unit * mag[..., None] * signs).astype(r.dtype)  # (nb, b, m, 2)
-        return x, jnp.concatenate([r[..., None], probes], axis=-1), sol, mag
-
-    # a zero typed like every operand, so that the loop carry also type-checks in shard_map
-    base = jnp.zeros_like(rhs0[0, 0, 0]) + jnp.zeros_like(t0[0, 0, 0, 0] + bound[0, 0, 0, 0])
-    zero = jnp.zeros_like(rhs0) + base
-    first = jnp.concatenate([rhs0[..., None], jnp.zeros((nb, b, m, 2), rhs0.dtype)], axis=-1)
-    first = first + base
-    init = (zero, first, jnp.zeros_like(first) + base, jnp.zeros(rhs0.shape) + base.real)
-    x, cols, sol, mag = lax.fori_loop(0, 2, body, init)
-    r = cols[..., 0]  # the residual of the refined x
+    probes = (float(np.finfo(np.float64).eps) / 2.0) * mag[..., None] * signs  # (nb, b, m, 2)
+    stacked = jnp.concatenate([r0[..., None], probes.astype(r0.dtype)], axis=-1)
+    sol = apply_inverse(f, stacked.reshape(nb, b, 3 * m)).reshape(nb, b, m, 3)
+    x = x0 + sol[..., 0]
+    r = rhs0 - matvec(t0, x)
     r_max = jnp.max(jnp.abs(r), axis=(0, 1))
     mag_max = jnp.max(mag, axis=(0, 1))
     backward = jnp.where(

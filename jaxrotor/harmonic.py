@@ -578,7 +578,9 @@ def unbalance_response(
     layout = blocktri.block_layout(system) if solver == "block" else None
     if batch_size is None:
         batch_size = default_batch_size(system.n_dof, n_h, layout=layout)
-    batch_size = int(min(batch_size, speeds.shape[0]))
+    n = speeds.shape[0]
+    batch_size = int(min(batch_size, n))
+    batch_size = -(-n // -(-n // batch_size))  # equal batches: the least padding for this count
     concrete = not traced and not _any_traced((system, unbalances))
     out = _sweep_jit(
         system,
