@@ -171,6 +171,7 @@ def worker_jax(args) -> None:
         t0 = time.perf_counter()
         call(s)
         warm.append(time.perf_counter() - t0)
+    peak_warm = C.peak_rss_bytes() - base
     # the dense LU path in the same process, for the block / dense ratio (compiled first)
     zd = call(speeds, "dense")
     dense_warm = []
@@ -190,7 +191,7 @@ def worker_jax(args) -> None:
             "block_vs_dense": float(np.max(np.abs(z - zd)) / np.max(np.abs(zd))),
             "n_dof": int(system.n_dof),
             "peak_first_bytes": peak_first,
-            "peak_warm_bytes": C.peak_rss_bytes() - base,
+            "peak_warm_bytes": peak_warm,
         }
     )
 

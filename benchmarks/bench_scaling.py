@@ -275,8 +275,10 @@ def report(s: dict) -> str:
         "bearings, one harmonic; speeds 10..2000 rad/s. Each row is a fresh process; warm = "
         "median of repeated compiled calls; peak = largest rise of the resident set (VmHWM) "
         "during a warm call. Predicted: result = `speeds x (16 n_dof + 24)` bytes (amplitudes "
-        "and 3 diagnostics), batch working set = `batch x (32 n_h + 64) n_dof^2` bytes (the "
-        "budget behind `harmonic.default_batch_size`, 64 MB unless one speed needs more). "
+        "and 3 diagnostics), batch working set = `batch x harmonic.working_bytes_per_speed` "
+        "(dense: `(32 n_h + 64) n_dof^2` bytes; block: `(32 n_h + 64) 3 n_blocks b^2 + 32 n_h "
+        "n_blocks b^2`), the budget behind `harmonic.default_batch_size`, 64 MB unless one "
+        "speed needs more. "
         "ROSS estimate = `3 x 16 (6 n_nodes)^2 x speeds` bytes (its stored transfer "
         "matrices; not run).",
         "",
