@@ -493,7 +493,7 @@ def main() -> None:
         r["speedup_first"] = r["ross_first"] / r["jax_first"]
         r["speedup_first_cached"] = r["ross_first"] / r["jax_first_cache_hit"]
         print(
-            f"{case}: warm {r['speedup_warm']:.1f}x, first {r['speedup_first']:.1f}x, "
+            f"{case}: warm {r['speedup_warm']:.1f}x, first {r['speedup_first']:.2f}x, "
             f"agreement {agree:.1e}",
             flush=True,
         )
@@ -555,7 +555,7 @@ def report(s: dict) -> str:
                 _fmt(r["ross_warm"]),
                 _fmt(r["jax_first"]),
                 _fmt(r["jax_warm"]),
-                f"**{r['speedup_first']:.1f}x**",
+                f"**{r['speedup_first']:.2f}x**",
                 f"**{r['speedup_warm']:.0f}x**",
                 f"{_fmt(r['jax_first_cache_hit'])} ({r['speedup_first_cached']:.0f}x)",
                 f"{_fmt(r['jax_dense_warm'])} ({r['ross_warm'] / r['jax_dense_warm']:.0f}x)",
@@ -662,7 +662,7 @@ def report(s: dict) -> str:
         "",
         f"Targets (compressor): warm >= 100x faster than ROSS: {verdict(met_w)} "
         f"({comp['speedup_warm']:.0f}x); first call >= 10x: {verdict(met_f)} "
-        f"({comp['speedup_first']:.1f}x; of jaxrotor's first call, "
+        f"({comp['speedup_first']:.2f}x; of jaxrotor's first call, "
         f"{comp['jax_first'] - comp['jax_warm']:.1f} s is tracing and XLA compilation). With "
         "JAX's persistent compilation cache (`JAX_COMPILATION_CACHE_DIR`, filled by an earlier "
         "process) a fresh process's first call skips the XLA compilation: "
