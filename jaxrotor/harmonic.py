@@ -263,7 +263,7 @@ def choose_solver(system: System, solver: str = "auto") -> str:
       O(n b^2) with blocks of ``b`` DOFs; refined once and checked (``BLOCK_BACKWARD_TOL``);
       any solve that fails the check is redone with the dense LU.
     * ``"auto"`` (default): ``"block"`` when its estimated cost is at most a third of the dense
-      one (a single shaft of 8 nodes or more, the turbo-chiller, ROSS's examples), else
+      one (a single shaft of 7 nodes or more, the turbo-chiller, ROSS's examples), else
       ``"dense"`` (small models, where the dense LU is as fast and compiles sooner).
     """
     if solver not in SOLVERS:

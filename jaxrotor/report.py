@@ -55,6 +55,7 @@ class Results:
     campbell: Any
     criticals: list[Any]
     period_revolutions: int
+    solver: str = "dense"  # Response.solver of the coupled sweep (see harmonic.choose_solver)
 
 
 def _period(ratio: float, max_den: int = 1000) -> int:
@@ -123,7 +124,20 @@ def analyse(
     camp = campbell(system, np.linspace(lo, hi, n_campbell), n_modes=16)
     crit = critical_speeds(system, (lo, hi), n_grid=n_campbell, n_modes=16)
     return Results(
-        model, speeds, ratios, pp, ppu, pph, eq26, rated_out, rated_coef, tors, camp, crit, period
+        model,
+        speeds,
+        ratios,
+        pp,
+        ppu,
+        pph,
+        eq26,
+        rated_out,
+        rated_coef,
+        tors,
+        camp,
+        crit,
+        period,
+        solver=resp.solver,
     )
 
 
@@ -199,6 +213,7 @@ def summary_dict(res: Results) -> dict[str, Any]:
         "description": m.description,
         "speed_range_rpm": [float(rpm(res.speeds[0])), float(rpm(res.speeds[-1]))],
         "n_speeds": int(res.speeds.size),
+        "solver": res.solver,
         "rated_driver_rpm": float(
             rpm(m.rated_speed if m.rated_speed is not None else res.speeds[-1])
         ),
@@ -263,7 +278,8 @@ def _markdown(res: Results, summary: dict[str, Any], figs: list[str]) -> str:
     )
     lines.append(
         f"- speed range {rpm(res.speeds[0]):.0f}-{rpm(res.speeds[-1]):.0f} rpm "
-        f"(driver), {res.speeds.size} speeds; rated {summary['rated_driver_rpm']:.0f} rpm"
+        f"(driver), {res.speeds.size} speeds; rated {summary['rated_driver_rpm']:.0f} rpm; "
+        f"solver {res.solver} (`jaxrotor.harmonic.choose_solver`)"
     )
     lines.append(
         "- unbalances: "

@@ -164,6 +164,9 @@ def test_choose_solver():
     assert harmonic.choose_solver(jeffcott.build().system) == "dense"
     assert harmonic.choose_solver(CASES["turbo_chiller"][0]) == "block"
     assert harmonic.choose_solver(jeffcott.build().system, "block") == "block"
+    # a single shaft switches to the block solver at 7 nodes (the documented rule)
+    six, seven = (jr.System(shafts=[uniform_shaft(n, name="s")]) for n in (5, 6))
+    assert harmonic.choose_solver(six) == "dense" and harmonic.choose_solver(seven) == "block"
     with pytest.raises(ValueError, match="solver: must be one of"):
         harmonic.choose_solver(CASES["turbo_chiller"][0], "banded")
 
