@@ -406,7 +406,7 @@ def main() -> None:
     for case in CASES:
         heavy = case == "compressor_example"
         ross_rep = (1 if args.quick else 3) if heavy else (2 if args.quick else 5)
-        jax_fresh, jax_rep = (1, 2) if args.quick else (2, 4)
+        jax_fresh, jax_rep = (1, 2) if args.quick else (3, 4)
         rout = tmp / f"{case}_ross.npy"
         ross = _worker(
             "ross",

@@ -239,6 +239,8 @@ def _solve_one_block(system: System, layout, forces, speed, const=None):
         z, (resid, piv, err) = blocktri.solve_checked(d, (wk**2 * fk)[..., None], bound, lateral)
         return layout.from_blocks(z[..., 0]), resid[0], piv[0], err[0]
 
+    if w.shape[0] == 1:  # one harmonic: no vmap (less to trace and lower)
+        return tuple(x[None] for x in one(w[0], f_blk[0]))
     return jax.vmap(one)(w, f_blk)
 
 
