@@ -150,7 +150,7 @@ def _scaling_rows(s: dict) -> list[list[str]]:
     rows = []
     for series in ("dofs", "speeds"):
         for r in s[series]:
-            tag = f"{r['n_dof']} DOFs x {r['n_speeds']} speeds" + (
+            tag = f"{r.get('solver', '?')}, {r['n_dof']} DOFs x {r['n_speeds']} speeds" + (
                 f", chunk {r['chunk']}" if r["chunk"] else ""
             )
             rows.append(
