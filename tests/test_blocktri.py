@@ -350,3 +350,29 @@ def test_monte_carlo_block_equals_dense_per_sample():
         want = jr.unbalance_response(system, u, speeds, solver="dense").complex_amplitudes(*probe)
         got = mc.complex_amplitudes(*probe)[s]
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
+
+
+def test_host_redo_paths_when_every_block_solve_fails(monkeypatch):
+    """With a check nothing passes, every host-side path redoes the solves densely."""
+    from jaxrotor import sweeps
+
+    system, unb, speeds = CASES["geared_rig"]
+    speeds = speeds[:5]
+    dense = jr.unbalance_response(system, unb, speeds, solver="dense")
+    monkeypatch.setattr(harmonic, "BLOCK_BACKWARD_TOL", -1.0)
+    block = jr.unbalance_response(system, unb, speeds, solver="block")
+    assert block.solver == "block+dense:5"
+    np.testing.assert_array_equal(block.amplitudes, dense.amplitudes)
+    chunked = sweeps.chunked_unbalance_response(system, unb, speeds, chunk=3, solver="block")
+    assert chunked.solver == "block+dense:5"
+    np.testing.assert_allclose(chunked.amplitudes, dense.amplitudes, rtol=1e-12, atol=0)
+    mc = sweeps.monte_carlo_unbalance_response(
+        system,
+        unb,
+        speeds,
+        [[float(u.magnitude) for u in unb]],
+        nodes=[("driven", 3)],
+        solver="block",
+    )
+    want = dense.complex_amplitudes("driven", 3)
+    np.testing.assert_allclose(mc.complex_amplitudes("driven", 3)[0], want, rtol=1e-9, atol=0)
