@@ -30,10 +30,10 @@ singular where the frequency meets a natural frequency of that part, and the fac
 accuracy although ``D`` itself is fine. The solves therefore refine once against the exact
 block product (one step of iterative refinement, Higham 2002, ch. 12), and the caller checks the
 backward error of the refined solution (``jaxrotor.harmonic`` re-solves any (speed, harmonic)
-whose backward error is not at rounding level with the dense LU). Gradients flow through
-``lax.custom_linear_solve`` (implicit differentiation: the derivative of ``x = D^-1 f`` is
-``D^-1 (df - dD x)``, with the transposed solve for reverse mode), never through the
-factorisation.
+whose backward error is not at rounding level with the dense LU). Gradients are defined by a
+``jax.custom_jvp`` (implicit differentiation: the derivative of ``x = D^-1 f`` is
+``D^-1 (df - dD x)``, solved with the same factors; JAX transposes that linear solve for reverse
+mode), never through the factorisation.
 """
 
 from __future__ import annotations
@@ -248,10 +248,6 @@ def _mm(a: jax.Array, x: jax.Array) -> jax.Array:
     return jnp.sum(a[..., :, :, None] * x[..., None, :, :], axis=-2)
 
 
-def _t(a: jax.Array) -> jax.Array:
-    return jnp.swapaxes(a, -1, -2)
-
-
 def matvec(t: jax.Array, x: jax.Array) -> jax.Array:
     """``D x`` for block storage t (nb, 3, b, b) and x (nb, b, m)."""
     zero = jnp.zeros_like(x[:1])
@@ -319,33 +315,11 @@ def apply_inverse(f: Factors, rhs: jax.Array) -> jax.Array:
     return x
 
 
-def apply_inverse_transpose(f: Factors, rhs: jax.Array) -> jax.Array:
-    """``D^-T rhs`` from the same factors (``D^T`` has Schur complements ``S_k^T``)."""
-    upper_prev = jnp.concatenate([jnp.zeros_like(f.upper[:1]), f.upper[:-1]])
-    sinv_t = _t(f.sinv)
-
-    def fwd(t_prev, xs):
-        up_prev, sinv_tk, r = xs
-        t = _mm(sinv_tk, r - _mm(_t(up_prev), t_prev))
-        return t, t
-
-    _, tt = lax.scan(fwd, _zero_carry(f, rhs), (upper_prev, sinv_t, rhs))
-    lower_next = jnp.concatenate([f.lower[1:], jnp.zeros_like(f.lower[:1])])
-
-    def bwd(x_next, xs):
-        t, sinv_tk, low_next = xs
-        x = t - _mm(sinv_tk, _mm(_t(low_next), x_next))
-        return x, x
-
-    _, x = lax.scan(bwd, _zero_carry(f, rhs), (tt, sinv_t, lower_next), reverse=True)
-    return x
-
-
 def refined_solve(f: Factors, t: jax.Array, rhs: jax.Array) -> jax.Array:
     """``D^-1 rhs`` from the factors plus one step of iterative refinement against ``t``.
 
     Linear in ``rhs`` (the factors and ``t`` are constants), so JAX transposes it for reverse
-    mode: the transposed sweeps are what ``apply_inverse_transpose`` writes out by hand.
+    mode (the transposed sweeps solve ``D^T``, whose Schur complements are the ``S_k^T``).
     """
     x = apply_inverse(f, rhs)
     return x + apply_inverse(f, rhs - matvec(t, x))
