@@ -230,6 +230,7 @@ def worker_raw(args) -> None:
         unb = [jr.Unbalance("rotor", node, mag, phase)]
         speeds = _speeds(args.case, args.n_speeds)
     n_dof, ratios = system.n_dof, np.abs(np.asarray(system.speed_ratios()))
+    layout = blocktri.block_layout(system)
     forces = np.asarray(harmonic.force_vectors(system, unb))  # (n_h, n_dof), per unit w^2
     n_h = len(ratios)
     # D and the right-hand sides for every (speed, harmonic), not timed.
@@ -307,9 +308,9 @@ def worker_raw(args) -> None:
             "band": [lo, up],
             "times": times,
             "agree": agree,
-            "solver": jr.unbalance_response(system, unb, speeds[:64]).solver,
-            "block": [blocktri.block_layout(system).block, blocktri.block_layout(system).n_blocks],
-            "batch": harmonic.default_batch_size(n_dof, n_h, layout=blocktri.block_layout(system)),
+            "solver": harmonic.choose_solver(system),
+            "block": [layout.block, layout.n_blocks],
+            "batch": harmonic.default_batch_size(n_dof, n_h, layout=layout),
             "batch_dense": harmonic.default_batch_size(n_dof, n_h),
             "jax": jax.__version__,
         }

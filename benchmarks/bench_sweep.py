@@ -33,10 +33,14 @@ import os
 import pathlib
 import platform
 import statistics
+import sys
 import time
 
 import jax
 import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from _common import RESULTS, timed, write_section  # noqa: E402
 
 import jaxrotor as jr
 from jaxrotor import harmonic
@@ -48,7 +52,6 @@ except ImportError:  # pragma: no cover
     threadpool_info = threadpool_limits = None
 
 HEADING = "## Compiled sweep vs numpy per-speed loop"
-RESULTS = pathlib.Path(__file__).with_name("RESULTS.md")
 
 
 def machine() -> dict[str, str]:
@@ -84,37 +87,6 @@ def numpy_loop(mats, ratios, forces, speeds) -> np.ndarray:
             w = abs(r) * speed
             out[i, k] = np.linalg.solve(K - w**2 * M + 1j * w * cg, w**2 * forces[k])
     return out
-
-
-def timed(fn, repeats: int, setup=None) -> tuple[float, list[float], object]:
-    """Median and all times of ``repeats`` calls of ``fn`` (``setup`` untimed before each)."""
-    times, result = [], None
-    for _ in range(repeats):
-        if setup is not None:
-            setup()
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), times, result
-
-
-def write_section(text: str) -> None:
-    """Replace (or append) this benchmark's section of RESULTS.md, keeping the others."""
-    old = RESULTS.read_text() if RESULTS.exists() else "# Benchmark results\n"
-    lines = old.splitlines(keepends=True)
-    start = next((i for i, ln in enumerate(lines) if ln.strip() == HEADING), None)
-    if start is None:
-        new = old.rstrip("\n") + "\n\n" + text
-    else:
-        end = next(
-            (i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")), len(lines)
-        )
-        new = (
-            "".join(lines[:start])
-            + text
-            + ("\n" + "".join(lines[end:]) if end < len(lines) else "")
-        )
-    RESULTS.write_text(new)
 
 
 def main() -> None:
@@ -276,7 +248,7 @@ def main() -> None:
         ]
     )
     if not args.no_write:
-        write_section(text)
+        write_section(HEADING, text)
         print(f"wrote the section '{HEADING}' of {RESULTS}")
 
 

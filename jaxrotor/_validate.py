@@ -17,6 +17,11 @@ def is_traced(x: Any) -> bool:
     return isinstance(x, jax.core.Tracer)
 
 
+def any_traced(tree: Any) -> bool:
+    """Whether any leaf of a pytree is a tracer (inside jit/grad/vmap)."""
+    return any(is_traced(leaf) for leaf in jax.tree_util.tree_leaves(tree))
+
+
 def float_array(value: Any, field: str, owner: str, *, shape: tuple[int, ...] | None = None):
     """Return ``value`` as a float64 array, or raise ``ValueError`` naming ``owner.field``.
 

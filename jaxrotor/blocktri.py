@@ -258,12 +258,11 @@ def matvec(t: jax.Array, x: jax.Array) -> jax.Array:
 
 class Factors(NamedTuple):
     """Block LU factors of block storage ``t``: ``sinv[k] = S_k^-1``, ``w[k] = W_k``, the lower
-    and upper coupling blocks of ``t``, and the smallest and largest LU pivot magnitude met."""
+    coupling blocks of ``t``, and the smallest and largest LU pivot magnitude met."""
 
     sinv: jax.Array
     w: jax.Array
     lower: jax.Array
-    upper: jax.Array
     pivot_min: jax.Array
     pivot_max: jax.Array
 
@@ -287,7 +286,7 @@ def factor(t: jax.Array) -> Factors:
     _, (sinv, w, dmin, dmax) = lax.scan(
         step, jnp.zeros_like(t[0, 1]), (t[:, 1], t[:, 0], upper_prev)
     )
-    return Factors(sinv, w, t[:, 0], t[:, 2], jnp.min(dmin), jnp.max(dmax))
+    return Factors(sinv, w, t[:, 0], jnp.min(dmin), jnp.max(dmax))
 
 
 def _zero_carry(f: Factors, rhs: jax.Array) -> jax.Array:

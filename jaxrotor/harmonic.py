@@ -49,7 +49,7 @@ from jax import lax
 
 from . import blocktri, orbits
 from ._pytree import pytree_dataclass
-from ._validate import float_array, is_traced, node_index, positive
+from ._validate import any_traced, float_array, is_traced, node_index, positive
 from .assembly import assemble_unjitted, check_speed_range, constant_matrices
 from .components import Shaft
 from .system import System
@@ -333,24 +333,29 @@ def _redo_dense(system: System, unbalances, speeds: np.ndarray, out, batch_size:
 
     ``out`` = (Z, residual, pivot ratio, error estimate) of the block sweep. Returns the
     outputs (unchanged arrays if nothing failed, else numpy arrays with the failed speeds
-    replaced) and the number of speeds redone. The redone speeds are padded to a power of two
-    so that only a few sizes are ever compiled.
+    replaced) and the ``Response.solver`` label (``"block"`` or ``"block+dense:N"``). The
+    redone speeds are padded to a power of two so that only a few sizes are ever compiled.
     """
     bad = np.flatnonzero(~np.all(np.asarray(out[1]) <= BLOCK_BACKWARD_TOL, axis=1))
     if bad.size == 0:
-        return out, 0
+        return out, "block"
     m = 1 << int(np.ceil(np.log2(bad.size)))
     sp = np.concatenate([speeds[bad], np.repeat(speeds[bad[-1:]], m - bad.size)])
-    batch = max(1, min(batch_size, m))
-    while m % batch:
-        batch -= 1
+    batch = 1 << int(np.log2(min(batch_size, m)))  # a power of two, so it divides m
     redo = _sweep_jit(system, unbalances, jnp.asarray(sp), batch_size=batch, solver="dense")
     fixed = []
     for x, y in zip(out, redo, strict=True):
         x = np.array(x)
         x[bad] = np.asarray(y)[: bad.size]
         fixed.append(x)
-    return tuple(fixed), int(bad.size)
+    return tuple(fixed), f"block+dense:{bad.size}"
+
+
+def equal_batches(n: int, batch_size: int) -> int:
+    """The batch size, at most ``batch_size``, that splits ``n`` speeds into the fewest equal
+    batches (so the padding to whole batches is less than one speed per batch)."""
+    k = -(-n // max(1, min(batch_size, n)))
+    return -(-n // k)
 
 
 def working_bytes_per_speed(n_dof: int, n_harmonics: int, layout=None) -> int:
@@ -403,6 +408,21 @@ class Response:
     pivot_ratio: Any
     error_estimate: Any = None
     solver: str = "dense"
+
+    @classmethod
+    def from_sweep(cls, system: System, speeds, out, solver: str = "dense") -> Response:
+        """The response of a sweep's ``(Z, residual, pivot ratio, error estimate)``."""
+        z, resid, piv, err = out
+        return cls(
+            system=system,
+            speeds=speeds,
+            ratios=system.speed_ratios(),
+            amplitudes=z,
+            residual=resid,
+            pivot_ratio=piv,
+            error_estimate=err,
+            solver=solver,
+        )
 
     @property
     def frequencies(self):
@@ -580,10 +600,8 @@ def unbalance_response(
     layout = blocktri.block_layout(system) if solver == "block" else None
     if batch_size is None:
         batch_size = default_batch_size(system.n_dof, n_h, layout=layout)
-    n = speeds.shape[0]
-    batch_size = int(min(batch_size, n))
-    batch_size = -(-n // -(-n // batch_size))  # equal batches: the least padding for this count
-    concrete = not traced and not _any_traced((system, unbalances))
+    batch_size = equal_batches(speeds.shape[0], int(batch_size))
+    concrete = not traced and not any_traced((system, unbalances))
     out = _sweep_jit(
         system,
         unbalances,
@@ -594,28 +612,12 @@ def unbalance_response(
     )
     label = solver
     if solver == "block" and concrete:
-        out, redone = _redo_dense(system, unbalances, np.asarray(speeds), out, batch_size)
-        if redone:
-            out = tuple(jnp.asarray(x) for x in out)
-            label = f"block+dense:{redone}"
-    z, resid, piv, err = out
-    resp = Response(
-        system=system,
-        speeds=speeds,
-        ratios=system.speed_ratios(),
-        amplitudes=z,
-        residual=resid,
-        pivot_ratio=piv,
-        error_estimate=err,
-        solver=label,
-    )
-    if check and not traced and not is_traced(z):
+        out, label = _redo_dense(system, unbalances, np.asarray(speeds), out, batch_size)
+        out = tuple(jnp.asarray(x) for x in out)
+    resp = Response.from_sweep(system, speeds, out, label)
+    if check and concrete:
         _raise_if_singular(resp, singular_tol)
     return resp
-
-
-def _any_traced(tree) -> bool:
-    return any(is_traced(leaf) for leaf in jax.tree_util.tree_leaves(tree))
 
 
 def _raise_if_singular(resp: Response, tol: float) -> None:

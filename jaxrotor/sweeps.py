@@ -54,7 +54,7 @@ from jax.sharding import PartitionSpec as P
 
 from . import blocktri, harmonic, orbits
 from ._pytree import pytree_dataclass
-from ._validate import is_traced
+from ._validate import any_traced, is_traced
 from .assembly import check_speed_range
 from .harmonic import Response, Unbalance
 from .system import System
@@ -190,9 +190,8 @@ def _layout(
         batch_size = (
             1 if cpu_devices else harmonic.default_batch_size(system.n_dof, n_h, layout=layout)
         )
-    k = -(-local // _positive_int(batch_size, "batch_size", owner))
-    batch = -(-local // k)
-    return k * batch * n_dev, batch
+    batch = harmonic.equal_batches(local, _positive_int(batch_size, "batch_size", owner))
+    return -(-local // batch) * batch * n_dev, batch
 
 
 def _padded(x: np.ndarray, lo: int, size: int) -> np.ndarray:
@@ -211,10 +210,6 @@ def _host(x) -> np.ndarray:
 
         return np.asarray(multihost_utils.process_allgather(x, tiled=True))
     return np.asarray(x)
-
-
-def _any_traced(tree) -> bool:
-    return any(is_traced(leaf) for leaf in jax.tree_util.tree_leaves(tree))
 
 
 # ============================================================================= speed grids
@@ -275,7 +270,7 @@ def chunked_unbalance_response(
     solver = harmonic.choose_solver(system, solver)
     n = sp.size
     size, batch = _layout(system, chunk, n, batch_size, mesh, owner, solver)
-    traced = _any_traced((system, unbalances))
+    traced = any_traced((system, unbalances))
     n_h, n_dof = len(system.shafts), system.n_dof
     shapes = ((n, n_h, n_dof), (n, n_h), (n, n_h), (n, n_h))
     dtypes = (np.complex128, np.float64, np.float64, np.float64)
@@ -303,26 +298,14 @@ def chunked_unbalance_response(
             ),
         )
 
-    label = solver
     if traced:
-        z, resid, piv, err = (jnp.concatenate(xs) for xs in zip(*parts, strict=True))
-        speeds_out = jnp.asarray(sp)
+        out = tuple(jnp.concatenate(xs) for xs in zip(*parts, strict=True))
+        resp = Response.from_sweep(system, jnp.asarray(sp), out, solver)
     else:
+        label = solver
         if solver == "block":
-            host, redone = harmonic._redo_dense(system, unbalances, sp, host, batch)
-            label = f"block+dense:{redone}" if redone else "block"
-        z, resid, piv, err = host
-        speeds_out = sp
-    resp = Response(
-        system=system,
-        speeds=speeds_out,
-        ratios=system.speed_ratios(),
-        amplitudes=z,
-        residual=resid,
-        pivot_ratio=piv,
-        error_estimate=err,
-        solver=label,
-    )
+            host, label = harmonic._redo_dense(system, unbalances, sp, host, batch)
+        resp = Response.from_sweep(system, sp, host, label)
     if check and not traced:
         harmonic._raise_if_singular(resp, singular_tol)
     return resp
@@ -368,20 +351,10 @@ def sharded_unbalance_response(
     out = _run_sweep(system, unbalances, _padded(sp, 0, size), batch, mesh, solver, fallback=True)
     if size != n:
         out = tuple(x[:n] for x in out)
-    z, resid, piv, err = out
-    resp = Response(
-        system=system,
-        speeds=jnp.asarray(sp),
-        ratios=system.speed_ratios(),
-        amplitudes=z,
-        residual=resid,
-        pivot_ratio=piv,
-        error_estimate=err,
-        solver=solver,
-    )
-    if check and not _any_traced((system, unbalances)):
-        host = [_host(x) for x in (z, resid, piv, err)]
-        harmonic._raise_if_singular(Response(system, sp, resp.ratios, *host), singular_tol)
+    resp = Response.from_sweep(system, jnp.asarray(sp), out, solver)
+    if check and not any_traced((system, unbalances)):
+        host = tuple(_host(x) for x in out)
+        harmonic._raise_if_singular(Response.from_sweep(system, sp, host, solver), singular_tol)
     return resp
 
 
@@ -593,7 +566,7 @@ def monte_carlo_unbalance_response(
     """
     owner = "monte_carlo_unbalance_response"
     system, unbalances, sp = _prepare(system, unbalances, speeds, coupled, owner)
-    if _any_traced((system, unbalances)):
+    if any_traced((system, unbalances)):
         raise ValueError(
             f"{owner}: evaluates concrete inputs (a host loop over chunks); for "
             f"gradients use jaxrotor.unbalance_response (with jax.vmap over sets)."
