@@ -16,9 +16,16 @@ import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 
+from . import _cache  # noqa: E402
+
+# The persistent XLA compilation cache, per user, unless switched off or configured by the user
+# (``jaxrotor._cache``: JAXROTOR_CACHE=off, JAXROTOR_CACHE_DIR, JAXROTOR_CACHE_MAX_MB).
+_cache.configure()
+
 from . import standards as standards  # noqa: E402
 from . import tolerance as tolerance  # noqa: E402
 from . import units as units  # noqa: E402
+from ._version import __version__ as __version__  # noqa: E402
 from .assembly import Matrices as Matrices  # noqa: E402
 from .assembly import assemble as assemble  # noqa: E402
 from .assembly import dynamic_stiffness as dynamic_stiffness  # noqa: E402
@@ -43,5 +50,3 @@ from .modal import modal as modal  # noqa: E402
 from .modal import torsional_frequencies as torsional_frequencies  # noqa: E402
 from .system import DOF_NAMES as DOF_NAMES  # noqa: E402
 from .system import System as System  # noqa: E402
-
-__version__ = "0.1.0"

@@ -1,0 +1,3 @@
+"""The package version, in one place (read by ``jaxrotor.__version__`` and the XLA cache key)."""
+
+__version__ = "0.1.0"
