@@ -1,5 +1,5 @@
 """Command line: ``jaxrotor run MODEL``, ``jaxrotor demo``, ``jaxrotor sensitivity MODEL``,
-``jaxrotor examples``.
+``jaxrotor examples``, ``jaxrotor cache [--clear]``.
 
 MODEL is a TOML model file (see docs/model-format.md) or the name of a shipped example. Speeds on
 the command line are in rpm (driver); everything is converted to SI here, at the edge.
@@ -40,7 +40,7 @@ def _speed_range(args, model):
 
 
 def _run(args) -> int:
-    from .report import analyse, stderr_progress, write_report
+    from .report import analyse, headline, stderr_progress, write_report
 
     try:
         model = _load(args.model)
@@ -66,6 +66,7 @@ def _run(args) -> int:
         print(f"jaxrotor: {err}", file=sys.stderr)
         return 2
     write_report(res, out, progress=stderr_progress)
+    print(headline(res))
     print(f"report written to {out}/report.html")
     return 0
 
@@ -90,6 +91,24 @@ def _sensitivity(args) -> int:
     print(format_report(rep))
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps(rep, indent=2) + "\n")
+    return 0
+
+
+def _cache_command(args) -> int:
+    from . import _cache
+
+    if args.clear:
+        freed = _cache.clear()
+        print(f"cleared {_cache.default_root()} ({freed / 1e6:.1f} MB)")
+        return 0
+    st = _cache.status()
+    if st["folder"] is None:
+        print(f"no persistent compilation cache: {st['reason']}")
+        return 0
+    who = "jaxrotor's" if st["jaxrotor_configured"] else "JAX's own (configured by you)"
+    print(f"{who} compilation cache: {st['folder']}")
+    bound = f" of {st['max_bytes'] / 1e6:.0f} MB" if st["max_bytes"] else ""
+    print(f"{st['entries']} entries, {st['bytes'] / 1e6:.1f} MB{bound}")
     return 0
 
 
@@ -139,12 +158,19 @@ def main(argv: list[str] | None = None) -> int:
 
     sub.add_parser("examples", help="list the shipped examples")
 
+    cache = sub.add_parser(
+        "cache", help="where the compilation cache is and how big (JAXROTOR_CACHE=off disables it)"
+    )
+    cache.add_argument("--clear", action="store_true", help="delete jaxrotor's cache folders")
+
     args = parser.parse_args(argv)
     if args.command == "examples":
         from .examples import EXAMPLES
 
         print("\n".join(sorted(EXAMPLES)))
         return 0
+    if args.command == "cache":
+        return _cache_command(args)
     if args.command == "sensitivity":
         return _sensitivity(args)
     if args.command == "demo":

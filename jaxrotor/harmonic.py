@@ -351,6 +351,30 @@ def _redo_dense(system: System, unbalances, speeds: np.ndarray, out, batch_size:
     return tuple(fixed), f"block+dense:{bad.size}"
 
 
+def grid_bucket(n: int) -> int:
+    """The padded length a concrete speed grid of ``n`` points is solved at (``n`` itself
+    inside ``jit``): 1, 2, 4, 8, 16, then four sizes per octave, ``2^p (5, 6, 7, 8) / 4``
+    (20, 24, 28, 32, 40, 48, ..., 512, 640, 768, 896, 1024, ...).
+
+    Every grid length compiles its own sweep, so the grid is padded (with its last speed, the
+    padded results dropped) to the next of these sizes: any length between two sizes reuses one
+    compiled sweep, at a cost of at most 25 % more solves (under 14 % above 16 speeds' octave,
+    6.5 % for 600 speeds -> 640).
+    """
+    if n <= 16:
+        return 1 << max(0, n - 1).bit_length()
+    step = 1 << ((n - 1).bit_length() - 3)  # a quarter of the octave's lower end
+    return -(-n // step) * step
+
+
+def bucket_batch(n_padded: int, batch_size: int) -> int:
+    """The largest batch size, at most ``batch_size``, that divides ``n_padded`` speeds."""
+    b = max(1, min(int(batch_size), n_padded))
+    while n_padded % b:
+        b -= 1
+    return b
+
+
 def equal_batches(n: int, batch_size: int) -> int:
     """The batch size, at most ``batch_size``, that splits ``n`` speeds into the fewest equal
     batches (so the padding to whole batches is less than one speed per batch)."""
@@ -600,16 +624,23 @@ def unbalance_response(
     layout = blocktri.block_layout(system) if solver == "block" else None
     if batch_size is None:
         batch_size = default_batch_size(system.n_dof, n_h, layout=layout)
-    batch_size = equal_batches(speeds.shape[0], int(batch_size))
+    n = speeds.shape[0]
+    if traced:  # the shape is fixed by the caller's trace: no padding needed
+        grid, batch_size = speeds, equal_batches(n, int(batch_size))
+    else:  # pad to a bucket size, so that nearby grid lengths share one compiled sweep
+        n_pad = grid_bucket(n)
+        grid = jnp.concatenate([speeds, jnp.broadcast_to(speeds[-1], (n_pad - n,))])
+        batch_size = bucket_batch(n_pad, int(batch_size))
     concrete = not traced and not any_traced((system, unbalances))
     out = _sweep_jit(
         system,
         unbalances,
-        speeds,
+        grid,
         batch_size=batch_size,
         solver=solver,
         fallback=solver == "block" and not concrete,
     )
+    out = tuple(x[:n] for x in out)
     label = solver
     if solver == "block" and concrete:
         out, label = _redo_dense(system, unbalances, np.asarray(speeds), out, batch_size)

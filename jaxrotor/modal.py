@@ -206,15 +206,6 @@ def _labels(system: System, M, phi):
     return tors, fshare, lat / total
 
 
-def _mac(M, a, b):
-    """Mass-weighted MAC between the columns of a (n, p) and b (n, q): shape (p, q)."""
-    Ma = M.astype(a.dtype) @ a
-    cross = jnp.abs(jnp.conj(Ma).T @ b) ** 2
-    ea = jnp.real(jnp.sum(jnp.conj(a) * Ma, axis=0))
-    eb = jnp.real(jnp.sum(jnp.conj(b) * (M.astype(b.dtype) @ b), axis=0))
-    return cross / (ea[:, None] * eb[None, :])
-
-
 def _matrices(system: System, speed, damped):
     """M, K, D = G + damped C (``damped`` a traced 0/1 weight: one compile for both) and R."""
     mats = assemble_unjitted(system, speed)
@@ -239,78 +230,52 @@ def _modes_one(system: System, speed, min_frequency, damped):
         lat=lat,
         s=s,
         shifted=shifted,
+        M=M,
     )
 
 
+#: The one compiled eigen-solve behind ``modal``, ``campbell``, ``critical_speeds`` and
+#: ``torsional_frequencies(lateral="coupled")``: every mode of the system at ONE speed,
+#: labelled (``damped`` and ``min_frequency`` are traced, so they do not recompile). Grids go
+#: through it speed by speed: LAPACK's nonsymmetric eigen-solver takes one matrix at a time on a
+#: CPU anyway, so a batched kernel would save no run time, and a single-speed kernel needs no
+#: padding (a refinement step solves exactly the speeds it needs) and compiles once for all four
+#: analyses (they used to compile three kernels of about 1-3 s each).
 _modes_jit = jax.jit(_modes_one)
 
-# Speed grids are evaluated in chunks of a fixed length, so that a system compiles once per
-# function whatever the grid length (Campbell grids, critical-speed grids and refinement steps).
-_CHUNK = 16
 
-
-def _campbell_chunk(system: System, speeds, carry, min_frequency, damped, *, n_modes: int):
-    """Labelled modes over a chunk of speeds: one ``lax.scan`` step per speed (only (n_modes,)
-    and (n_modes, n_modes) arrays per speed are kept, not a step's (2n)^2 eigenvectors).
-    ``carry`` = (shapes, validity) of the previous speed's modes, for the MAC with this speed's
-    (computed always: it is cheap, and tracked and untracked Campbell data share one compile)."""
-
-    def step(prev, speed):
-        M, K, D, R = _matrices(system, speed, damped)
-        lam, phi, s, _ = _eigen(M, K, D, R, vectors=True)
-        idx, valid, _ = _select(lam, s, min_frequency, n_modes)
-        phi = phi[:, idx]
-        tors, fshare, lat = _labels(system, M, phi)
-        prev_phi, prev_valid = prev
-        ok = prev_valid[:, None] & valid[None, :]
-        out = dict(
-            lam=lam[idx],
-            valid=valid,
-            tors=tors,
-            fshare=fshare,
-            lat=lat,
-            finite=jnp.all(jnp.isfinite(lam)),
-            mac=jnp.where(ok, jnp.nan_to_num(_mac(M, prev_phi, phi)), -1.0),
-        )
-        return (phi, valid), out
-
-    return jax.lax.scan(step, carry, speeds)
-
-
-_campbell_jit = jax.jit(_campbell_chunk, static_argnames=("n_modes",))
-
-
-def _frequency_chunk(system: System, speeds, damped, *, n_modes: int):
-    """The n_modes lowest oscillating frequencies Im(lambda) (NaN-padded) per speed; no vectors."""
-
-    def one(speed):
-        M, K, D, R = _matrices(system, speed, damped)
-        lam, _, s, _ = _eigen(M, K, D, R, vectors=False)
-        idx, valid, _ = _select(lam, s, -1.0, n_modes)
-        return jnp.where(valid, lam[idx].imag, jnp.nan), jnp.all(jnp.isfinite(lam))
-
-    return jax.lax.map(one, speeds)
-
-
-_frequency_jit = jax.jit(_frequency_chunk, static_argnames=("n_modes",))
-
-
-def _chunks(speeds: np.ndarray):
-    """(chunk of _CHUNK speeds padded with its last value, number of real entries)."""
-    for i in range(0, speeds.size, _CHUNK):
-        part = speeds[i : i + _CHUNK]
-        yield np.concatenate([part, np.full(_CHUNK - part.size, part[-1])]), part.size
+def _modes_at(system: System, speed: float, min_frequency: float, damped: float) -> dict:
+    """``_modes_one`` at one concrete speed, as numpy arrays."""
+    r = _modes_jit(
+        system,
+        jnp.asarray(speed, jnp.float64),
+        jnp.asarray(min_frequency, jnp.float64),
+        jnp.asarray(damped, jnp.float64),
+    )
+    return {k: np.asarray(v) for k, v in r.items()}
 
 
 def _frequencies(system: System, speeds: np.ndarray, n_modes: int, damped: float) -> np.ndarray:
-    """Sorted frequencies (len(speeds), n_modes), chunk by chunk; raises if non-finite."""
-    out = []
-    for sp, k in _chunks(speeds):
-        f, finite = _frequency_jit(system, jnp.asarray(sp), jnp.asarray(damped), n_modes=n_modes)
-        if not np.all(np.asarray(finite)[:k]):
-            _raise_non_finite("critical_speeds", sp[:k][~np.asarray(finite)[:k]])
-        out.append(np.asarray(f)[:k])
-    return np.concatenate(out)
+    """The n_modes lowest oscillating frequencies ``Im(lambda)`` (NaN-padded), (len(speeds),
+    n_modes), speed by speed through ``_modes_jit``; raises if an eigenvalue is non-finite."""
+    out = np.full((speeds.size, n_modes), np.nan)
+    for i, sp in enumerate(speeds):
+        r = _modes_at(system, float(sp), -1.0, damped)
+        if not np.all(np.isfinite(r["lam_all"])):
+            _raise_non_finite("critical_speeds", sp)
+        idx, valid = r["idx"][:n_modes], r["valid"][:n_modes]
+        out[i] = np.where(valid, r["lam_all"][idx].imag, np.nan)
+    return out
+
+
+def _mac_np(M: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Mass-weighted MAC between the columns of a (n, p) and b (n, q): shape (p, q) (the host
+    side of the Campbell tracking)."""
+    Ma = M @ a
+    cross = np.abs(np.conj(Ma).T @ b) ** 2
+    ea = np.real(np.sum(np.conj(a) * Ma, axis=0))
+    eb = np.real(np.sum(np.conj(b) * (M @ b), axis=0))
+    return cross / (ea[:, None] * eb[None, :])
 
 
 # ----------------------------------------------------------------------------- modal
@@ -441,13 +406,7 @@ def modal(
         _check_n_modes(n_modes, "modal")
     mf = _check_min_frequency(min_frequency, "modal")
     check_speed_range(system, speed)
-    r = _modes_jit(
-        system,
-        jnp.asarray(speed, jnp.float64),
-        jnp.asarray(mf),
-        jnp.asarray(1.0 if damped else 0.0),
-    )
-    r = jax.tree_util.tree_map(np.asarray, r)
+    r = _modes_at(system, speed, mf, 1.0 if damped else 0.0)
     if not np.all(np.isfinite(r["lam_all"])):
         _raise_non_finite("modal", speed)
     keep = np.flatnonzero(r["valid"])[:n_modes]
@@ -557,9 +516,10 @@ def campbell(
         entering one (its ``mac`` entry shows the break).
 
     Peak memory: one speed's (2 n_dof)^2 eigenvectors plus ``n_speeds x n_modes`` results and
-    ``n_speeds x n_modes^2`` MAC values. The grid goes through in chunks of
-    ``_CHUNK`` speeds, so it compiles once per system structure and ``n_modes``, whatever the
-    grid length (``damped``, ``min_frequency`` and ``track`` do not recompile).
+    ``n_speeds x n_modes^2`` MAC values. The grid goes through the single-speed eigen-solve
+    that ``modal`` and ``critical_speeds`` use too (``_modes_jit``), so it compiles once per
+    system structure, whatever the grid length and ``n_modes`` (``damped``, ``min_frequency``
+    and ``track`` do not recompile either); the MAC tracking runs on the host.
 
     Example:
       >>> import jaxrotor as jr, numpy as np
@@ -577,20 +537,25 @@ def campbell(
         raise ValueError("campbell: speeds must be a non-empty 1-D grid of driving speeds (rad/s).")
     check_speed_range(system, speeds)
     m = min(int(n_modes), system.n_dof)
-    carry = (jnp.zeros((system.n_dof, m), jnp.complex128), jnp.zeros((m,), bool))
-    parts = []
-    for sp, k in _chunks(speeds):
-        carry, out = _campbell_jit(
-            system,
-            jnp.asarray(sp),
-            carry,
-            jnp.asarray(mf),
-            jnp.asarray(1.0 if damped else 0.0),
-            n_modes=m,
-        )
-        parts.append({key: np.asarray(v)[:k] for key, v in out.items()})
-        # the padded tail of the last chunk repeats its last speed; the carry is not used after
-    out = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+    rows = {k: [] for k in ("lam", "valid", "tors", "fshare", "lat", "finite", "mac")}
+    prev = None
+    for sp in speeds:
+        r = _modes_at(system, float(sp), mf, 1.0 if damped else 0.0)
+        idx, valid, phi = r["idx"][:m], r["valid"][:m], r["phi"][:, :m]
+        rows["lam"].append(r["lam_all"][idx])
+        rows["valid"].append(valid)
+        for key in ("tors", "fshare", "lat"):
+            rows[key].append(r[key][:m])
+        rows["finite"].append(np.all(np.isfinite(r["lam_all"])))
+        if track and prev is not None:
+            ok = prev[1][:, None] & valid[None, :]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                mac = np.nan_to_num(_mac_np(r["M"], prev[0], phi))
+            rows["mac"].append(np.where(ok, mac, -1.0))
+        else:
+            rows["mac"].append(np.full((m, m), -1.0))
+        prev = (phi, valid)
+    out = {key: np.stack(v) for key, v in rows.items()}
     if not np.all(out["finite"]):
         _raise_non_finite("campbell", speeds[~out["finite"]])
     valid = out["valid"]

@@ -20,6 +20,7 @@ What is computed, for every probe of the model:
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import fractions
 import json
@@ -63,6 +64,36 @@ def _period(ratio: float, max_den: int = 1000) -> int:
     return fractions.Fraction(abs(ratio)).limit_denominator(max_den).denominator
 
 
+def without_meshes(system):
+    """``system`` with every gear mesh's stiffness and damping set to zero.
+
+    The same model as ``harmonic.uncoupled(system)`` (each shaft keeps its geared speed ratio,
+    nothing couples the shafts; the zeroed meshes add exact zeros to K and C), but with the
+    coupled system's structure, so that its sweep reuses the coupled sweep's compiled code
+    instead of compiling its own. The results agree with ``uncoupled`` to rounding (a different
+    elimination order in the block solver).
+    """
+    if not system.gears:
+        return system
+    gears = []
+    for g in system.gears:
+        z = copy.copy(g)
+        object.__setattr__(z, "stiffness", g.stiffness * 0.0)
+        object.__setattr__(z, "damping", g.damping * 0.0)
+        gears.append(z)
+    out = copy.copy(system)
+    object.__setattr__(out, "gears", tuple(gears))
+    return out
+
+
+def _coefficients(z: np.ndarray, system, probe) -> np.ndarray:
+    """Orbit coefficients ``[[Re U, -Im U], [Re V, -Im V]]`` per harmonic from amplitudes
+    (n_speeds, n_h, n_dof): (n_speeds, n_h, 2, 2) (``Response.coefficients``, in numpy)."""
+    i = system.dof(probe.shaft, probe.node, "u")
+    zz = z[:, :, i : i + 2]
+    return np.stack([zz.real, -zz.imag], axis=-1)
+
+
 def analyse(
     model: Model,
     *,
@@ -71,7 +102,13 @@ def analyse(
     n_campbell: int = 41,
     progress: Callable[[str], None] | None = None,
 ) -> Results:
-    """Run the standard analysis of ``model`` (see the module docstring)."""
+    """Run the standard analysis of ``model`` (see the module docstring).
+
+    Compiled work is kept to one function per analysis: the rated speed rides along with the
+    speed grid in both sweeps, the uncoupled sweep reuses the coupled one's code
+    (``without_meshes``), the orbit radii of every probe (coupled and uncoupled) go through one
+    call, and what only numpy needs (coefficients, singular values, time sampling) runs in numpy.
+    """
     say = progress or (lambda msg: None)
     lo, hi = speed_range or model.speed_range or (0.0, 0.0)
     if not 0 <= lo < hi:
@@ -84,30 +121,60 @@ def analyse(
     rated = model.rated_speed if model.rated_speed is not None else hi
     system = model.system
     speeds = np.linspace(lo, hi, n_speeds)
+    grid = np.append(speeds, rated)  # the rated speed rides along: row -1
     say(
         f"[1/5] coupled unbalance response, {n_speeds} speeds x {len(system.shafts)} harmonics "
         f"({system.n_dof} DOFs; the first call compiles)"
     )
-    resp = unbalance_response(system, model.unbalances, speeds)
+    resp = unbalance_response(system, model.unbalances, grid)
     say("[2/5] uncoupled response (gear meshes removed)")
-    resp_u = unbalance_response(system, model.unbalances, speeds, coupled=False)
+    resp_u = unbalance_response(without_meshes(system), model.unbalances, grid)
+    z, z_u = np.asarray(resp.amplitudes), np.asarray(resp_u.amplitudes)
+    probes = list(model.probes)
+    coef = [_coefficients(z, system, p) for p in probes]
+    coef_u = [_coefficients(z_u, system, p) for p in probes]
+    say("[3/5] orbits: exact radii over the grid and at the rated speed, Eq. (26), time sampling")
     pp, ppu, pph, eq26 = {}, {}, {}, {}
-    for p in model.probes:
-        c = np.asarray(resp.coefficients(p.shaft, p.node))
-        pp[p.name] = np.asarray(resp.peak_to_peak(p.shaft, p.node))
-        ppu[p.name] = np.asarray(resp_u.peak_to_peak(p.shaft, p.node))
-        pph[p.name] = 2 * np.linalg.svd(c, compute_uv=False)[..., 0]
-        if c.shape[1] == 2:
-            eq26[p.name] = 2 * np.asarray(orbits.closed_form_radii(c[:, 0], c[:, 1]).r_max)
-    say("[3/5] orbits at the rated speed: exact radii, Eq. (26), time sampling")
-    r_resp = unbalance_response(system, model.unbalances, np.array([rated]))
-    ratios = np.asarray(resp.ratios)
-    period = _period(ratios[1] / ratios[0]) if len(ratios) == 2 else 1
     rated_out, rated_coef = {}, {}
-    for p in model.probes:
-        c = np.asarray(r_resp.coefficients(p.shaft, p.node))[0]
-        rated_coef[p.name] = c
-        rated_out[p.name] = _rated_values(c, ratios, period)
+    ratios = np.asarray(resp.ratios)
+    n_h = len(ratios)
+    period = _period(ratios[1] / ratios[0]) if n_h == 2 else 1
+    if probes:
+        n = grid.size
+        radii = np.asarray(orbits.max_radius_multi(np.concatenate(coef + coef_u)))
+        cf = (
+            orbits.closed_form_radii(
+                np.concatenate([c[:, 0] for c in coef]), np.concatenate([c[:, 1] for c in coef])
+            )
+            if n_h == 2
+            else None
+        )
+        r_min = (
+            np.asarray(
+                orbits.min_radius(
+                    np.stack([c[-1, 0] for c in coef]), np.stack([c[-1, 1] for c in coef])
+                )
+            )
+            if n_h == 2
+            else None
+        )
+        for k, p in enumerate(probes):
+            r, r_u = radii[k * n : (k + 1) * n], radii[(len(probes) + k) * n :][:n]
+            pp[p.name], ppu[p.name] = 2 * r[:-1], 2 * r_u[:-1]
+            pph[p.name] = 2 * np.linalg.svd(coef[k][:-1], compute_uv=False)[..., 0]
+            rated_coef[p.name] = c = coef[k][-1]
+            out: dict[str, Any] = {"exact_max_radius": float(r[-1])}
+            if n_h == 2:
+                r_max26 = np.asarray(cf.r_max)[k * n : (k + 1) * n]
+                eq26[p.name] = 2 * r_max26[:-1]
+                real = bool(np.asarray(cf.r_min_real)[(k + 1) * n - 1])
+                out["exact_min_radius"] = float(r_min[k])
+                out["eq26_max_radius"] = float(r_max26[-1])
+                out["eq26_min_radius"] = (
+                    float(np.asarray(cf.r_min)[(k + 1) * n - 1]) if real else None
+                )
+                out.update(_sampled_values(c, abs(float(ratios[1] / ratios[0])), period))
+            rated_out[p.name] = out
     say("[4/5] torsional natural frequencies, Campbell diagram, critical speeds")
     damped = modal(system, rated)
     tors = {
@@ -141,21 +208,26 @@ def analyse(
     )
 
 
-def _rated_values(c: np.ndarray, ratios: np.ndarray, period: int) -> dict[str, Any]:
-    out: dict[str, Any] = {"exact_max_radius": float(orbits.max_radius_multi(c))}
-    if c.shape[0] != 2:
-        return out
-    a, b = c[0], c[1]
-    cf = orbits.closed_form_radii(a, b)
-    out["exact_min_radius"] = float(orbits.min_radius(a, b))
-    out["eq26_max_radius"] = float(cf.r_max)
-    out["eq26_min_radius"] = float(cf.r_min) if bool(cf.r_min_real) else None
-    ratio = float(abs(ratios[1] / ratios[0]))
+def sampled_max_radius(a: np.ndarray, b: np.ndarray, ratio: float, n: int, revs: int) -> float:
+    """``orbits.sampled_max_radius`` (the paper's "full numerical approach") for one pair of
+    coefficient matrices, in numpy: the largest ``|a p(th1) + b p(th2)|`` over ``th1 =
+    2 pi k / n``, ``k < n revs``, ``th2 = ratio th1`` (reduced mod 2 pi before the cosines, as
+    there). The report needs it at six static (n, revs) pairs; compiling six kernels for that
+    would cost more than the whole evaluation."""
+    k = np.arange(n * revs)
+    th1 = 2 * np.pi * (k % n) / n
+    turns2 = ratio * (k // n + (k % n) / n)
+    th2 = 2 * np.pi * (turns2 - np.floor(turns2))
+    q = a @ np.stack([np.cos(th1), np.sin(th1)]) + b @ np.stack([np.cos(th2), np.sin(th2)])
+    return float(np.sqrt(np.max(np.sum(q * q, axis=0))))
+
+
+def _sampled_values(c: np.ndarray, ratio: float, period: int) -> dict[str, Any]:
+    out: dict[str, Any] = {}
     for revs, key in ((1, "one_revolution"), (period, "full_period")):
-        sampled = {}
-        for n in SAMPLES_PER_REV:
-            sampled[str(n)] = float(orbits.sampled_max_radius(a, b, ratio, n, revs))
-        out[f"sampled_max_radius_{key}"] = sampled
+        out[f"sampled_max_radius_{key}"] = {
+            str(n): sampled_max_radius(c[0], c[1], ratio, n, revs) for n in SAMPLES_PER_REV
+        }
     out["sampled_revolutions"] = {"one_revolution": 1, "full_period": period}
     return out
 
@@ -233,6 +305,71 @@ def summary_dict(res: Results) -> dict[str, Any]:
         "probes": probes,
         "assumptions": list(m.assumptions),
     }
+
+
+def headline(res: Results, summary: dict[str, Any] | None = None) -> str:
+    """The few numbers an engineer looks at first, as a short aligned text table (what
+    ``jaxrotor run`` and ``demo`` print before the report path): the model, the first
+    torsional natural frequencies, the critical speeds in the range, and per probe the peak
+    p-p response with the speed where it occurs and the radii at the rated speed."""
+    summary = summary or summary_dict(res)
+    m = res.model
+    lo, hi = summary["speed_range_rpm"]
+    lines = [
+        f"{m.name}: {len(m.system.shafts)} shaft(s), {m.system.n_dof} DOFs; "
+        f"{summary['n_speeds']} speeds {lo:.0f}-{hi:.0f} rpm (driver), rated "
+        f"{summary['rated_driver_rpm']:.0f} rpm; solver {summary['solver']}"
+    ]
+    tors = summary["torsional_natural_frequencies_cpm"]
+    for key, label in (("coupled", "coupled, undamped"), ("torsion_only", "torsion only")):
+        vals = tors.get(key) or []
+        if vals:
+            lines.append(
+                f"torsional natural frequencies ({label}): "
+                + ", ".join(f"{v:.0f}" for v in vals[:3])
+                + " cpm"
+            )
+    crit = summary["critical_speeds"]
+    if crit:
+        shown = ", ".join(
+            f"{c['driver_rpm']:.0f} ({c['shaft']}, "
+            f"{ {1: 'fwd', -1: 'bwd', 0: 'tors'}.get(c['whirl'], '?') })"
+            for c in crit[:6]
+        )
+        more = f" (+{len(crit) - 6} more)" if len(crit) > 6 else ""
+        lines.append(f"undamped critical speeds (driver rpm): {shown}{more}")
+    else:
+        lines.append("undamped critical speeds: none in the speed range")
+    probes = summary["probes"]
+    if not probes:
+        lines.append("no probes in the model: no response table")
+        return "\n".join(lines)
+    cols = ["probe", "max p-p [um]", "at rpm", "rated r_max [um]", "r_min [um]", "Eq.26 [um]"]
+    rows = []
+    for name, pr in probes.items():
+        rv = pr["rated"]
+
+        def um(key, rv=rv):
+            v = rv.get(key)
+            return "-" if v is None else f"{v:.4g}"
+
+        rows.append(
+            [
+                name,
+                f"{pr['max_peak_to_peak_um']:.4g}",
+                f"{pr['at_driver_rpm']:.0f}",
+                um("exact_max_radius_um"),
+                um("exact_min_radius_um"),
+                um("eq26_max_radius_um"),
+            ]
+        )
+    width = [max(len(r[i]) for r in [cols, *rows]) for i in range(len(cols))]
+    fmt = lambda r: "  ".join(  # noqa: E731
+        (c.ljust(w) if i == 0 else c.rjust(w))
+        for i, (c, w) in enumerate(zip(r, width, strict=True))
+    )
+    lines += ["", fmt(cols), *(fmt(r) for r in rows)]
+    return "\n".join(lines)
 
 
 def _write_csv(res: Results, path: pathlib.Path) -> None:

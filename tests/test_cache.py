@@ -130,3 +130,12 @@ def test_size_bound_and_clear(tmp_path, monkeypatch):
     other.mkdir()
     assert _cache.clear() == 10
     assert not sub.exists() and other.exists()  # only jaxrotor's own version folders go
+
+
+def test_cache_command(tmp_path, capsys):
+    from jaxrotor import _cache, cli
+
+    assert cli.main(["cache"]) == 0
+    out = capsys.readouterr().out
+    st = _cache.status()
+    assert st["folder"] in out and f"{st['entries']} entries" in out

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 
 import numpy as np
@@ -57,11 +59,45 @@ def report(tmp_path_factory):
     folder = tmp_path_factory.mktemp("cli")
     path = folder / "small.toml"
     model_toml.save(_model(), path)
-    rc = cli.main(
-        ["run", str(path), "--out", str(folder / "out"), "--n-speeds", "16", "--n-campbell", "6"]
-    )
+    with contextlib.redirect_stdout(io.StringIO()) as stdout:
+        rc = cli.main(
+            [
+                "run",
+                str(path),
+                "--out",
+                str(folder / "out"),
+                "--n-speeds",
+                "16",
+                "--n-campbell",
+                "6",
+            ]
+        )
     assert rc == 0
+    (folder / "stdout.txt").write_text(stdout.getvalue())
     return folder / "out" / "small-geared"
+
+
+def test_headline_table_printed_before_the_report_path(report):
+    out = (report.parent.parent / "stdout.txt").read_text().splitlines()
+    s = json.loads((report / "summary.json").read_text())
+    assert out[-1] == f"report written to {report}/report.html"
+    assert out[0].startswith("small-geared: 2 shaft(s)") and "solver" in out[0]
+    tors = s["torsional_natural_frequencies_cpm"]["coupled"]
+    assert any(ln.startswith("torsional natural frequencies") for ln in out)
+    assert f"{tors[0]:.0f}" in "\n".join(out)
+    header = next(i for i, ln in enumerate(out) if ln.startswith("probe "))
+    rows = out[header + 1 : -1]
+    assert [r.split("  ")[0].strip() for r in rows] == list(s["probes"])
+    for row, (name, pr) in zip(rows, s["probes"].items(), strict=True):
+        cells = row[len(name) :].split()
+        # the printed figures are the summary's, rounded to 4 significant digits (p-p, radii) and
+        # to whole rpm: compare at that rounding
+        assert cells[0] == f"{pr['max_peak_to_peak_um']:.4g}"
+        assert cells[1] == f"{pr['at_driver_rpm']:.0f}"
+        assert cells[2] == f"{pr['rated']['exact_max_radius_um']:.4g}"
+        assert cells[4] == f"{pr['rated']['eq26_max_radius_um']:.4g}"
+    # the columns line up: every row as wide as the header
+    assert len({len(ln) for ln in out[header:-1]}) == 1
 
 
 def test_report_folder_contents(report):

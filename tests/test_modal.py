@@ -353,10 +353,11 @@ def test_critical_speeds_symmetric_rotor(rotor):
 def test_campbell_arrays_padding_and_tracking(rotor):
     speeds = np.linspace(0.0, 3600.0, 37)
     plain = jr.campbell(rotor, speeds, n_modes=40, damped=False)
-    size = modal_mod._campbell_jit._cache_size()
+    size = modal_mod._modes_jit._cache_size()
     tracked = jr.campbell(rotor, speeds, n_modes=40, damped=False, track=True)
-    jr.campbell(rotor, speeds[:5], n_modes=40)  # another grid length, damped: no recompile
-    assert modal_mod._campbell_jit._cache_size() == size
+    jr.campbell(rotor, speeds[:5], n_modes=4)  # another grid length and n_modes: no recompile
+    jr.modal(rotor, 100.0)  # modal shares the one compiled eigen-solve
+    assert modal_mod._modes_jit._cache_size() == size
     n_osc = rotor.n_dof - 1  # one rigid twist; 35 DOFs < 40 columns
     for camp in (plain, tracked):
         assert camp.frequencies.shape == camp.whirl.shape == camp.forward_share.shape == (37, 40)
