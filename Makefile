@@ -3,7 +3,19 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench lint clean
+.PHONY: demo test test-isa bench lint clean
+
+# Test processes: the suite is compile-bound and XLA compiles on one core, so two pytest workers
+# (one per core of the 2-core CI machine) halve the wall time. Whole files go to one worker
+# (--dist loadfile), so module-scoped fixtures and compiled functions stay shared within a file.
+TEST_JOBS ?= 2
+PYTEST := $(PY) -m pytest -q -n $(TEST_JOBS) --dist loadfile
+# The numerically sensitive modules, rerun by `make test-isa` with XLA's CPU code generation
+# limited to AVX2 and to SSE4.2: other vector widths change the rounding, as another CPU would.
+ISA_MODULES := tests/test_harmonic.py tests/test_objectives.py tests/test_sweeps.py \
+	tests/test_blocktri.py tests/test_modal.py tests/test_orbits.py tests/test_assembly.py \
+	tests/test_elements.py tests/test_time_domain.py tests/test_turbo_chiller.py \
+	tests/test_tolerance.py tests/test_sensitivity.py tests/test_fit.py tests/test_ross.py
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -15,7 +27,11 @@ demo: $(STAMP)
 	$(VENV)/bin/jaxrotor demo --out out
 
 test: $(STAMP)
-	$(PY) -m pytest -q tests
+	$(PYTEST) tests
+
+test-isa: $(STAMP)
+	XLA_FLAGS=--xla_cpu_max_isa=AVX2 $(PYTEST) $(ISA_MODULES)
+	XLA_FLAGS=--xla_cpu_max_isa=SSE4_2 $(PYTEST) $(ISA_MODULES)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run_all.py

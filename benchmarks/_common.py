@@ -13,9 +13,11 @@ import json
 import os
 import pathlib
 import platform
+import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -151,14 +153,27 @@ def run_worker(
     full_env = dict(os.environ)
     full_env["PYTHONPATH"] = os.pathsep.join([str(ROOT), full_env.get("PYTHONPATH", "")])
     full_env.update(env or {})
-    proc = subprocess.run(
-        [sys.executable, *args],
-        env=full_env,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        cwd=ROOT,
-    )
+    # A worker starts with an EMPTY persistent compilation cache (jaxrotor switches one on by
+    # default), so that "first call" means a cold compile; a caller that measures the cache
+    # passes JAXROTOR_CACHE_DIR (or JAX's own cache variable) itself.
+    own = {"JAXROTOR_CACHE_DIR", "JAX_COMPILATION_CACHE_DIR", "JAXROTOR_CACHE"}
+    empty = None
+    if not own & set(env or {}):
+        empty = tempfile.mkdtemp(prefix="jaxrotor-bench-xla-")
+        full_env["JAXROTOR_CACHE_DIR"] = empty
+        full_env.pop("JAX_COMPILATION_CACHE_DIR", None)
+    try:
+        proc = subprocess.run(
+            [sys.executable, *args],
+            env=full_env,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            cwd=ROOT,
+        )
+    finally:
+        if empty is not None:
+            shutil.rmtree(empty, ignore_errors=True)
     for ln in proc.stdout.splitlines():
         if ln.startswith(RESULT_TAG):
             return json.loads(ln[len(RESULT_TAG) :])

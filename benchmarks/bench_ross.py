@@ -436,11 +436,8 @@ def main() -> None:
                 f"{[round(t, 3) for t in jaxs[-1]['warm']]} s",
                 flush=True,
             )
-        cache = tmp / f"{case}_xla_cache"  # JAX's persistent compilation cache: fill, then hit
-        cache_env = {
-            "JAX_COMPILATION_CACHE_DIR": str(cache),
-            "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0",
-        }
+        cache = tmp / f"{case}_xla_cache"  # jaxrotor's persistent compilation cache: fill, hit
+        cache_env = {"JAXROTOR_CACHE_DIR": str(cache)}
         cached = [
             _worker(
                 "jax",

@@ -3,7 +3,8 @@
 * Single-threaded BLAS (see jaxrotor/__init__) and a non-interactive matplotlib backend.
 * A fresh, empty persistent XLA compilation cache for each test run (``jaxrotor._cache``), so
   that a run measures cold compiles and never depends on what an earlier run left behind; the
-  notebooks, run in child kernels, inherit it and reuse what the tests compiled. Set
+  pytest-xdist workers and the notebooks (run in child kernels) share it, so each reuses what
+  the others compiled. Set
   ``JAXROTOR_TEST_CACHE=user`` to run against your own per-user cache instead (faster reruns).
 """
 
@@ -16,6 +17,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 if os.environ.get("JAXROTOR_TEST_CACHE", "").strip().lower() != "user":
-    _CACHE = tempfile.mkdtemp(prefix="jaxrotor-test-xla-")
-    os.environ["JAXROTOR_CACHE_DIR"] = _CACHE
-    atexit.register(shutil.rmtree, _CACHE, True)
+    # The first process of a run (pytest itself, or xdist's controller) makes the folder; its
+    # workers and the notebook kernels inherit the variable and share it.
+    if not os.environ.get("JAXROTOR_TEST_CACHE_RUN"):
+        os.environ["JAXROTOR_TEST_CACHE_RUN"] = tempfile.mkdtemp(prefix="jaxrotor-test-xla-")
+        atexit.register(shutil.rmtree, os.environ["JAXROTOR_TEST_CACHE_RUN"], True)
+    os.environ["JAXROTOR_CACHE_DIR"] = os.environ["JAXROTOR_TEST_CACHE_RUN"]
