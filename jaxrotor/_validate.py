@@ -32,8 +32,7 @@ def float_array(value: Any, field: str, owner: str, *, shape: tuple[int, ...] | 
     if is_traced(value):
         return value
     if isinstance(value, jax.Array):
-        if value.dtype != np.float64:
-            _bad_dtype(value.dtype, field, owner)
+        _check_kind(value.dtype, value, field, owner)
         arr = value
         host = np.asarray(value)
     else:
@@ -41,14 +40,14 @@ def float_array(value: Any, field: str, owner: str, *, shape: tuple[int, ...] | 
             raw = np.asarray(value)
         except (TypeError, ValueError):
             raw = None
-        if raw is not None and np.issubdtype(raw.dtype, np.floating) and raw.dtype != np.float64:
-            _bad_dtype(raw.dtype, field, owner)
+        if raw is not None:
+            _check_kind(raw.dtype, value, field, owner)
         try:
             host = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError):
             raise ValueError(
                 f"{owner}: field '{field}' must be a real number or array of numbers, got "
-                f"{value!r}."
+                f"{_short(value)}."
             ) from None
         arr = host
     if not np.all(np.isfinite(host)):
@@ -58,6 +57,49 @@ def float_array(value: Any, field: str, owner: str, *, shape: tuple[int, ...] | 
     if shape is not None and host.shape != shape:
         raise ValueError(f"{owner}: field '{field}' must have shape {shape}, got {host.shape}.")
     return arr
+
+
+def _check_kind(dtype: Any, value: Any, field: str, owner: str) -> None:
+    """Reject what ``np.asarray(x, float64)`` would convert silently or lossily: complex (the
+    imaginary part is dropped), float32/float16 (digits already lost), booleans and strings."""
+    dtype = np.dtype(dtype)
+    if dtype.kind == "c":
+        raise ValueError(
+            f"{owner}: field '{field}' is complex ({dtype}); it is a real parameter and the "
+            f"imaginary part would be dropped. Give real float64 values (a loss factor is "
+            f"modelled as damping, e.g. a bearing's cxx = eta k / w)."
+        )
+    if dtype.kind == "f" and dtype != np.float64:
+        _bad_dtype(dtype, field, owner)
+    if dtype.kind in "bUSV" or (dtype.kind == "O" and np.ndim(value) == 0):
+        raise ValueError(
+            f"{owner}: field '{field}' must be a real number or array of numbers, got "
+            f"{_short(value)}."
+        )
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 5] + " ...)"
+
+
+def speed_values(value: Any, owner: str, field: str = "speeds") -> np.ndarray:
+    """A concrete speed or speed grid as a float64 numpy array (rad/s): complex, float32,
+    booleans and strings raise ``ValueError`` naming ``field``, as in ``float_array``. The value
+    checks (finite, >= 0, inside the bearing tables) are ``assembly.check_speed_range``'s."""
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError):
+        raw = None
+    if raw is not None:
+        _check_kind(raw.dtype, value, field, owner)
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"{owner}: field '{field}' must be a real number or array of numbers (rad/s), got "
+            f"{_short(value)}."
+        ) from None
 
 
 def _bad_dtype(dtype: Any, field: str, owner: str) -> None:

@@ -29,7 +29,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._validate import is_traced
+from ._validate import is_traced, speed_values
 from .components import InterShaftBearing
 from .elements.bearing import COEFFICIENTS, interpolate_coefficients, relative
 from .elements.disk import disk_element
@@ -292,7 +292,7 @@ def check_speed_range(system: System, speeds) -> None:
     """
     if is_traced(speeds):
         return
-    sp = np.atleast_1d(np.asarray(speeds, dtype=np.float64))
+    sp = np.atleast_1d(speed_values(speeds, "speed"))
     if not np.all(np.isfinite(sp)):
         raise ValueError("speed: the driving speeds must be finite numbers (rad/s).")
     if np.any(sp < 0):

@@ -49,7 +49,7 @@ from jax import lax
 
 from . import blocktri, orbits
 from ._pytree import pytree_dataclass
-from ._validate import any_traced, float_array, is_traced, node_index, positive
+from ._validate import any_traced, float_array, is_traced, node_index, positive, speed_values
 from .assembly import assemble_unjitted, check_speed_range, constant_matrices
 from .components import Shaft
 from .system import System
@@ -590,7 +590,7 @@ def unbalance_response(
     unbalances = _check_unbalances(system, unbalances)
     traced = is_traced(speeds)
     if not traced:
-        speeds = np.atleast_1d(np.asarray(speeds, dtype=np.float64))
+        speeds = np.atleast_1d(speed_values(speeds, "unbalance_response"))
         if speeds.ndim != 1 or speeds.size == 0:
             raise ValueError("speeds: give a non-empty 1-D array of driving speeds (rad/s).")
         check_speed_range(system, speeds)

@@ -60,6 +60,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._validate import float_array, speed_values
 from .assembly import assemble_unjitted, check_speed_range
 from .system import DOFS_PER_NODE, System
 
@@ -572,7 +573,7 @@ def campbell(
     """
     _check_n_modes(n_modes, "campbell")
     mf = _check_min_frequency(min_frequency, "campbell")
-    speeds = np.atleast_1d(np.asarray(speeds, dtype=np.float64))
+    speeds = np.atleast_1d(speed_values(speeds, "campbell"))
     if speeds.ndim != 1 or speeds.size == 0:
         raise ValueError("campbell: speeds must be a non-empty 1-D grid of driving speeds (rad/s).")
     check_speed_range(system, speeds)
@@ -690,7 +691,9 @@ def critical_speeds(
       >>> [(round(c.speed, 3), c.whirl) for c in jr.critical_speeds(sys, (1.0, 2000.0))]
       [(323.526, -1), (323.788, 1), (1360.453, -1)]
     """
-    lo, hi = (float(x) for x in speed_range)
+    lo, hi = (
+        float(x) for x in float_array(speed_range, "speed_range", "critical_speeds", shape=(2,))
+    )
     if not 0 <= lo < hi:
         raise ValueError(
             f"critical_speeds: speed_range must be (lo, hi) with 0 <= lo < hi, "

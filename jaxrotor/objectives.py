@@ -61,7 +61,7 @@ import numpy as np
 from jax import lax
 
 from . import orbits
-from ._validate import is_traced
+from ._validate import is_traced, speed_values
 from .assembly import assemble_unjitted, check_speed_range
 from .harmonic import (
     SingularResponseError,
@@ -106,7 +106,7 @@ def probe_keys(system: System, probes) -> tuple[tuple[ProbeKey, ...], bool]:
 
 def _check_speeds(system: System, speeds) -> jax.Array:
     if not is_traced(speeds):
-        sp = np.atleast_1d(np.asarray(speeds, dtype=np.float64))
+        sp = np.atleast_1d(speed_values(speeds, "objectives"))
         if sp.ndim != 1 or sp.size == 0:
             raise ValueError("speeds: give a non-empty 1-D array of driving speeds (rad/s).")
         if sp.size > 1 and np.any(np.diff(sp) <= 0):

@@ -54,7 +54,7 @@ from jax.sharding import PartitionSpec as P
 
 from . import blocktri, harmonic, orbits
 from ._pytree import pytree_dataclass
-from ._validate import any_traced, is_traced
+from ._validate import any_traced, is_traced, speed_values
 from .assembly import check_speed_range
 from .harmonic import Response, Unbalance
 from .system import System
@@ -140,7 +140,7 @@ def _prepare(system: System, unbalances, speeds, coupled: bool, owner: str):
             f"{owner}: speeds must be concrete (the grid is split on the host); "
             f"inside jit use jaxrotor.unbalance_response."
         )
-    sp = np.atleast_1d(np.asarray(speeds, dtype=np.float64))
+    sp = np.atleast_1d(speed_values(speeds, owner))
     if sp.ndim != 1 or sp.size == 0:
         raise ValueError(f"{owner}: speeds: give a non-empty 1-D array of driving speeds (rad/s).")
     check_speed_range(system, sp)
