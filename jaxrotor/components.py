@@ -106,6 +106,13 @@ class Shaft:
             )
         if not isinstance(self.material, Material):
             raise ValueError(f"{owner}: field 'material' must be a jaxrotor.Material.")
+        for f in ("rho", "E", "G"):
+            shape = np.shape(getattr(self.material, f))
+            if shape not in ((), (n,)):
+                raise ValueError(
+                    f"{owner}: field 'material' has {f} of shape {shape}; give one value for the "
+                    f"whole shaft or one per element, shape ({n},) like 'lengths'."
+                )
         ratio = self.speed_ratio
         if ratio is not None:
             ratio = float_array(ratio, "speed_ratio", owner, shape=())

@@ -19,7 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._pytree import pytree_dataclass
-from ._validate import node_index
+from ._validate import is_traced, node_index
 from .components import Bearing, Disk, GearMesh, InterShaftBearing, Shaft
 
 DOF_NAMES = ("u", "v", "theta_x", "theta_y", "theta_z")
@@ -67,6 +67,13 @@ class Topology:
 
 
 def _as_tuple(items: Any, kind: type, field: str) -> tuple:
+    if isinstance(items, kind):  # one component given on its own
+        return (items,)
+    if isinstance(items, str | bytes | dict) or not hasattr(items, "__iter__"):
+        raise ValueError(
+            f"System: field '{field}' must be a list of jaxrotor.{kind.__name__} objects (or a "
+            f"single one), got {type(items).__name__}."
+        )
     items = tuple(items)
     for it in items:
         if not isinstance(it, kind):
@@ -213,6 +220,14 @@ def _speed_plan(shafts, gears, topo: Topology):
     n = len(shafts)
     spin: list[int | None] = [None] * n
     plan: list[tuple] = []
+    for s in shafts:
+        if is_traced(s.speed_ratio):
+            raise ValueError(
+                f"Shaft '{s.name}': field 'speed_ratio' is traced (the System is being built "
+                f"inside jit/grad/vmap); its sign sets the static spin direction, so it must be "
+                f"concrete when the System is built. Build the System outside the transformation "
+                f"and pass it in: its speed_ratio is then a differentiable leaf."
+            )
     r0 = shafts[0].speed_ratio
     spin[0] = 1 if r0 is None or float(r0) > 0 else -1
     plan.append(("driver", 0))
