@@ -9,8 +9,29 @@ from __future__ import annotations
 import dataclasses
 from typing import NamedTuple
 
+import numpy as np
+
+from ._validate import float_array, node_index, positive
 from .harmonic import Unbalance
 from .system import System
+
+
+def _items(items, kinds: tuple[type, ...], field: str, what: str) -> tuple:
+    """``items`` as a tuple whose entries are instances of ``kinds``; one ``Unbalance`` or
+    ``Probe`` given on its own is accepted as a list of one."""
+    if isinstance(items, Unbalance | Probe):
+        return (items,)
+    if isinstance(items, str | bytes | dict) or not hasattr(items, "__iter__"):
+        raise ValueError(
+            f"Model: field '{field}' must be a list of {what} objects, got {type(items).__name__}."
+        )
+    items = tuple(items)
+    for it in items:
+        if not isinstance(it, kinds):
+            raise ValueError(
+                f"Model: field '{field}' must hold {what} objects, got {type(it).__name__}."
+            )
+    return items
 
 
 class Probe(NamedTuple):
@@ -46,21 +67,76 @@ class Model:
     assumptions: tuple[str, ...] = ()
 
     def __post_init__(self):
-        object.__setattr__(self, "unbalances", tuple(self.unbalances))
-        object.__setattr__(self, "probes", tuple(Probe(*p) for p in self.probes))
-        object.__setattr__(self, "assumptions", tuple(self.assumptions))
-        for p in self.probes:
-            self.system.dof(p.shaft, p.node, "u")  # raises ValueError naming the problem
-        if self.speed_range is not None:
-            lo, hi = (float(x) for x in self.speed_range)
-            if not 0 <= lo < hi:
+        # The one validation of a Model: the file reader (jaxrotor.io.toml) builds its Model
+        # through here too, turning these errors into located ModelFileErrors.
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ValueError(
+                f"Model: field 'name' must be a non-empty string (used to name the report "
+                f"folder), got {self.name!r}."
+            )
+        owner = f"Model {self.name!r}"
+        if not isinstance(self.system, System):
+            raise ValueError(
+                f"{owner}: field 'system' must be a jaxrotor.System, got "
+                f"{type(self.system).__name__}."
+            )
+        object.__setattr__(
+            self,
+            "unbalances",
+            _items(self.unbalances, (Unbalance,), "unbalances", "jaxrotor.Unbalance"),
+        )
+        topo = self.system.topology
+        for j, u in enumerate(self.unbalances):
+            who = f"{owner}: unbalances[{j}]"
+            i = topo.shaft_index(u.shaft, who)
+            node_index(u.node, topo.n_nodes[i], "node", who, u.shaft)
+        probes = []
+        for j, p in enumerate(
+            _items(self.probes, (tuple, list), "probes", "Probe(name, shaft, node)")
+        ):
+            if len(p) != 3:
                 raise ValueError(
-                    f"Model {self.name!r}: speed_range must be (lo, hi) rad/s with "
-                    f"0 <= lo < hi, got {self.speed_range}."
+                    f"{owner}: field 'probes' entry {j} is {p!r}; give Probe(name, shaft, node)."
                 )
-            object.__setattr__(self, "speed_range", (lo, hi))
+            p = Probe(*p)
+            if not isinstance(p.name, str) or not p.name:
+                raise ValueError(
+                    f"{owner}: field 'probes' entry {j} has name {p.name!r}; give a non-empty "
+                    f"string."
+                )
+            if p.name in (q.name for q in probes):
+                raise ValueError(
+                    f"{owner}: field 'probes' has the name {p.name!r} twice; probe names must "
+                    f"be unique."
+                )
+            if not isinstance(p.shaft, str):
+                raise ValueError(
+                    f"{owner}: probe {p.name!r} has shaft {p.shaft!r}; give the shaft's name."
+                )
+            i = topo.shaft_index(p.shaft, f"{owner}: probe {p.name!r}")
+            node_index(p.node, topo.n_nodes[i], "node", f"{owner}: probe {p.name!r}", p.shaft)
+            probes.append(Probe(p.name, p.shaft, int(p.node)))
+        object.__setattr__(self, "probes", tuple(probes))
+        if self.speed_range is not None:
+            rng = float_array(self.speed_range, "speed_range", owner)
+            if np.shape(rng) != (2,) or not 0 <= float(rng[0]) < float(rng[1]):
+                raise ValueError(
+                    f"{owner}: field 'speed_range' must be (lo, hi) rad/s with 0 <= lo < hi "
+                    f"(finite), got {self.speed_range}."
+                )
+            object.__setattr__(self, "speed_range", (float(rng[0]), float(rng[1])))
         if self.rated_speed is not None:
-            object.__setattr__(self, "rated_speed", float(self.rated_speed))
+            rated = positive(self.rated_speed, "rated_speed", owner, unit="rad/s")
+            if np.shape(rated) != ():
+                raise ValueError(f"{owner}: field 'rated_speed' must be a scalar (rad/s).")
+            object.__setattr__(self, "rated_speed", float(rated))
+        if not isinstance(self.description, str):
+            raise ValueError(f"{owner}: field 'description' must be a string.")
+        if isinstance(self.assumptions, str):
+            raise ValueError(f"{owner}: field 'assumptions' must be a list of strings, not one.")
+        object.__setattr__(self, "assumptions", tuple(self.assumptions))
+        if not all(isinstance(a, str) for a in self.assumptions):
+            raise ValueError(f"{owner}: field 'assumptions' must hold strings only.")
 
     def probe(self, name: str) -> Probe:
         for p in self.probes:
