@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import units
+from .. import _atomic, units
 from ..components import STEEL, Bearing, Disk, GearMesh, InterShaftBearing, Material, Shaft
 from ..elements.bearing import COEFFICIENTS
 from ..harmonic import Unbalance
@@ -214,11 +214,29 @@ class _Block:
         self.keys: dict[str, int] = {}
 
 
-def _scan(text: str) -> list[_Block]:
-    """Table headers and the line of each key, for a text that ``tomllib`` has accepted."""
+class _TooDeep(Exception):
+    def __init__(self, line: int):
+        self.line = line
+
+
+def _nesting_line(text: str, limit: int) -> int | None:
+    """The first line where brackets nest deeper than ``limit`` (outside strings), or None."""
+    try:
+        _scan(text, depth_limit=limit)
+    except _TooDeep as exc:
+        return exc.line
+    return None
+
+
+def _scan(text: str, depth_limit: int | None = None) -> list[_Block]:
+    """Table headers and the line of each key, for a text that ``tomllib`` has accepted.
+
+    Lines are split at LF only, as TOML counts them (``str.splitlines`` would also split at
+    U+2028, U+2029, U+0085, form feeds, ... which TOML allows inside comments and strings).
+    """
     blocks = [_Block(None, None, 1)]
     depth, ml = 0, None  # bracket depth inside values; open multi-line string delimiter
-    for lineno, line in enumerate(text.splitlines(), 1):
+    for lineno, line in enumerate(text.split("\n"), 1):
         if ml is None and depth == 0:
             h = _HEADER.match(line)
             if h:
@@ -253,6 +271,8 @@ def _scan(text: str) -> list[_Block]:
                 continue
             if c in "[{":
                 depth += 1
+                if depth_limit is not None and depth > depth_limit:
+                    raise _TooDeep(lineno)
             elif c in "]}":
                 depth -= 1
             i += 1
@@ -311,13 +331,78 @@ class _Ctx:
 
 # ============================================================================= reading
 def load(path: str | Path) -> Model:
-    """Read a model file (UTF-8 TOML)."""
+    """Read a model file (UTF-8 TOML, with or without a byte-order mark).
+
+    Every failure to read it — a folder or a missing file, bytes that are not UTF-8, TOML
+    errors, invalid values — raises ``ModelFileError`` naming the file (and the line where
+    there is one).
+    """
     p = Path(path)
-    return loads(p.read_text(encoding="utf-8"), path=str(p))
+    try:
+        data = p.read_bytes()
+    except IsADirectoryError:
+        raise ModelFileError(
+            "is a directory, not a model file; give the path of a .toml model file.", path=str(p)
+        ) from None
+    except OSError as exc:
+        raise ModelFileError(f"cannot read the file: {exc.strerror or exc}.", path=str(p)) from None
+    return loads(_decode(data, str(p)), path=str(p))
+
+
+_BOMS = {
+    b"\x00\x00\xfe\xff": "UTF-32",
+    b"\xff\xfe\x00\x00": "UTF-32",
+    b"\xfe\xff": "UTF-16",
+    b"\xff\xfe": "UTF-16",
+}
+
+
+def _decode(data: bytes, path: str) -> str:
+    """UTF-8 text of a model file (a UTF-8 byte-order mark is dropped), or ModelFileError."""
+    for bom, name in _BOMS.items():
+        if data.startswith(bom):
+            raise ModelFileError(
+                f"the file is {name} encoded (it starts with a {name} byte-order mark); model "
+                f"files are UTF-8. Re-save it as UTF-8.",
+                path=path,
+                line=1,
+            )
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise ModelFileError(
+            f"byte 0x{data[exc.start]:02X} at column {column} is not valid UTF-8; model files "
+            f"are UTF-8 (a Latin-1 'µ' is the byte 0xB5). Re-save the file as UTF-8.",
+            path=path,
+            line=line,
+        ) from None
+
+
+#: Deepest bracket nesting a model file may have (the format needs 2; tomllib recurses).
+MAX_NESTING = 32
 
 
 def loads(text: str, *, path: str = "<string>") -> Model:
     """Build a ``Model`` from the text of a model file; ``path`` is used in error messages."""
+    if not isinstance(text, str):
+        raise ModelFileError(
+            f"loads needs the text of a model file (str), got {type(text).__name__}; "
+            f"use load(path) for a file.",
+            path=path,
+        )
+    text = text.removeprefix("\ufeff")
+    deep = _nesting_line(text, MAX_NESTING)
+    if deep is not None:
+        raise ModelFileError(
+            f"arrays or inline tables nested more than {MAX_NESTING} deep; a model file "
+            f"needs at most 2 levels.",
+            path=path,
+            line=deep,
+        )
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -325,16 +410,36 @@ def loads(text: str, *, path: str = "<string>") -> Model:
         raise ModelFileError(
             f"TOML syntax error: {exc}", path=path, line=int(m.group(1)) if m else None
         ) from None
+    except ValueError as exc:  # e.g. an integer literal beyond Python's digit limit
+        m = re.search(r"[0-9][0-9_]{200,}", text)
+        line = text.count("\n", 0, m.start()) + 1 if m else None
+        raise ModelFileError(
+            f"a value cannot be read: {exc}. Write large numbers in exponent form (1.0e300).",
+            path=path,
+            line=line,
+        ) from None
+    except RecursionError:  # pragma: no cover - _nesting_line stops this before tomllib
+        raise ModelFileError("the file is nested too deeply to read.", path=path) from None
     return _Reader(doc, _Ctx(text, path)).model()
+
+
+def _short(v: Any, limit: int = 60) -> str:
+    """``repr(v)``, shortened when long (an integer of thousands of digits, a long string)."""
+    text = repr(v)
+    if len(text) <= limit:
+        return text
+    if isinstance(v, int):
+        return f"{text[:12]}... (an integer of {len(text.lstrip('-'))} digits)"
+    return f"{text[: limit - 4]} ..."
 
 
 def _describe(v: Any) -> str:
     if isinstance(v, bool):
         return f"the boolean {str(v).lower()}"
     if isinstance(v, int | float):
-        return f"the number {v!r}"
+        return f"the number {_short(v)}"
     if isinstance(v, str):
-        return f"the string {v!r}"
+        return f"the string {_short(v)}"
     if isinstance(v, list):
         return "an array"
     if isinstance(v, dict):
@@ -404,7 +509,7 @@ class _Reader:
             if not _is_num(x):
                 bad(what)
             if not (isinstance(x, float) or abs(x) < 2**1023) or not math.isfinite(x):
-                self.fail(table, index, key, f"must be a finite number, got {x!r}.")
+                self.fail(table, index, key, f"must be a finite number, got {_short(x)}.")
             return float(x)
 
         if kind == "str":
@@ -867,16 +972,27 @@ class _Reader:
         if rated is not None:
             self.positive("model", None, "rated_speed_rpm", rated, unit="rpm")
             rated = units.rpm_to_rad_s(rated)
-        return Model(
-            name=g("name"),
-            system=system,
-            unbalances=tuple(unbalances),
-            probes=tuple(probes),
-            speed_range=sr,
-            rated_speed=rated,
-            description=g("description", ""),
-            assumptions=tuple(g("assumptions", [])),
-        )
+        try:
+            return Model(
+                name=g("name"),
+                system=system,
+                unbalances=tuple(unbalances),
+                probes=tuple(probes),
+                speed_range=sr,
+                rated_speed=rated,
+                description=g("description", ""),
+                assumptions=tuple(g("assumptions", [])),
+            )
+        except ValueError as exc:  # Model's own checks, for what the reader did not catch
+            msg = str(exc)
+            m = re.search(r"field '(\w+)'", msg)
+            field = m.group(1) if m else None
+            if field == "probes":
+                self.fail("probe", None, None, msg)
+            key = {"speed_range": "speed_range_rpm", "rated_speed": "rated_speed_rpm"}.get(
+                field, field
+            )
+            self.fail("model", None, key if key in _TABLES["model"][1] else None, msg)
 
 
 # ============================================================================= writing
@@ -1156,8 +1272,12 @@ def dumps(model: Model, *, strict: bool = False) -> str:
 
 
 def save(model: Model, path: str | Path, *, strict: bool = False) -> None:
-    """Write ``model`` to ``path`` (UTF-8), as ``dumps``."""
-    Path(path).write_text(dumps(model, strict=strict), encoding="utf-8")
+    """Write ``model`` to ``path`` (UTF-8), as ``dumps``, atomically: the text goes to a
+    temporary file beside ``path`` that then replaces it, so an existing file is either kept
+    whole or replaced whole, never left half written."""
+    if not isinstance(model, Model):
+        raise ValueError(f"save: expected a jaxrotor.model.Model, got {type(model).__name__}.")
+    _atomic.write_text(path, dumps(model, strict=strict))
 
 
 # ============================================================================= comparison
