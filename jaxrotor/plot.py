@@ -30,6 +30,13 @@ def close(fig) -> None:
     _plt().close(fig)
 
 
+def _yscale(ax) -> str:
+    """ "log" when the plotted data has positive values, else "linear" (a model whose unbalances
+    are all zero has a response of exactly zero, which a log axis cannot show)."""
+    ys = [np.asarray(line.get_ydata(), dtype=float) for line in ax.get_lines()]
+    return "log" if any(np.any(y > 0) for y in ys) else "linear"
+
+
 def response_curves(res, shaft: str):
     """p-p response against driver speed at the probes of one shaft, coupled vs uncoupled."""
     plt = _plt()
@@ -49,7 +56,7 @@ def response_curves(res, shaft: str):
     ax.set(
         xlabel="driver speed (rpm)",
         ylabel="peak-to-peak (µm)",
-        yscale="log",
+        yscale=_yscale(ax),
         title=f"Unbalance response, shaft '{shaft}': coupled vs uncoupled",
     )
     ax.grid(True, which="both", alpha=0.3)
@@ -93,7 +100,7 @@ def cross_response(res):
     ax.set(
         xlabel="driver speed (rpm)",
         ylabel="peak-to-peak (µm)",
-        yscale="log",
+        yscale=_yscale(ax),
         title="Cross-shaft response: each probe excited by the other shafts' unbalances",
     )
     ax.grid(True, which="both", alpha=0.3)
@@ -106,6 +113,8 @@ def orbit_grid(res, n_revolutions: int | None = None, samples_per_rev: int = 200
     """Orbits at the rated speed with the exact r_max circle and the Eq. (26) circle."""
     plt = _plt()
     probes = res.model.probes
+    if not probes:
+        raise ValueError("orbit_grid: the model has no probes; add a probe to plot orbits.")
     ncol = min(4, len(probes))
     nrow = int(np.ceil(len(probes) / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(3.2 * ncol, 3.2 * nrow), squeeze=False)
@@ -191,9 +200,11 @@ def eq26_vs_exact(res):
     rpm = units.rad_s_to_rpm(res.speeds)
     for i, p in enumerate(res.model.probes):
         if p.name in res.eq26_pp:
-            ax.plot(
-                rpm, 100 * (res.eq26_pp[p.name] / res.pp[p.name] - 1), color=f"C{i}", label=p.name
-            )
+            exact = np.asarray(res.pp[p.name])
+            ok = exact > 0  # no overshoot is defined where there is no response (speed 0)
+            over = np.full(exact.shape, np.nan)
+            over[ok] = 100 * (np.asarray(res.eq26_pp[p.name])[ok] / exact[ok] - 1)
+            ax.plot(rpm, over, color=f"C{i}", label=p.name)
     ax.set(
         xlabel="driver speed (rpm)",
         ylabel="Eq. (26) overshoot (%)",
@@ -213,7 +224,8 @@ def report_figures(res) -> dict[str, Any]:
             figs[f"response_{s}"] = response_curves(res, s)
     if len(shafts) > 1:
         figs["cross_response"] = cross_response(res)
-    figs["orbits_rated"] = orbit_grid(res)
+    if res.model.probes:
+        figs["orbits_rated"] = orbit_grid(res)
     figs["campbell"] = campbell_diagram(res.campbell, shafts, res.criticals)
     if res.eq26_pp:
         figs["eq26_vs_exact"] = eq26_vs_exact(res)

@@ -23,14 +23,16 @@ from __future__ import annotations
 import dataclasses
 import fractions
 import json
+import math
 import pathlib
+import re
 import sys
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from . import orbits, units
+from . import _atomic, orbits, units
 from .harmonic import unbalance_response
 from .modal import campbell, critical_speeds, modal, torsional_frequencies
 from .model import Model
@@ -161,29 +163,114 @@ def _rated_values(c: np.ndarray, ratios: np.ndarray, period: int) -> dict[str, A
 
 
 # --------------------------------------------------------------------------- writing
+class NonFiniteResultError(ValueError):
+    """A result of the analysis is NaN or infinite (an input far outside a physical range, or
+    an overflow): no report is written, the message names the quantity."""
+
+
+_REPORT_FILES = {"summary.json", "response.csv", "report.md", "report.html"}
+_FIGURE = re.compile(r"[\w.\- ]+\.png")
+
+
+def safe_folder_name(name: str) -> str:
+    """A folder name made from a model name: safe on every file system, never a path.
+
+    Characters other than letters, digits, ``-``, ``_`` and ``.`` become ``_`` (so ``../x``,
+    ``/abs`` and NUL bytes cannot leave ``--out``), leading dots are dropped (no hidden or
+    ``..`` folder), and the result is at most 100 characters; an empty result is ``model``.
+    """
+    s = re.sub(r"[^A-Za-z0-9._-]", "_", str(name)).lstrip(".")[:100]
+    return s if s.strip("_") else "model"
+
+
+def check_out_dir(out_dir: str | pathlib.Path) -> pathlib.Path:
+    """Check that a report can be written to ``out_dir``, before the analysis: raise
+    ``ValueError`` naming the problem (a file in the way, no permission, a name too long, or a
+    folder that holds other files than a previous report: a report replaces the whole folder).
+    """
+    out = _atomic.check_writable_folder(out_dir)
+    if out.is_dir():
+        entries = sorted(p.name for p in out.iterdir())
+        other = [e for e in entries if e not in _REPORT_FILES and not _FIGURE.fullmatch(e)]
+        if entries and (other or "summary.json" not in entries):
+            example = other[0] if other else entries[0]
+            raise ValueError(
+                f"output folder {str(out)!r} holds files that are not a jaxrotor report (e.g. "
+                f"{example!r}); writing a report replaces the whole folder. Choose a new or "
+                f"empty folder (CLI: --out, or leave out --no-subfolder)."
+            )
+    return out
+
+
 def write_report(
     res: Results, out_dir: str | pathlib.Path, progress: Callable[[str], None] | None = None
 ) -> pathlib.Path:
-    """Write summary.json, response CSVs, PNG figures, report.md and report.html."""
+    """Write summary.json, response CSVs, PNG figures, report.md and report.html, atomically.
+
+    Everything is written into a temporary folder beside ``out_dir``, which then replaces
+    ``out_dir`` (``jaxrotor._atomic.folder``): an error or a kill during the write leaves the
+    previous report as it was. ``out_dir`` may be new, empty or hold a previous report
+    (``check_out_dir``). Raises ``NonFiniteResultError`` before writing anything if a reported
+    number is NaN or infinite.
+    """
     from . import plot  # matplotlib only here
 
     say = progress or (lambda msg: None)
-    out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_out_dir(out_dir)
+    summary = summary_dict(res)  # checks that every reported number is finite
+    _check_finite_arrays(res)
     say(f"[5/5] writing the report to {out}/")
-    summary = summary_dict(res)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    _write_csv(res, out / "response.csv")
-    figs = plot.report_figures(res)
-    names = []
-    for name, fig in figs.items():
-        fig.savefig(out / f"{name}.png", dpi=110)
-        names.append(name)
-        plot.close(fig)
-    md = _markdown(res, summary, names)
-    (out / "report.md").write_text(md)
-    (out / "report.html").write_text(_html(md, out, names))
+    with _atomic.folder(out) as tmp:
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+        _write_csv(res, tmp / "response.csv")
+        figs = plot.report_figures(res)
+        names = []
+        try:
+            for name, fig in figs.items():
+                fig.savefig(tmp / f"{name}.png", dpi=110)
+                names.append(name)
+        finally:
+            for fig in figs.values():
+                plot.close(fig)
+        md = _markdown(res, summary, names)
+        (tmp / "report.md").write_text(md, encoding="utf-8")
+        (tmp / "report.html").write_text(_html(md, tmp, names), encoding="utf-8")
     return out
+
+
+def _non_finite(tree: Any, where: str) -> list[str]:
+    """Paths of the non-finite numbers in a JSON-like tree."""
+    if isinstance(tree, dict):
+        return [b for k, v in tree.items() for b in _non_finite(v, f"{where}.{k}")]
+    if isinstance(tree, list | tuple):
+        return [b for j, v in enumerate(tree) for b in _non_finite(v, f"{where}[{j}]")]
+    if isinstance(tree, float) and not math.isfinite(tree):
+        return [f"{where} = {tree}"]
+    return []
+
+
+def _raise_non_finite(res: Results, bad: list[str]) -> None:
+    raise NonFiniteResultError(
+        f"report of model {res.model.name!r}: {len(bad)} result(s) are not finite numbers: "
+        + "; ".join(bad[:4])
+        + ("; ..." if len(bad) > 4 else "")
+        + ". An input is far outside a physical range (e.g. an unbalance of 1e160 g mm "
+        "overflows the orbit size, a polar inertia of 1e300 kg m^2 the mode energies); "
+        "check the magnitudes and units of the model. No report was written."
+    )
+
+
+def _check_finite_arrays(res: Results) -> None:
+    bad = []
+    for label, d in (("p-p coupled", res.pp), ("p-p uncoupled", res.pp_uncoupled)):
+        for name, v in d.items():
+            if not np.all(np.isfinite(v)):
+                bad.append(f"{label} at probe {name!r}")
+    for name, v in res.pp_harmonic.items():
+        if not np.all(np.isfinite(v)):
+            bad.append(f"p-p of each harmonic at probe {name!r}")
+    if bad:
+        _raise_non_finite(res, bad)
 
 
 def summary_dict(res: Results) -> dict[str, Any]:
@@ -208,7 +295,7 @@ def summary_dict(res: Results) -> dict[str, Any]:
             "max_peak_to_peak_uncoupled_um": float(um(res.pp_uncoupled[p.name].max())),
             "rated": rv,
         }
-    return {
+    out = {
         "model": m.name,
         "description": m.description,
         "speed_range_rpm": [float(rpm(res.speeds[0])), float(rpm(res.speeds[-1]))],
@@ -233,6 +320,10 @@ def summary_dict(res: Results) -> dict[str, Any]:
         "probes": probes,
         "assumptions": list(m.assumptions),
     }
+    bad = _non_finite(out, "summary")
+    if bad:
+        _raise_non_finite(res, bad)
+    return out
 
 
 def _write_csv(res: Results, path: pathlib.Path) -> None:
@@ -252,6 +343,14 @@ def _write_csv(res: Results, path: pathlib.Path) -> None:
     np.savetxt(path, arr, delimiter=",", header=header, comments="", fmt="%.10g")
 
 
+def _percent_error(value: float, reference: float) -> str:
+    """``100 (value - reference) / reference`` to 4 decimals; "n/a" for a zero reference (no
+    response at the probe: e.g. every unbalance zero), where no relative error exists."""
+    if reference == 0 or not math.isfinite(reference):
+        return "n/a"
+    return f"{100 * (value - reference) / reference:.4f}"
+
+
 def _table3(res: Results) -> list[list[str]]:
     rows = []
     for p in res.model.probes:
@@ -259,10 +358,10 @@ def _table3(res: Results) -> list[list[str]]:
         if "eq26_max_radius" not in rv:
             continue
         ex, e26 = rv["exact_max_radius"], rv["eq26_max_radius"]
-        row = [p.name, f"{units.m_to_um(2 * ex):.4f}", f"{100 * (e26 - ex) / ex:.4f}"]
+        row = [p.name, f"{units.m_to_um(2 * ex):.4f}", _percent_error(e26, ex)]
         for key in ("one_revolution", "full_period"):
             s = rv[f"sampled_max_radius_{key}"]
-            row += [f"{100 * (e26 - s[str(n)]) / s[str(n)]:.4f}" for n in SAMPLES_PER_REV]
+            row += [_percent_error(e26, s[str(n)]) for n in SAMPLES_PER_REV]
         rows.append(row)
     return rows
 
