@@ -3,15 +3,41 @@
 
 MODEL is a TOML model file (see docs/model-format.md) or the name of a shipped example. Speeds on
 the command line are in rpm (driver); everything is converted to SI here, at the edge.
+
+Failures: every error is one line ``jaxrotor: ...`` on stderr (messages that list several
+places, such as a singular response, continue on indented lines) and a non-zero exit: 2 for a
+bad model, argument or output folder, 1 for a failure while writing, 130 for Ctrl-C and 143 for
+SIGTERM. The output folder is checked before the analysis starts, and the report is written
+atomically (``jaxrotor.report.write_report``), so an interrupted run leaves the previous report
+as it was. Set ``JAXROTOR_TRACEBACK=1`` to see the traceback of an unexpected error.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import pathlib
+import signal
 import sys
 
 from . import units
+
+#: Upper bounds on the grid sizes: a sweep of more speeds than this is never needed for a report
+#: (the response curves are plotted at ~1000 px) and would only exhaust memory.
+MAX_SPEEDS = 100_000
+MAX_CAMPBELL = 2_000
+
+
+class _Fail(Exception):
+    """A CLI failure: the message (one line) and the exit status."""
+
+    def __init__(self, message: str, status: int = 2):
+        super().__init__(message)
+        self.status = status
+
+
+class _Terminated(BaseException):
+    """Raised by the SIGTERM handler so that the atomic writers clean up on the way out."""
 
 
 def _load(model: str):
@@ -27,45 +53,64 @@ def _load(model: str):
         )
     from .io.toml import load
 
-    return load(path)
+    try:
+        return load(path)
+    except ValueError as err:
+        raise _Fail(f"cannot load {model!r}: {err}") from None
 
 
 def _speed_range(args, model):
     if args.speed_range is None:
         return None
     lo, hi = args.speed_range
-    if not (0 <= lo < hi):
+    if not (0 <= lo < hi) or hi == float("inf"):
         raise SystemExit(f"jaxrotor: --speed-range needs 0 <= LO < HI (rpm), got {lo} {hi}.")
     return float(units.rpm_to_rad_s(lo)), float(units.rpm_to_rad_s(hi))
+
+
+def _grid_size(value: int, flag: str, most: int) -> int:
+    if not 2 <= value <= most:
+        raise _Fail(f"{flag} must be between 2 and {most}, got {value}.")
+    return value
+
+
+def _out_folder(args, model) -> pathlib.Path:
+    """The report folder: --out, plus a subfolder named (safely) after the model."""
+    from .examples import EXAMPLES
+    from .report import check_out_dir, safe_folder_name
+
+    folder = args.model if args.model in EXAMPLES else safe_folder_name(model.name)
+    out = pathlib.Path(args.out) / folder if args.subfolder else pathlib.Path(args.out)
+    try:
+        return check_out_dir(out)
+    except ValueError as err:
+        raise _Fail(str(err)) from None
 
 
 def _run(args) -> int:
     from .report import analyse, stderr_progress, write_report
 
-    try:
-        model = _load(args.model)
-    except ValueError as err:
-        print(f"jaxrotor: cannot load {args.model!r}:\n{err}", file=sys.stderr)
-        return 2
-    from .examples import EXAMPLES
-
-    folder = args.model if args.model in EXAMPLES else model.name
-    out = pathlib.Path(args.out) / (folder if args.subfolder else "")
-    if args.n_speeds < 2 or args.n_campbell < 2:
-        print("jaxrotor: --n-speeds and --n-campbell must be at least 2.", file=sys.stderr)
-        return 2
+    n_speeds = _grid_size(args.n_speeds, "--n-speeds", MAX_SPEEDS)
+    n_campbell = _grid_size(args.n_campbell, "--n-campbell", MAX_CAMPBELL)
+    model = _load(args.model)
+    speed_range = _speed_range(args, model)
+    out = _out_folder(args, model)  # checked before minutes of analysis
     try:
         res = analyse(
             model,
-            n_speeds=args.n_speeds,
-            speed_range=_speed_range(args, model),
-            n_campbell=args.n_campbell,
+            n_speeds=n_speeds,
+            speed_range=speed_range,
+            n_campbell=n_campbell,
             progress=stderr_progress,
         )
     except ValueError as err:
-        print(f"jaxrotor: {err}", file=sys.stderr)
-        return 2
-    write_report(res, out, progress=stderr_progress)
+        raise _Fail(str(err)) from None
+    try:
+        write_report(res, out, progress=stderr_progress)
+    except ValueError as err:
+        raise _Fail(str(err)) from None
+    except OSError as err:
+        raise _Fail(f"cannot write the report to {str(out)!r}: {err.strerror or err}.", 1) from None
     print(f"report written to {out}/report.html")
     return 0
 
@@ -73,27 +118,85 @@ def _run(args) -> int:
 def _sensitivity(args) -> int:
     import json
 
+    from ._atomic import write_text
     from .sensitivity import format_report, sensitivity_report
 
+    n_speeds = _grid_size(args.n_speeds, "--n-speeds", MAX_SPEEDS)
+    model = _load(args.model)
+    if args.json:
+        target = pathlib.Path(args.json)
+        if target.is_dir() or not target.parent.is_dir():
+            raise _Fail(f"--json {args.json!r}: give a file in an existing folder.")
+        if not os.access(target.parent, os.W_OK):
+            raise _Fail(f"--json {args.json!r}: the folder is not writable.")
     try:
-        model = _load(args.model)
         rep = sensitivity_report(
             model,
             probes=args.probe or None,
-            n_speeds=args.n_speeds,
+            n_speeds=n_speeds,
             speed_range=_speed_range(args, model),
             top=args.top,
         )
     except ValueError as err:
-        print(f"jaxrotor: {err}", file=sys.stderr)
-        return 2
+        raise _Fail(str(err)) from None
     print(format_report(rep))
     if args.json:
-        pathlib.Path(args.json).write_text(json.dumps(rep, indent=2) + "\n")
+        try:
+            write_text(args.json, json.dumps(rep, indent=2, allow_nan=False) + "\n")
+        except ValueError as err:  # a NaN or infinity in the ranking
+            raise _Fail(f"--json: the ranking holds a non-finite number ({err}).") from None
+        except OSError as err:
+            raise _Fail(f"cannot write {args.json!r}: {err.strerror or err}.", 1) from None
     return 0
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit status (errors: one line on stderr, see above)."""
+    previous = None
+    try:
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread: leave SIGTERM alone
+        pass
+    try:
+        return _main(argv)
+    except _Fail as err:
+        print(f"jaxrotor: {err}", file=sys.stderr)
+        return err.status
+    except KeyboardInterrupt:
+        print(
+            "jaxrotor: interrupted; no report was written (a previous one is intact).",
+            file=sys.stderr,
+        )
+        return 130
+    except _Terminated:
+        print(
+            "jaxrotor: terminated; no report was written (a previous one is intact).",
+            file=sys.stderr,
+        )
+        return 143
+    except MemoryError:
+        print("jaxrotor: out of memory; use fewer speeds (--n-speeds).", file=sys.stderr)
+        return 1
+    except Exception as err:  # a bug: one line, unless the traceback is asked for
+        if os.environ.get("JAXROTOR_TRACEBACK"):
+            raise
+        msg = str(err).splitlines()[0] if str(err) else ""
+        print(
+            f"jaxrotor: internal error: {type(err).__name__}: {msg} (please report it; set "
+            f"JAXROTOR_TRACEBACK=1 for the traceback).",
+            file=sys.stderr,
+        )
+        return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _on_sigterm(signum, frame):
+    raise _Terminated()
+
+
+def _main(argv: list[str] | None) -> int:
     parser = argparse.ArgumentParser(prog="jaxrotor", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
