@@ -972,16 +972,18 @@ class _Reader:
         if rated is not None:
             self.positive("model", None, "rated_speed_rpm", rated, unit="rpm")
             rated = units.rpm_to_rad_s(rated)
+        name, description = g("name"), g("description", "")
+        assumptions = tuple(g("assumptions", []))
         try:
             return Model(
-                name=g("name"),
+                name=name,
                 system=system,
                 unbalances=tuple(unbalances),
                 probes=tuple(probes),
                 speed_range=sr,
                 rated_speed=rated,
-                description=g("description", ""),
-                assumptions=tuple(g("assumptions", [])),
+                description=description,
+                assumptions=assumptions,
             )
         except ValueError as exc:  # Model's own checks, for what the reader did not catch
             msg = str(exc)
