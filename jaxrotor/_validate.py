@@ -12,6 +12,11 @@ from typing import Any
 import jax
 import numpy as np
 
+#: Largest magnitude accepted for a physical parameter (SI). Real rotors stay below ~1e13
+#: (stiffnesses, moduli); beyond 1e100 a value is a mistake, and products of such values
+#: overflow float64 into inf/NaN results (issue 11: an unbalance of 1e160 g mm, Ip = 1e300).
+MAX_MAGNITUDE = 1e100
+
 
 def is_traced(x: Any) -> bool:
     return isinstance(x, jax.core.Tracer)
@@ -26,8 +31,9 @@ def float_array(value: Any, field: str, owner: str, *, shape: tuple[int, ...] | 
     """Return ``value`` as a float64 array, or raise ``ValueError`` naming ``owner.field``.
 
     Rejects float32/float16 input (jaxrotor computes in float64: stiffnesses of 1e9 N/m beside
-    masses of 1 kg lose their low digits in float32), non-numeric input, non-finite values and a
-    wrong shape. JAX arrays are kept as JAX arrays (so parameters stay differentiable).
+    masses of 1 kg lose their low digits in float32), complex, boolean and other non-numeric
+    input, non-finite values, magnitudes above ``MAX_MAGNITUDE`` and a wrong shape. JAX arrays
+    are kept as JAX arrays (so parameters stay differentiable).
     """
     if is_traced(value):
         return value
@@ -53,6 +59,12 @@ def float_array(value: Any, field: str, owner: str, *, shape: tuple[int, ...] | 
     if not np.all(np.isfinite(host)):
         raise ValueError(
             f"{owner}: field '{field}' contains non-finite values ({host}); give finite numbers."
+        )
+    if host.size and np.max(np.abs(host)) > MAX_MAGNITUDE:
+        raise ValueError(
+            f"{owner}: field '{field}' has a value of magnitude {np.max(np.abs(host)):.3g}, "
+            f"above {MAX_MAGNITUDE:.0e}; no parameter of a rotor is that large in SI units "
+            f"(and its squares overflow float64). Check the value and its units."
         )
     if shape is not None and host.shape != shape:
         raise ValueError(f"{owner}: field '{field}' must have shape {shape}, got {host.shape}.")

@@ -38,7 +38,13 @@ class Material:
 
     def __post_init__(self):
         for f in ("rho", "E", "G"):
-            object.__setattr__(self, f, positive(getattr(self, f), f, "Material"))
+            v = positive(getattr(self, f), f, "Material")
+            if np.ndim(v) > 1 or np.size(v) == 0:
+                raise ValueError(
+                    f"Material: field '{f}' has shape {np.shape(v)}; give a number, or a 1-D "
+                    f"array with one value per shaft element."
+                )
+            object.__setattr__(self, f, v)
         if not is_traced(self.E) and not is_traced(self.G):
             nu = np.asarray(self.E) / (2 * np.asarray(self.G)) - 1
             if np.any(nu <= -1) or np.any(nu >= 0.5):

@@ -25,7 +25,12 @@ def _items(items, kinds: tuple[type, ...], field: str, what: str) -> tuple:
         raise ValueError(
             f"Model: field '{field}' must be a list of {what} objects, got {type(items).__name__}."
         )
-    items = tuple(items)
+    try:
+        items = tuple(items)
+    except TypeError:  # e.g. a 0-d numpy array
+        raise ValueError(
+            f"Model: field '{field}' must be a list of {what} objects, got {type(items).__name__}."
+        ) from None
     for it in items:
         if not isinstance(it, kinds):
             raise ValueError(

@@ -74,7 +74,12 @@ def _as_tuple(items: Any, kind: type, field: str) -> tuple:
             f"System: field '{field}' must be a list of jaxrotor.{kind.__name__} objects (or a "
             f"single one), got {type(items).__name__}."
         )
-    items = tuple(items)
+    try:
+        items = tuple(items)
+    except TypeError:  # e.g. a 0-d numpy array
+        raise ValueError(
+            f"System: field '{field}' must be a list of jaxrotor.{kind.__name__} objects."
+        ) from None
     for it in items:
         if not isinstance(it, kind):
             raise ValueError(
