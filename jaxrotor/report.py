@@ -254,9 +254,8 @@ def _raise_non_finite(res: Results, bad: list[str]) -> None:
         f"report of model {res.model.name!r}: {len(bad)} result(s) are not finite numbers: "
         + "; ".join(bad[:4])
         + ("; ..." if len(bad) > 4 else "")
-        + ". An input is far outside a physical range (e.g. an unbalance of 1e160 g mm "
-        "overflows the orbit size, a polar inertia of 1e300 kg m^2 the mode energies); "
-        "check the magnitudes and units of the model. No report was written."
+        + ". The analysis overflowed or divided by zero: an input is far outside a physical "
+        "range; check the magnitudes and units of the model. No report was written."
     )
 
 
