@@ -87,6 +87,10 @@ def replace_folder(new: pathlib.Path, target: pathlib.Path) -> None:
     shutil.rmtree(old, ignore_errors=True)
 
 
+def _shorten(text: str, limit: int = 60) -> str:
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def check_writable_folder(target: str | os.PathLike) -> pathlib.Path:
     """Check, before any long computation, that a folder can be created (or replaced) at
     ``target``: raise ``ValueError`` naming the problem (a file in the way, no permission, a
@@ -97,27 +101,29 @@ def check_writable_folder(target: str | os.PathLike) -> pathlib.Path:
         target = target.resolve()
     if not target.name:
         raise ValueError(f"output folder {str(target)!r}: cannot replace the root folder.")
-    if len(os.fsencode(target.name)) > NAME_MAX:
-        raise ValueError(
-            f"output folder name {target.name[:40]!r}... is {len(os.fsencode(target.name))} "
-            f"bytes long; file systems allow {NAME_MAX}. Choose a shorter name."
-        )
-    for parent in (target, *target.parents):
-        if parent.exists() or parent.is_symlink():
-            if not parent.is_dir():
-                where = "" if parent == target else " (on the way to it)"
-                raise ValueError(
-                    f"output folder {str(target)!r}: {str(parent)!r}{where} is a file, not a "
-                    f"folder. Choose another output folder."
-                )
-            break
+    for part in target.parts:
+        if len(os.fsencode(part)) > NAME_MAX:
+            raise ValueError(
+                f"output folder {_shorten(str(target))!r}: the name {_shorten(part)!r} is "
+                f"{len(os.fsencode(part))} bytes long; file systems allow {NAME_MAX}. Choose "
+                f"a shorter name."
+            )
     try:
+        for parent in (target, *target.parents):
+            if parent.exists() or parent.is_symlink():
+                if not parent.is_dir():
+                    where = "" if parent == target else " (on the way to it)"
+                    raise ValueError(
+                        f"output folder {str(target)!r}: {str(parent)!r}{where} is a file, not "
+                        f"a folder. Choose another output folder."
+                    )
+                break
         target.parent.mkdir(parents=True, exist_ok=True)
         probe = tempfile.mkdtemp(dir=target.parent, prefix=_prefix(target.name) + ".tmp-")
         os.rmdir(probe)
     except OSError as exc:
         raise ValueError(
-            f"output folder {str(target)!r} cannot be written: {exc.strerror or exc} "
-            f"({exc.filename or target.parent})."
+            f"output folder {_shorten(str(target))!r} cannot be written: "
+            f"{exc.strerror or exc} ({_shorten(str(exc.filename or target.parent))})."
         ) from None
     return target
