@@ -10,8 +10,9 @@
 
 Replacing a folder takes two renames (POSIX has no atomic exchange of two non-empty folders):
 ``target`` -> ``.<name>.old-XXXX``, then the new folder -> ``target``, then the old copy is
-deleted. If the process is killed between the two renames (microseconds), ``target`` is
-missing but both reports are whole: the old one in ``.<name>.old-XXXX`` and the new one in
+deleted. An exception between the two renames (Ctrl-C; SIGTERM under the CLI, which turns it
+into one) puts the old folder back. If the process is killed outright (SIGKILL, power loss)
+between the two renames (microseconds), ``target`` is missing but both reports are whole: the old one in ``.<name>.old-XXXX`` and the new one in
 ``.<name>.tmp-XXXX``; rename either back. If it is killed while the old copy is being deleted,
 the new report is already in place and a partly deleted ``.old-`` folder is left beside it.
 Killed before the renames, ``target`` is untouched and a ``.tmp-`` folder is left.
