@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from . import _atomic, orbits, units
-from .harmonic import unbalance_response
+from .harmonic import Unbalance, unbalance_response
 from .modal import campbell, critical_speeds, modal, torsional_frequencies
 from .model import Model
 
@@ -122,15 +122,18 @@ def analyse(
         raise ValueError(f"n_speeds: need at least 2 speeds, got {n_speeds}.")
     rated = model.rated_speed if model.rated_speed is not None else hi
     system = model.system
+    # A model without unbalances is valid: its forced response is zero, which a zero unbalance
+    # on the driver gives through the same code (the modal part of the report is what it is for).
+    unbalances = model.unbalances or (Unbalance(system.shafts[0].name, 0, 0.0),)
     speeds = np.linspace(lo, hi, n_speeds)
     grid = np.append(speeds, rated)  # the rated speed rides along: row -1
     say(
         f"[1/5] coupled unbalance response, {n_speeds} speeds x {len(system.shafts)} harmonics "
         f"({system.n_dof} DOFs; the first call compiles)"
     )
-    resp = unbalance_response(system, model.unbalances, grid)
+    resp = unbalance_response(system, unbalances, grid)
     say("[2/5] uncoupled response (gear meshes removed)")
-    resp_u = unbalance_response(without_meshes(system), model.unbalances, grid)
+    resp_u = unbalance_response(without_meshes(system), unbalances, grid)
     z, z_u = np.asarray(resp.amplitudes), np.asarray(resp_u.amplitudes)
     probes = list(model.probes)
     coef = [_coefficients(z, system, p) for p in probes]

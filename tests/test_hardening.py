@@ -303,6 +303,17 @@ def test_report_of_a_two_shaft_model_with_zero_unbalances(tmp_path):
     assert {"orbits_rated.png", "cross_response.png", "eq26_vs_exact.png"} <= set(files)
 
 
+def test_report_of_a_model_without_unbalances(tmp_path):
+    m = _geared_zero_unbalance()
+    m = Model(
+        m.name, m.system, [], probes=m.probes, speed_range=m.speed_range, rated_speed=m.rated_speed
+    )
+    res = report.analyse(m, n_speeds=16, n_campbell=6)  # same shapes as above: no new compile
+    summary = json.loads(_snapshot(report.write_report(res, tmp_path / "r"))["summary.json"])
+    assert summary["probes"]["pinion end"]["max_peak_to_peak_um"] == 0.0  # exactly: no force
+    assert summary["torsional_natural_frequencies_cpm"]["torsion_only"]
+
+
 # ----------------------------------------------------------------------------- 5. loader gaps
 TEXT = SHIPPED.read_text(encoding="utf-8")
 RATED_LINE = 1 + TEXT.split("\n").index("rated_speed_rpm = 3420.0")
