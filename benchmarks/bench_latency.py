@@ -135,6 +135,7 @@ def report(new: dict, old: dict | None, info: dict, old_label: str) -> str:
         ]
     header += ["target empty", "target warm"]
     n = len(next(iter(new.values()))["cold"])
+    n_old = len(next(iter(old.values()))["cold"]) if old else 0
     parts = [
         HEADING,
         "",
@@ -145,7 +146,8 @@ def report(new: dict, old: dict | None, info: dict, old_label: str) -> str:
         "compilation cache folder per run; 'warm cache': one folder that a first, untimed run "
         "filled."
         + (
-            f" '{old_label}': the same measurements of that checkout, in the same run."
+            f" '{old_label}': the same measurements of that checkout in the same run (median "
+            f"of {n_old}; it has no persistent cache, so its warm runs compile again)."
             if old
             else ""
         ),
@@ -187,11 +189,14 @@ def main() -> None:
     ap.add_argument("--no-write", action="store_true", help="do not update RESULTS.md")
     ap.add_argument("--checkout", help="another checkout of the project to measure alongside")
     ap.add_argument("--checkout-label", default="before")
+    ap.add_argument("--checkout-repeats", type=int, default=2, help="runs per figure there")
     args = ap.parse_args()
     repeats = 1 if args.quick else 3
     info = C.machine()
     new = measure(C.ROOT, repeats)
-    old = measure(pathlib.Path(args.checkout).resolve(), repeats) if args.checkout else None
+    old = None
+    if args.checkout:
+        old = measure(pathlib.Path(args.checkout).resolve(), min(repeats, args.checkout_repeats))
     text = report(new, old, info, args.checkout_label)
     print(text)
     if not args.no_write:
