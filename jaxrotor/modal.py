@@ -61,7 +61,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._validate import float_array, speed_values
-from .assembly import assemble_unjitted, check_speed_range
+from .assembly import assemble, assemble_unjitted, check_speed_range
 from .system import DOFS_PER_NODE, System
 
 _RIGID_TOL = 1e-6  # default oscillation threshold, in units of the reference frequency s
@@ -69,12 +69,14 @@ _NO_LATERAL = 1e-9  # lateral energy share below which a mode has no whirl direc
 
 
 # ----------------------------------------------------------------------------- core (traced)
-def _reference_frequency(M, K):
-    """s = sqrt(min_i K_ii / M_ii) over the DOFs with stiffness (rad/s); 1 if there are none."""
-    kd, md = jnp.abs(jnp.diag(K)), jnp.diag(M)
-    ratio = jnp.where(kd > 0, kd / md, jnp.inf)
-    s2 = jnp.min(ratio)
-    return jnp.sqrt(jnp.where(jnp.isfinite(s2) & (s2 > 0), s2, 1.0))
+def _reference_frequency(M, K, xp=jnp):
+    """s = sqrt(min_i K_ii / M_ii) over the DOFs with stiffness (rad/s); 1 if there are none.
+    ``xp``: ``jax.numpy`` (traced) or ``numpy`` (host)."""
+    kd, md = xp.abs(xp.diag(K)), xp.diag(M)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = xp.where(kd > 0, kd / md, xp.inf)
+    s2 = xp.min(ratio)
+    return xp.sqrt(xp.where(xp.isfinite(s2) & (s2 > 0), s2, 1.0))
 
 
 def _rigid_torsion(system: System):
@@ -104,7 +106,7 @@ def _rigid_torsion(system: System):
     return jnp.zeros((system.n_dof, len(labels))).at[rows, col[owner]].set(ratios[owner])
 
 
-def _shift_rigid(M, K, D, R, value):
+def _shift_rigid(M, K, D, R, value, xp=jnp):
     """``K + value sum_g M r_g r_g^T M / (r_g^T M r_g)``: moves the double zero root of each
     rigid-body vector r_g to ``lambda^2 = -value`` and leaves every other root unchanged.
 
@@ -112,17 +114,18 @@ def _shift_rigid(M, K, D, R, value):
     ``lambda != 0``, and the added term annihilates phi). Each r_g is checked in the graph and only
     shifted where it is a null vector (to rounding), so a future component acting on theta_z
     switches the shift off instead of changing the physics. Returns (K', mask of shifted groups).
+    ``xp``: ``jax.numpy`` (traced) or ``numpy`` (host).
     """
     MR = M @ R
-    norm = jnp.sum(R * MR, axis=0)
+    norm = xp.sum(R * MR, axis=0)
 
     def null(A):  # A r = A^T r = 0 to rounding: |A r| <= 1e-10 |A| |r| row by row
-        bound = 1e-10 * (jnp.abs(A) @ jnp.abs(R))
-        bound_t = 1e-10 * (jnp.abs(A).T @ jnp.abs(R))
-        return jnp.all(jnp.abs(A @ R) <= bound, 0) & jnp.all(jnp.abs(A.T @ R) <= bound_t, 0)
+        bound = 1e-10 * (xp.abs(A) @ xp.abs(R))
+        bound_t = 1e-10 * (xp.abs(A).T @ xp.abs(R))
+        return xp.all(xp.abs(A @ R) <= bound, 0) & xp.all(xp.abs(A.T @ R) <= bound_t, 0)
 
     ok = null(K) & null(D) & (norm > 0)
-    w = jnp.where(ok, value / jnp.where(norm > 0, norm, 1.0), 0.0)
+    w = xp.where(ok, value / xp.where(norm > 0, norm, 1.0), 0.0)
     return K + (MR * w) @ MR.T, ok
 
 
@@ -232,6 +235,8 @@ def _modes_one(system: System, speed, min_frequency, damped):
         s=s,
         shifted=shifted,
         M=M,
+        K=K,
+        R=R,
     )
 
 
@@ -407,9 +412,15 @@ def modal(
         _check_n_modes(n_modes, "modal")
     mf = _check_min_frequency(min_frequency, "modal")
     check_speed_range(system, speed)
-    r = _modes_at(system, speed, mf, 1.0 if damped else 0.0)
+    return _modes_from(
+        _modes_at(system, speed, mf, 1.0 if damped else 0.0), n_modes, "modal", speed
+    )
+
+
+def _modes_from(r: dict, n_modes: int | None, where: str, speed) -> Modes:
+    """``Modes`` from one ``_modes_at`` result (the n_modes lowest; all if None)."""
     if not np.all(np.isfinite(r["lam_all"])):
-        _raise_non_finite("modal", speed)
+        _raise_non_finite(where, speed)
     keep = np.flatnonzero(r["valid"])[:n_modes]
     lam = r["lam_all"][r["idx"][keep]]
     shapes = r["phi"][:, keep]
@@ -724,32 +735,57 @@ def critical_speeds(
 
 
 # ----------------------------------------------------------------------------- torsion
-def _torsion_only(system: System, speed):
-    """Eigenvalues w^2 (ascending) of the theta_z-only model, by shift-invert about sigma.
+def _torsion_only(system: System, M: np.ndarray, K: np.ndarray, R: np.ndarray):
+    """Eigenvalues w^2 (ascending) of the theta_z-only model, by shift-invert about sigma, in
+    numpy from the full matrices ``M``, ``K`` and the rigid twist vectors ``R`` at one speed.
 
     With ``sigma = min_i K_ii / M_ii`` and ``K + sigma M = L L^T``, ``L^-1 M L^-T`` has
     eigenvalues ``1/(w^2 + sigma)``: errors scale with sigma (the low end of the spectrum), not
     with the largest ``w^2``, and a node with tiny inertia (a massless gear) only adds a tiny
     eigenvalue. The rigid-body twist of each gear group is first moved to ``w^2 = -sigma/2``
-    (``_shift_rigid``), so it cannot leak into the reported frequencies.
+    (``_shift_rigid``), so it cannot leak into the reported frequencies. A symmetric problem of
+    one DOF per node: numpy solves it in far less time than compiling it would take.
     """
-    mats = assemble_unjitted(system, speed)
     tz = np.flatnonzero(np.tile(np.arange(DOFS_PER_NODE) == 4, system.n_dof // DOFS_PER_NODE))
-    m, k = mats.M[np.ix_(tz, tz)], mats.K[np.ix_(tz, tz)]
+    m, k = M[np.ix_(tz, tz)], K[np.ix_(tz, tz)]
     k = 0.5 * (k + k.T)
-    sigma = _reference_frequency(m, k) ** 2
-    r = _rigid_torsion(system)[tz]
-    k, _ = _shift_rigid(m, k, jnp.zeros_like(k), r, -0.5 * sigma)  # rigid twist: w^2 = -sigma/2
-    chol = jnp.linalg.cholesky(k + sigma * m)
-    solve = lambda x: jax.scipy.linalg.solve_triangular(chol, x, lower=True)  # noqa: E731
-    y = solve(solve(m).T).T
-    mu = jnp.linalg.eigvalsh(0.5 * (y + y.T))[::-1]
-    tiny = jnp.finfo(jnp.float64).tiny
-    w2 = jnp.where(mu > tiny, 1.0 / jnp.where(mu > tiny, mu, 1.0) - sigma, jnp.inf)
+    sigma = float(_reference_frequency(m, k, xp=np)) ** 2
+    k, _ = _shift_rigid(m, k, np.zeros_like(k), R[tz], -0.5 * sigma, xp=np)
+    chol = np.linalg.cholesky(k + sigma * m)
+    x = np.linalg.solve(chol, m)  # L^-1 M
+    y = np.linalg.solve(chol, x.T).T  # L^-1 M L^-T
+    mu = np.linalg.eigvalsh(0.5 * (y + y.T))[::-1]
+    tiny = np.finfo(np.float64).tiny
+    w2 = np.where(mu > tiny, 1.0 / np.where(mu > tiny, mu, 1.0) - sigma, np.inf)
+    # mu below eps (relative to its largest value, 1/sigma) is rounding, not a frequency: the
+    # shift-invert resolves w^2 up to sigma / eps only
+    w2 = np.where(w2 > sigma / np.finfo(np.float64).eps, np.inf, w2)
     return w2, sigma
 
 
-_torsion_only_jit = jax.jit(_torsion_only)
+def _torsion_only_frequencies(system: System, M, K, R, speed) -> np.ndarray:
+    """``torsional_frequencies(lateral="fixed")`` (all of them) from the matrices at ``speed``."""
+    M, K, R = (np.asarray(x, dtype=np.float64) for x in (M, K, R))
+    if not (np.all(np.isfinite(M)) and np.all(np.isfinite(K))):
+        _raise_non_finite("torsional_frequencies", speed)
+    try:
+        w2, sigma = _torsion_only(system, M, K, R)
+    except np.linalg.LinAlgError:
+        _raise_non_finite("torsional_frequencies", speed)
+    w = np.sqrt(np.clip(w2, 0.0, None))
+    # w = inf: beyond resolution (w^2 > sigma / eps: a near-massless node on a stiff spring)
+    return w[(w > _RIGID_TOL * np.sqrt(sigma)) & np.isfinite(w)]
+
+
+def torsional_pair(system: System, speed, n_modes: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """``torsional_frequencies`` with ``lateral="coupled"`` and ``"fixed"`` from ONE undamped
+    eigen-solve at ``speed`` (the torsion-only matrices come with it): what a report needs."""
+    _check_n_modes(n_modes, "torsional_pair")
+    check_speed_range(system, speed)
+    r = _modes_at(system, speed, -1.0, 0.0)
+    coupled = _modes_from(r, None, "torsional_frequencies", speed)
+    f = coupled.natural_frequencies[coupled.torsional_share > 0.5][:n_modes]
+    return f, _torsion_only_frequencies(system, r["M"], r["K"], r["R"], speed)[:n_modes]
 
 
 def torsional_frequencies(
@@ -761,7 +797,8 @@ def torsional_frequencies(
     ``speed`` included) whose kinetic energy is mostly torsional (torsional share > 0.5); their
     natural frequencies ``|lambda|``. ``lateral="fixed"``: the pure torsional model (only the
     theta_z DOFs, gear centres held fixed), as in a classical torsional analysis
-    (``K_t phi = w^2 M_t phi``, solved in shift-invert form, see ``_torsion_only``); frequencies
+    (``K_t phi = w^2 M_t phi``, solved in shift-invert form in numpy after the compiled
+    assembly, see ``_torsion_only``); frequencies
     beyond its resolution (``w^2 > sigma / eps``: a near-massless node on a stiff spring) are
     left out. ``n_modes``: how many to return (fewer if the model has fewer).
 
@@ -784,11 +821,6 @@ def torsional_frequencies(
             f"torsional_frequencies: lateral must be 'coupled' or 'fixed', got {lateral!r}."
         )
     check_speed_range(system, speed)
-    w2, sigma = _torsion_only_jit(system, jnp.asarray(speed, jnp.float64))
-    w2, sigma = np.asarray(w2), float(sigma)
-    if np.any(np.isnan(w2)):
-        _raise_non_finite("torsional_frequencies", speed)
-    w = np.sqrt(np.clip(w2, 0.0, None))
-    # w = inf: beyond resolution (w^2 > sigma / eps: a near-massless node on a stiff spring)
-    w = w[(w > _RIGID_TOL * np.sqrt(sigma)) & np.isfinite(w)]
-    return w[:n_modes]
+    mats = assemble(system, speed)  # the compiled assembly; the eigen-solve runs in numpy
+    R = _rigid_torsion(system)
+    return _torsion_only_frequencies(system, mats.M, mats.K, R, speed)[:n_modes]

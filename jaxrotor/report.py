@@ -35,7 +35,7 @@ import numpy as np
 
 from . import _atomic, orbits, units
 from .harmonic import Unbalance, unbalance_response
-from .modal import campbell, critical_speeds, modal, torsional_frequencies
+from .modal import campbell, critical_speeds, modal, torsional_pair
 from .model import Model
 
 SAMPLES_PER_REV = (10, 100, 1000)
@@ -182,16 +182,13 @@ def analyse(
             rated_out[p.name] = out
     say("[4/5] torsional natural frequencies, Campbell diagram, critical speeds")
     damped = modal(system, rated)
+    t_coupled, t_fixed = torsional_pair(system, rated)  # one undamped eigen-solve for both
     tors = {
         "damped_at_rated": (
             damped.natural_frequencies[damped.torsional_share > 0.5][:4] / (2 * np.pi)
         ).tolist(),
-        "coupled": (
-            np.asarray(torsional_frequencies(system, rated, lateral="coupled")) / (2 * np.pi)
-        ).tolist(),
-        "torsion_only": (
-            np.asarray(torsional_frequencies(system, rated, lateral="fixed")) / (2 * np.pi)
-        ).tolist(),
+        "coupled": (t_coupled / (2 * np.pi)).tolist(),
+        "torsion_only": (t_fixed / (2 * np.pi)).tolist(),
     }
     camp = campbell(system, np.linspace(lo, hi, n_campbell), n_modes=16)
     crit = critical_speeds(system, (lo, hi), n_grid=n_campbell, n_modes=16)
