@@ -261,12 +261,18 @@ def _modes_at(system: System, speed: float, min_frequency: float, damped: float)
     return {k: np.asarray(v) for k, v in r.items()}
 
 
-def _frequencies(system: System, speeds: np.ndarray, n_modes: int, damped: float) -> np.ndarray:
+def _frequencies(
+    system: System, speeds: np.ndarray, n_modes: int, damped: float, memo: dict | None = None
+) -> np.ndarray:
     """The n_modes lowest oscillating frequencies ``Im(lambda)`` (NaN-padded), (len(speeds),
-    n_modes), speed by speed through ``_modes_jit``; raises if an eigenvalue is non-finite."""
+    n_modes), speed by speed through ``_modes_jit``; raises if an eigenvalue is non-finite.
+    ``memo`` (speed -> (whirl, torsional share) per mode) keeps every solve's labels."""
     out = np.full((speeds.size, n_modes), np.nan)
     for i, sp in enumerate(speeds):
         r = _modes_at(system, float(sp), -1.0, damped)
+        if memo is not None:  # only the labels (small), not the mode shapes
+            md = _modes_from(r, None, "critical_speeds", sp)
+            memo[float(sp)] = (md.whirl, md.torsional_share)
         if not np.all(np.isfinite(r["lam_all"])):
             _raise_non_finite("critical_speeds", sp)
         idx, valid = r["idx"][:n_modes], r["valid"][:n_modes]
@@ -689,7 +695,8 @@ def critical_speeds(
     grid = np.linspace(lo, hi, int(n_grid))
     check_speed_range(system, grid)
     m = min(int(n_modes), system.n_dof)
-    freqs = _frequencies(system, grid, m, 0.0)
+    memo: dict = {}  # every undamped solve, so that the labels at the roots cost nothing more
+    freqs = _frequencies(system, grid, m, 0.0, memo)
     ratios = np.abs(np.asarray(system.speed_ratios()))
     brackets = []  # (a, b, fa, fb, branch, |ratio|, shaft name)
     for name in chosen:
@@ -707,7 +714,7 @@ def critical_speeds(
     ratio = np.array([br[5] for br in brackets])
 
     def residual(x, live):
-        f = _frequencies(system, x, m, 0.0)
+        f = _frequencies(system, x, m, 0.0, memo)
         return f[np.arange(x.size), branch[live]] - ratio[live] * x
 
     x, conv = _illinois(residual, a, b, fa, fb, float(xtol), int(refine))
@@ -723,13 +730,12 @@ def critical_speeds(
         )
     found = []
     for k, br in enumerate(brackets):
-        md = modal(system, float(x[k]), damped=False)
+        at = memo.get(float(x[k]))  # the root is the last point the refinement solved
+        if at is None:
+            md = modal(system, float(x[k]), damped=False)
+            at = (md.whirl, md.torsional_share)
         j = br[4]
-        whirl, tors = (
-            (int(md.whirl[j]), float(md.torsional_share[j]))
-            if j < len(md.whirl)
-            else (0, float("nan"))
-        )
+        whirl, tors = (int(at[0][j]), float(at[1][j])) if j < len(at[0]) else (0, float("nan"))
         found.append(CriticalSpeed(float(x[k]), br[6], float(br[5] * x[k]), j, whirl, tors))
     return sorted(found, key=lambda c: (c.speed, c.shaft))
 
