@@ -338,3 +338,84 @@ def subspace_residual(basis: np.ndarray, vectors: np.ndarray) -> float:
     """Largest relative distance of the columns of ``vectors`` from span(basis) (orthonormal)."""
     r = vectors - basis @ (basis.T @ vectors)
     return float((np.linalg.norm(r, axis=0) / np.linalg.norm(vectors, axis=0)).max())
+
+
+# ------------------------------------------------------------------ tolerances (error models)
+# Every tolerance in the tests comes from a stated error model, not from a margin measured on one
+# machine: XLA's vectorisation (AVX-512, AVX2, SSE4.2 via XLA_FLAGS=--xla_cpu_max_isa=...) and the
+# BLAS change the order of floating-point operations, so only the size of the rounding error is
+# portable, never its value. The models used:
+#
+# * EPS = 2^-52 (twice the unit roundoff u = 2^-53): one correctly rounded operation on a value
+#   of magnitude x errs by <= u |x|; a sum or dot product of n terms by <= n u sum|terms|
+#   (Higham 2002, section 3.1), so a comparison of two roundings of the same n-term formula
+#   allows ``n * EPS`` relative (a few EPS for a closed form of a handful of operations).
+# * Linear solves: a backward-stable solve has relative forward error <~ cond(A) u; for the
+#   harmonic solves the library's own statistical estimate ``Response.error_estimate`` (Kenney &
+#   Laub 1994; it is reliable within a factor ~10, so bounds use SCE_FACTOR = 10 times it). It
+#   covers the lateral u, v DOFs only, normwise over the nodes of one (speed, harmonic).
+# * Discretisation (FE convergence h^p), stopping rules of iterations (Illinois ``xtol``,
+#   optimizer tolerances) and central differences (truncation h^2 f'''/6 + rounding eps f/h)
+#   are stated where they are used.
+
+#: Machine epsilon of float64, 2^-52 (twice the unit roundoff).
+EPS = float(np.finfo(np.float64).eps)
+#: Statistical condition estimation is reliable within a factor ~10 (Kenney & Laub 1994).
+SCE_FACTOR = 10.0
+#: Relative rounding of forming a force vector or a few products after a solve (a handful of
+#: operations per entry): added as a floor to the solve-error bounds.
+POST_EPS = 16 * EPS
+
+#: Largest measured/bound ratio per label seen by ``within`` in this process (read by an
+#: optional measurement plugin to report margins; nothing in the tests depends on it).
+MARGINS: dict[str, float] = {}
+
+
+def within(measured, bound, label: str) -> None:
+    """assert measured <= bound (elementwise, broadcast) and record the largest ratio."""
+    measured, bound = np.broadcast_arrays(np.asarray(measured, float), np.asarray(bound, float))
+    assert np.all(np.isfinite(measured)), f"{label}: non-finite values"
+    ratio = float(np.max(np.where(measured == 0, 0.0, measured / np.where(bound > 0, bound, 0))))
+    MARGINS[label] = max(MARGINS.get(label, 0.0), ratio)
+    assert np.all(measured <= bound), f"{label}: measured/bound = {ratio:.3g} > 1"
+
+
+def estimate_bound(err_a, err_b, scale, floor: float = POST_EPS):
+    """``SCE_FACTOR (e_a + e_b) scale + floor scale``: how far two solutions of the same system
+    may differ when each is accurate to its own error estimate (relative to ``scale``)."""
+    return (SCE_FACTOR * (np.asarray(err_a) + np.asarray(err_b)) + floor) * np.asarray(scale)
+
+
+def lateral_index(n_dof: int) -> np.ndarray:
+    """Indices of the u, v DOFs (5 DOFs per node: u, v, theta_x, theta_y, theta_z)."""
+    return np.flatnonzero(np.tile([True, True, False, False, False], n_dof // 5))
+
+
+def assert_close_by_estimate(a, b, err_a, err_b, label: str, dofs=None) -> None:
+    """Amplitudes (..., n_dof) of two solves of the same equations agree to their estimates:
+    ``max_dofs |a - b| <= SCE_FACTOR (e_a + e_b) max_dofs |b| + POST_EPS max_dofs |b|`` per
+    leading index; ``err_*`` broadcast against the leading shape. ``dofs`` (default: the
+    lateral u, v DOFs the estimate covers) selects the entries compared."""
+    a, b = np.asarray(a), np.asarray(b)
+    if dofs is None:
+        dofs = lateral_index(b.shape[-1])
+    a, b = a[..., dofs], b[..., dofs]
+    within(np.abs(a - b).max(-1), estimate_bound(err_a, err_b, np.abs(b).max(-1)), label)
+
+
+def cond_eps_bound(A, factor: float = 1.0) -> float:
+    """``factor * cond_2(A) * EPS``: the relative forward error a backward-stable solve (or
+    eigen-decomposition) of A may have."""
+    return factor * float(np.linalg.cond(np.asarray(A))) * EPS
+
+
+def componentwise_error_bound(D, D_abs, z, rhs, n_terms: int | None = None) -> np.ndarray:
+    """First-order componentwise forward-error bound of the solution ``z`` of ``D z = rhs``:
+    ``|D^-1| (gamma (D_abs |z| + |rhs|))`` with ``gamma = n u`` for the n-term residual rows
+    (Higham 2002, Thm. 7.4 with the componentwise backward error of forming and solving the
+    system, ``D_abs`` the entrywise bound of the terms that formed ``D``). Rigorous to first order
+    for every DOF, rotations and twists included (unlike the lateral-only error estimate)."""
+    D = np.asarray(D)
+    n = D.shape[0] if n_terms is None else n_terms
+    g = n * EPS / 2 * (np.asarray(D_abs) @ np.abs(z) + np.abs(rhs))
+    return np.abs(np.linalg.inv(D)) @ g
