@@ -1,10 +1,10 @@
 """Large sweeps (``jaxrotor.sweeps``): chunked grids, Monte Carlo unbalance sets, sharding.
 
 References: ``jr.unbalance_response`` on the same grid (chunking, sharding) and on each sample's
-unbalance set (Monte Carlo by superposition). Tolerances: the chunked sweep runs the same
-compiled code on the same speeds, so it is exact up to the rounding of a different batch
-composition (measured 0); superposition rounds differently from one solve with the summed force,
-so it agrees to the forward error of the solves (error estimate ~1e-15 on the rig) -> 1e-12.
+unbalance set (Monte Carlo by superposition). Tolerances (helpers, "tolerances"): the chunked
+sweep runs the same equations on the same speeds in another batch composition, and superposition
+rounds differently from one solve with the summed force, so both agree with the reference to the
+sum of the two sides' forward errors, each bounded by its error estimate (x SCE_FACTOR).
 The two-device check runs in a subprocess with ``--xla_force_host_platform_device_count=2``
 (the device count is fixed when JAX starts).
 """
@@ -22,7 +22,16 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import cached_rig, replace_leaf
+from helpers import (
+    EPS,
+    SCE_FACTOR,
+    assert_close_by_estimate,
+    cached_rig,
+    estimate_bound,
+    lateral_index,
+    replace_leaf,
+    within,
+)
 
 import jaxrotor as jr
 from jaxrotor import harmonic, sweeps
@@ -37,12 +46,6 @@ def _unbalances(scale: float = 1.0) -> list[jr.Unbalance]:
         jr.Unbalance("driver", 1, 5e-5 * scale, 2.0),
         jr.Unbalance("driven", 3, 1e-5 * scale, -1.0),
     ]
-
-
-def _rel(a, b) -> float:
-    """Largest difference per (speed, harmonic), relative to the largest amplitude there."""
-    a, b = np.asarray(a), np.asarray(b)
-    return float(np.max(np.abs(a - b).max(axis=-1) / np.abs(b).max(axis=-1)))
 
 
 @pytest.fixture(scope="module")
@@ -61,14 +64,24 @@ def test_chunked_equals_unchunked_with_one_compilation_and_progress(reference):
     assert harmonic._sweep_jit._cache_size() - before <= 1  # all four chunks: one program
     assert calls == [(10, 37), (20, 37), (30, 37), (37, 37)]
     assert isinstance(resp.amplitudes, np.ndarray) and resp.amplitudes.shape == (37, 2, 45)
-    np.testing.assert_array_equal(resp.speeds, SPEEDS)
-    assert _rel(resp.amplitudes, reference.amplitudes) <= 1e-12
-    for name in ("residual", "pivot_ratio", "error_estimate"):
-        np.testing.assert_allclose(
-            getattr(resp, name), getattr(reference, name), rtol=1e-6, atol=1e-15
-        )
-    np.testing.assert_allclose(
-        resp.max_radius("driven", 3), reference.max_radius("driven", 3), rtol=1e-12
+    np.testing.assert_array_equal(resp.speeds, SPEEDS)  # copied values
+    e_c, e_r = np.asarray(resp.error_estimate), np.asarray(reference.error_estimate)
+    assert_close_by_estimate(resp.amplitudes, reference.amplitudes, e_c, e_r, "chunked")
+    # The diagnostics are rounding-level quantities computed from rounding errors, so two
+    # roundings agree in size only: the residuals are both backward errors of accepted solves
+    # (<= BLOCK_BACKWARD_TOL), the error estimates agree within SCE's factor.
+    assert np.asarray(resp.residual).max() <= harmonic.BLOCK_BACKWARD_TOL
+    assert np.all((e_c <= SCE_FACTOR * e_r) & (e_r <= SCE_FACTOR * e_c))
+    # the pivot ratio is a ratio of pivots of the same factorisation: a few EPS x growth; the
+    # pivots are data-dependent roundings of n-step eliminations (n EPS each, n = n_dof)
+    piv_c, piv_r = np.asarray(resp.pivot_ratio), np.asarray(reference.pivot_ratio)
+    n_dof = system.n_dof
+    within(np.abs(piv_c - piv_r), 2 * n_dof * EPS * piv_r + 1e-300, "chunked pivot ratio")
+    # max radius: a stationary maximum of the orbit, absolute error <= that of the amplitudes
+    z_uv = np.abs(np.asarray(reference.amplitudes)[..., lateral_index(n_dof)]).max(-1)
+    dr = estimate_bound(e_c, e_r, z_uv).sum(-1)  # both harmonics add at the node
+    within(
+        np.abs(resp.max_radius("driven", 3) - reference.max_radius("driven", 3)), dr, "chunked r"
     )
     # New unbalance values of the same shapes: no compilation at all.
     n = harmonic._sweep_jit._cache_size()
@@ -76,7 +89,9 @@ def test_chunked_equals_unchunked_with_one_compilation_and_progress(reference):
         system, _unbalances(2.0), SPEEDS, chunk=10, batch_size=5
     )
     assert harmonic._sweep_jit._cache_size() == n
-    assert _rel(again.amplitudes, 2.0 * reference.amplitudes) <= 1e-12
+    # linear in the unbalances (x2 is exact in binary): the same bound as above
+    e_a = np.asarray(again.error_estimate)
+    assert_close_by_estimate(again.amplitudes, 2.0 * reference.amplitudes, e_a, e_r, "x2")
 
 
 def test_chunked_gradient_matches_central_differences():
@@ -93,6 +108,9 @@ def test_chunked_gradient_matches_central_differences():
     k0 = jeffcott.STIFFNESS
     h = 1e-5 * k0  # ~ sqrt(eps) relative
     fd = (loss(k0 + h) - loss(k0 - h)) / (2 * h)
+    # Central differences: truncation h^2 |f3|/6 with |f3| ~ |f'|/(k0 zeta)^2 near the mode
+    # (the loss varies on the scale 2 zeta k0 = 0.04 k0): (1e-5/0.04)^2/6 = 1e-8 relative;
+    # rounding EPS |f| / h ~ 2e-11 |f|/k0 relative to |f'| ~ |f|/(0.04 k0): ~1e-12. rtol 1e-6.
     np.testing.assert_allclose(jax.grad(loss)(k0), fd, rtol=1e-6)
 
 
@@ -125,18 +143,24 @@ def test_monte_carlo_equals_each_set_solved_directly(reference):
             for j, u in enumerate(_unbalances())
         ]
         ref = jr.unbalance_response(system, unb, speeds)
-        # Both sides are accurate to their error estimates (relative to the largest lateral
-        # amplitude); on this rig the driven harmonic's reach 1.6e-12 near a resonance.
+        # Both sides are accurate to their error estimates, relative to the largest lateral
+        # amplitude of the (speed, harmonic) (the estimate is normwise over the nodes: a probe
+        # with a small amplitude gets the same absolute error, so no relative test per node).
+        # mc.error_estimate bounds every sample's unit-unbalance solves (sweeps docstring).
+        e_ref = np.asarray(ref.error_estimate)
         scale = np.abs(np.asarray(ref.amplitudes)[:, :, lateral]).max(-1)
-        tol = (1e-13 + 4.0 * (mc.error_estimate + np.asarray(ref.error_estimate))) * scale
+        tol = estimate_bound(mc.error_estimate, e_ref, scale)
         for shaft, node in nodes:
             got = mc.complex_amplitudes(shaft, node)[s]
             want = np.asarray(ref.complex_amplitudes(shaft, node))
-            assert np.all(np.abs(got - want).max(-1) <= tol), (s, shaft, node)
-            assert _rel(got, want) <= 1e-11
-    np.testing.assert_allclose(
-        mc.peak_to_peak("driven", 3)[s], ref.peak_to_peak("driven", 3), rtol=1e-11
-    )  # the last sample
+            within(np.abs(got - want).max(-1), tol, f"monte carlo {shaft} {node}")
+    # the last sample: peak-to-peak is twice a stationary max radius, whose absolute error is
+    # at most the sum over harmonics of the amplitude errors
+    within(
+        np.abs(mc.peak_to_peak("driven", 3)[s] - ref.peak_to_peak("driven", 3)),
+        2 * tol.sum(-1),
+        "monte carlo p-p",
+    )
     # angles=None takes the template unbalances' angles.
     mc0 = sweeps.monte_carlo_unbalance_response(
         system, _unbalances(), speeds, mags[:2], nodes=nodes, chunk=16, batch_size=8
@@ -146,9 +170,10 @@ def test_monte_carlo_equals_each_set_solved_directly(reference):
         [jr.Unbalance(u.shaft, u.node, mags[1, j], u.angle) for j, u in enumerate(_unbalances())],
         speeds,
     )
-    assert (
-        _rel(mc0.complex_amplitudes("driver", 2)[1], ref.complex_amplitudes("driver", 2)) <= 1e-11
-    )
+    scale = np.abs(np.asarray(ref.amplitudes)[:, :, lateral]).max(-1)
+    tol = estimate_bound(mc0.error_estimate, np.asarray(ref.error_estimate), scale)
+    got, want = mc0.complex_amplitudes("driver", 2)[1], ref.complex_amplitudes("driver", 2)
+    within(np.abs(got - np.asarray(want)).max(-1), tol, "monte carlo default angles")
 
 
 def test_bad_input_raises():
@@ -200,6 +225,7 @@ TWO_DEVICES = textwrap.dedent(
     import jax, numpy as np
     import jaxrotor as jr
     from jaxrotor import sweeps
+    from helpers import assert_close_by_estimate, estimate_bound, lateral_index
 
     assert jax.device_count() == 2, jax.devices()
     shaft = jr.Shaft("rotor", lengths=[0.2] * 6, outer_diameters=[0.05] * 6)
@@ -213,9 +239,10 @@ TWO_DEVICES = textwrap.dedent(
     speeds = np.linspace(10.0, 2000.0, 16)
     ref = jr.unbalance_response(system, unb, speeds)  # default device only
 
-    def rel(a, b):
-        a, b = np.asarray(a), np.asarray(b)
-        return float(np.max(np.abs(a - b).max(-1) / np.abs(b).max(-1)))
+    # same equations on other devices / batches: agreement to the two error estimates
+    def close(a, b, what):
+        assert_close_by_estimate(a.amplitudes, b.amplitudes[: len(a.speeds)],
+                                 a.error_estimate, b.error_estimate[: len(a.speeds)], what)
 
     mesh = sweeps.speed_mesh()
     resp = sweeps.sharded_unbalance_response(system, unb, speeds, mesh=mesh)
@@ -224,14 +251,14 @@ TWO_DEVICES = textwrap.dedent(
     assert z.sharding.device_set == set(jax.devices()), z.sharding
     shards = sorted((s.index[0].start, s.data.shape) for s in z.addressable_shards)
     assert shards == [(0, (8, 1, 35)), (8, (8, 1, 35))], shards
-    assert rel(z, ref.amplitudes) <= 1e-12, rel(z, ref.amplitudes)
+    close(resp, ref, "sharded")
 
     odd = sweeps.sharded_unbalance_response(system, unb, speeds[:15], mesh=mesh)  # padded
-    assert rel(odd.amplitudes, ref.amplitudes[:15]) <= 1e-12
+    close(odd, ref, "sharded, padded")
 
     chunked = sweeps.chunked_unbalance_response(system, unb, speeds[:13], chunk=8, mesh=mesh)
     assert isinstance(chunked.amplitudes, np.ndarray)
-    assert rel(chunked.amplitudes, ref.amplitudes[:13]) <= 1e-12
+    close(chunked, ref, "sharded, chunked")
 
     mags = np.array([[1e-4, 3e-5], [2e-5, 1e-4], [0.0, 5e-5]])
     angs = np.array([[0.4, 2.5], [1.0, -1.0], [0.0, 3.0]])
@@ -240,18 +267,25 @@ TWO_DEVICES = textwrap.dedent(
     for s in range(3):
         u = [jr.Unbalance("rotor", 3, mags[s, 0], angs[s, 0]),
              jr.Unbalance("rotor", 1, mags[s, 1], angs[s, 1])]
-        want = jr.unbalance_response(system, u, speeds).complex_amplitudes("rotor", 3)
-        assert rel(mc.complex_amplitudes("rotor", 3)[s], want) <= 1e-12
+        r = jr.unbalance_response(system, u, speeds)
+        scale = np.abs(np.asarray(r.amplitudes)[..., lateral_index(system.n_dof)]).max(-1)
+        tol = estimate_bound(mc.error_estimate, r.error_estimate, scale)
+        got = mc.complex_amplitudes("rotor", 3)[s]
+        diff = np.abs(got - np.asarray(r.complex_amplitudes("rotor", 3))).max(-1)
+        assert np.all(diff <= tol), (diff / tol).max()
     print("OK", len(shards))
     """
 )
 
 
 def test_sharded_equals_single_device_on_two_devices():
-    env = dict(
-        os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2", JAX_PLATFORMS="cpu"
+    # keep the caller's XLA_FLAGS (e.g. --xla_cpu_max_isa=SSE4_2): the check must hold under
+    # the same rounding as the rest of the run
+    flags = (os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=2").strip()
+    env = dict(os.environ, XLA_FLAGS=flags, JAX_PLATFORMS="cpu")
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(Path(__file__).parents[1]), str(Path(__file__).parent), env.get("PYTHONPATH", "")]
     )
-    env["PYTHONPATH"] = os.pathsep.join([str(Path(__file__).parents[1]), env.get("PYTHONPATH", "")])
     proc = subprocess.run(
         [sys.executable, "-c", TWO_DEVICES], env=env, capture_output=True, text=True, timeout=300
     )
@@ -282,8 +316,13 @@ MULTI_PROCESS = textwrap.dedent(
     z = sweeps.sharded_unbalance_response(system, unb, speeds, mesh=mesh).amplitudes
     assert not z.is_fully_addressable and len(z.addressable_shards) == 1
     got = sweeps.chunked_unbalance_response(system, unb, speeds, chunk=6, mesh=mesh).amplitudes
+    # same equations on another process: agreement to the two solves' error estimates (the
+    # sharded and chunked sweeps solve with the same code as the reference: its estimate)
+    err = np.asarray(jr.unbalance_response(system, unb, speeds).error_estimate)
+    lat = np.flatnonzero(np.tile([True, True, False, False, False], system.n_dof // 5))
     for a in (sweeps._host(z), got):
-        assert np.max(np.abs(a - ref).max(-1) / np.abs(ref).max(-1)) <= 1e-12
+        diff = np.abs(a - ref)[..., lat].max(-1)
+        assert np.all(diff <= (20 * err + 16 * 2.0**-52) * np.abs(ref[..., lat]).max(-1))
     print("OK")
     """
 )
