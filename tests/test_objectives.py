@@ -22,6 +22,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import EPS, estimate_bound
 
 import jaxrotor as jr
 from jaxrotor import objectives as ob
@@ -99,6 +100,16 @@ def geared_model():
     return system, unbalances
 
 
+@functools.cache
+def radius_rel_error() -> float:
+    """Relative error model of every radius of the geared model on SPEEDS: SCE_FACTOR x the
+    largest error estimate of its solves (both harmonics) + POST_EPS (the radius is a stationary
+    maximum over the orbit, so it carries the amplitudes' error, relative to the largest)."""
+    system, unbalances = geared_model()
+    err = np.asarray(jr.unbalance_response(system, unbalances, SPEEDS).error_estimate).max()
+    return float(estimate_bound(err, 0.0, 1.0))
+
+
 # ----------------------------------------------------------------------------- FD helpers
 def family_direction(params, pattern: str, seed: int = 0) -> list[np.ndarray]:
     """Random direction over one family (entries +-U(0.5, 1.5)), scaled by each value (by 1 rad
@@ -172,6 +183,9 @@ def test_gradient_matches_central_differences(method, family):
     h = 2e-4
     fd = (4 * central(h / 2) - central(h)) / 3
     peak = np.asarray(g.value)
+    # Error model (docstring): Richardson error ~h^4 f5 (h = 2e-4 relative: ~1e-14 x the
+    # curvature scale, 1e-6 of the peak's width at most) + rounding rel_r |f| / h ~ 1e-10 |f|
+    # (amplified x 4/3 x 2 by the combination): rtol 1e-5 of the slope, atol 1e-8 of the peak
     np.testing.assert_allclose(analytic, fd, rtol=1e-5, atol=1e-8 * peak.max())
     assert np.any(np.abs(fd) > 1e-6 * peak), "the family must move the peak for a real check"
 
@@ -182,26 +196,46 @@ def test_grid_envelope_and_refined_peak():
     gradient structure; smooth maxima within their bounds."""
     system, unbalances = geared_model()
     grid, ref = gradient("grid"), gradient("refine")
-    assert np.all(np.isin(np.asarray(grid.speed), SPEEDS))
-    assert np.all(np.asarray(ref.value) >= np.asarray(grid.value) * (1 - 1e-14))
+    # Error model: a radius is accurate to rel_r = SCE_FACTOR x the solves' error estimate
+    # (both harmonics, all grid speeds) + POST_EPS; two evaluations of the radius at nearby
+    # (or equal) speeds may differ by twice that in the wrong direction.
+    rel_r = radius_rel_error()
+    assert np.all(np.isin(np.asarray(grid.speed), SPEEDS))  # grid points, returned by index
+    assert np.all(np.asarray(ref.value) >= np.asarray(grid.value) * (1 - 2 * rel_r))
     j = np.searchsorted(SPEEDS, np.asarray(grid.speed))
     lo, hi = SPEEDS[np.maximum(j - 1, 0)], SPEEDS[np.minimum(j + 1, len(SPEEDS) - 1)]
+    # the zoom points lo + (hi - lo) frac stay inside [lo, hi] (Sterbenz: hi - lo is exact)
     assert np.all((np.asarray(ref.speed) >= lo) & (np.asarray(ref.speed) <= hi))
-    # an interior peak for two probes, the range end for the pinion's far end
-    assert np.asarray(ref.speed)[1] == SPEEDS[-1]
+    # an interior peak for two probes, the range end for the pinion's far end. The search
+    # (objectives._search_peaks) zooms until every bracket is narrower than rtol Omega (rtol =
+    # 1e-9); a converged bracket at the end keeps being zoomed while other brackets converge,
+    # and there the radii differ by less than their rounding, so the returned speed is any
+    # point of the last bracket: within 1e-9 x 300 rad/s of the end, never beyond it.
+    s_end = float(ref.speed[1])
+    assert SPEEDS[-1] - 1e-9 * SPEEDS[-1] <= s_end <= SPEEDS[-1]
     for i in (0, 2):
         s = float(ref.speed[i])
         local = s + np.linspace(-0.05, 0.05, len(SPEEDS))  # 2.5 mrad/s spacing
         fine = ob.peak_radius_grad(system, unbalances, local, PROBES, method="grid")
-        assert float(fine.value[i]) <= float(ref.value[i]) * (1 + 1e-12)
-        assert float(fine.value[i]) >= float(ref.value[i]) * (1 - 1e-9)
+        # Discretisation model: near a peak resolved by the grid (half-width gamma >= the grid
+        # step, 2 rad/s: the search's assumption) r(s) ~ r* (1 - (s - s*)^2 / (2 gamma^2)).
+        # The refined speed is within 1e-9 s* = 3e-7 rad/s of s*: r off by <= 1e-14 r*, so no
+        # fine-grid point may beat it by more than the rounding of the radii.
+        assert float(fine.value[i]) <= float(ref.value[i]) * (1 + 1e-14 + 2 * rel_r)
+        # a fine-grid point lies within delta = 1.25 mrad/s of s*: r off by <= delta^2 /
+        # (2 gamma^2) = 2e-7 relative (gamma >= 2 rad/s)
+        assert float(fine.value[i]) >= float(ref.value[i]) * (1 - 2e-7 - 2 * rel_r)
     n = len(SPEEDS)
     for method, kind in (("pnorm", "pnorm"), ("lse", "lse")):
         v = np.asarray(gradient(method).value)
         bound = ob.smooth_max_bound(n, TEMPERATURE[method], kind=kind)
         top = np.asarray(grid.value)
-        assert np.all(v >= top * (1 - 1e-14))
-        assert np.all(v <= (top * (1 + bound) if kind == "pnorm" else top + bound) * (1 + 1e-14))
+        # exact inequalities max <= smooth max <= bound, up to the rounding of the reduction
+        # of n terms (n EPS) and of the radii entering it (same sweep: no solve error between
+        # the max and the smooth max, both reduce the SAME radii)
+        assert np.all(v >= top * (1 - n * EPS))
+        upper = top * (1 + bound) if kind == "pnorm" else top + bound
+        assert np.all(v <= upper * (1 + n * EPS))
 
 
 @contextlib.contextmanager
@@ -224,8 +258,13 @@ def test_public_forward_matches_gradient_values_and_does_not_recompile():
     system, unbalances = geared_model()
     for method in ("grid", "refine"):
         v, s = ob.peak_radius(system, unbalances, SPEEDS, PROBES, method=method, return_speed=True)
-        np.testing.assert_allclose(v, gradient(method).value, rtol=1e-12)
-        np.testing.assert_allclose(s, gradient(method).speed, rtol=1e-12)
+        # two compiled programs (value / value-and-gradient) round the same radii differently:
+        # 2 rel_r. The speed is a grid point by index for "grid" (exact), and any point of the
+        # last zoom bracket (width <= 1e-9 Omega, the search's rtol) for "refine".
+        rel_r = radius_rel_error()
+        np.testing.assert_allclose(v, gradient(method).value, rtol=2 * rel_r)
+        s_rtol = 0.0 if method == "grid" else 1e-9
+        np.testing.assert_allclose(s, gradient(method).speed, rtol=s_rtol)
     d = family_direction((system, unbalances), FAMILIES["bearing_k_constant"])
     other = perturbed((system, unbalances), d, 0.05)
     faster = jnp.asarray(SPEEDS * 1.001)
@@ -234,8 +273,11 @@ def test_public_forward_matches_gradient_values_and_does_not_recompile():
         g2 = ob.peak_radius_grad(*other, faster, PROBES, method="grid")
         g3 = ob.peak_radius_grad(*other, faster, PROBES, method="refine")
     assert not compiles, "new parameter values of the same shapes must reuse the compiled code"
+    # a 5 % change of the bearing stiffnesses moves the peaks by far more than rtol 1e-5
     assert not np.allclose(v2, gradient("refine").value)
-    assert np.all(np.asarray(g3.value) >= np.asarray(g2.value) * (1 - 1e-14))
+    # refine >= grid up to the radii's rounding (2 rel_r; the 5 % change keeps the conditioning)
+    rel_r = radius_rel_error()
+    assert np.all(np.asarray(g3.value) >= np.asarray(g2.value) * (1 - 2 * rel_r))
 
 
 def test_single_probe_gradient_shapes():
@@ -279,8 +321,12 @@ def test_peaks_match_dense_numpy_solve_and_brute_force_radius():
         for i, (shaft, node) in enumerate(PROBES):
             coeffs = dense_coefficients(system, unbalances, float(g.speed[i]), shaft, node)
             exact = float(jr.orbits.max_radius_multi(coeffs))
-            np.testing.assert_allclose(float(g.value[i]), exact, rtol=1e-10)
+            # numpy's dense LU vs the objective's solve: each accurate to rel_r
+            np.testing.assert_allclose(float(g.value[i]), exact, rtol=2 * radius_rel_error())
             if method == "grid":
+                # torus grid of step 2 pi/1440: the max is <= half a step (2.2e-3 rad) from a
+                # grid point in each angle, where r drops by ~(2.2e-3)^2 = 4.8e-6 relative (r
+                # varies on an angle scale >= 1 rad for these coefficients)
                 np.testing.assert_allclose(exact, _brute_force_radius(coeffs), rtol=1e-5)
 
 
@@ -294,20 +340,25 @@ def test_smooth_max_bounds_and_gradient():
     rng = np.random.default_rng(3)
     x = jnp.asarray(rng.uniform(0.1, 1.0, size=50))
     top = float(np.max(np.asarray(x)))
+    n = 50
     for tau in (0.3, 0.05, 0.01):
         v, g = (np.asarray(a) for a in _smooth_value_and_grad(x, tau, "pnorm"))
-        assert top <= v <= top * 50**tau
-        assert ob.smooth_max_bound(50, tau) == pytest.approx(50**tau - 1)
-        # the gradient is the softmax of ln x at temperature tau, times value / x
+        assert top <= v <= top * 50**tau  # strict maths, far from equality for these x
+        # n^tau - 1 loses log10(1/(n^tau - 1)) digits to cancellation: <= 32 EPS relative
+        assert ob.smooth_max_bound(50, tau) == pytest.approx(50**tau - 1, rel=32 * EPS, abs=0)
+        # the gradient is the softmax of ln x at temperature tau, times value / x. Error
+        # model: x^(1/tau) = exp(ln x / tau) carries |ln x|/tau EPS relative, the sums n EPS;
+        # both sides (and v) have it: 4 (max|ln x|/tau + n) EPS
+        rtol = 4 * (np.abs(np.log(np.asarray(x))).max() / tau + n) * EPS
         w = np.asarray(x) ** (1 / tau)
-        np.testing.assert_allclose(g, v * w / w.sum() / np.asarray(x), rtol=1e-12)
-        np.testing.assert_allclose(np.dot(g, np.asarray(x)), v, rtol=1e-12)  # homogeneous
+        np.testing.assert_allclose(g, v * w / w.sum() / np.asarray(x), rtol=rtol)
+        np.testing.assert_allclose(np.dot(g, np.asarray(x)), v, rtol=rtol)  # homogeneous
     for t in (0.02, 0.5):
         v, g = (np.asarray(a) for a in _smooth_value_and_grad(x, t, "lse"))
         assert top <= v <= top + ob.smooth_max_bound(50, t, kind="lse")
-        np.testing.assert_allclose(g.sum(), 1.0, rtol=1e-12)  # softmax weights
+        np.testing.assert_allclose(g.sum(), 1.0, rtol=2 * n * EPS)  # n softmax weights
     v, g = _smooth_value_and_grad(jnp.zeros(50), 0.1, "pnorm")
-    assert float(v) == 0.0 and np.all(np.isfinite(np.asarray(g)))
+    assert float(v) == 0.0 and np.all(np.isfinite(np.asarray(g)))  # exact zero by construction
     with pytest.raises(ValueError, match="kind"):
         ob.smooth_max(x, 0.1, kind="softmax")
 
