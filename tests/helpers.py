@@ -419,3 +419,14 @@ def componentwise_error_bound(D, D_abs, z, rhs, n_terms: int | None = None) -> n
     n = D.shape[0] if n_terms is None else n_terms
     g = n * EPS / 2 * (np.asarray(D_abs) @ np.abs(z) + np.abs(rhs))
     return np.abs(np.linalg.inv(D)) @ g
+
+
+def shift_invert_eig_error(w, s: float, n: int) -> np.ndarray:
+    """First-order error of a frequency ``w`` (rad/s) from an eigen-solve shift-inverted about
+    the reference frequency ``s`` (jaxrotor.modal): the computed ``nu = 1/(lambda - s)`` errs by
+    ``n EPS max|nu| ~ n EPS / s``, so ``lambda`` by ``n EPS |lambda - s|^2 / s <= n EPS (w^2 +
+    s^2) / s``; a pair ``+-i w`` with ``w << s`` is determined through ``w^2`` (error ``n EPS
+    s^2``), so ``w`` errs by ``n EPS s^2 / (2 w)`` there: the larger of the two."""
+    w = np.abs(np.asarray(w, dtype=float))
+    near_zero = s / (2 * np.where(w > 0, w, np.inf))
+    return n * EPS * (w**2 + s**2) / s * np.maximum(1.0, near_zero)

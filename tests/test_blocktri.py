@@ -8,6 +8,13 @@ agree (reverse and forward mode) and match central differences. A case built so 
 complement of the block LU is exactly singular (the frequency of an unsupported end segment)
 shows that the check is not vacuous: the block solve fails it there and the dense redo gives the
 right answer.
+
+Tolerances (tests/helpers.py, "tolerances"): block vs dense (and chunked, Monte Carlo and
+redo paths) compare the lateral amplitudes by the two solves' error estimates
+(``helpers.estimate_bound``); residuals against ``BLOCK_BACKWARD_TOL``, the block solver's own
+acceptance bound; gradients of the two solvers are the same derivative computed by two
+backward-stable solves (their error estimates x the sensitivity), and central differences state
+their step.
 """
 
 from __future__ import annotations
@@ -19,7 +26,15 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 import scipy.linalg
-from helpers import cached_rig, replace_leaf, uniform_shaft
+from helpers import (
+    assert_close_by_estimate,
+    cached_rig,
+    estimate_bound,
+    lateral_index,
+    replace_leaf,
+    uniform_shaft,
+    within,
+)
 
 import jaxrotor as jr
 from jaxrotor import assembly, blocktri, harmonic
@@ -201,15 +216,18 @@ def test_block_equals_dense_at_every_speed(name):
     zb, zd = np.asarray(block.amplitudes)[..., uv], np.asarray(dense.amplitudes)[..., uv]
     scale = np.abs(zd).max(axis=2)
     rel = np.abs(zb - zd).max(axis=2) / scale
-    # both are accurate to about their error estimates (the conditioning); allow 10x that
-    bound = 10 * np.maximum(np.asarray(dense.error_estimate), 1e-13)
-    assert np.all(rel <= bound), (rel.max(), bound.min())
-    assert np.all(rel <= 1e-8), rel.max()
-    # independent residual check of the block solution, at every speed and harmonic
-    res = _numpy_residual(system, unb, block)
-    assert res.max() <= 1e-14, res.max()
-    # the diagnostics tell the same story as the dense ones
+    # both are accurate to their error estimates (SCE_FACTOR x each, helpers.estimate_bound)
     eb, ed = np.asarray(block.error_estimate), np.asarray(dense.error_estimate)
+    within(rel, estimate_bound(eb, ed, 1.0), f"block vs dense {name}")
+    assert np.all(rel <= 1e-8), rel.max()  # and these cases are well conditioned (a sanity cap)
+    # independent residual check of the block solution, at every speed and harmonic: the
+    # block solver accepts backward errors <= BLOCK_BACKWARD_TOL (45 u); numpy's residual
+    # of it adds the rounding of one more product (n terms, normwise: ~u)
+    res = _numpy_residual(system, unb, block)
+    assert res.max() <= harmonic.BLOCK_BACKWARD_TOL, res.max()
+    # the diagnostics tell the same story as the dense ones: two statistical estimates of the
+    # same conditioning, each within SCE's factor 10 of the truth, so within 100 of each other
+    # (1e-14 floor: estimates of a few u are rounding noise themselves)
     assert np.all(eb <= 100 * np.maximum(ed, 1e-14)) and np.all(ed <= 100 * np.maximum(eb, 1e-14))
 
 
@@ -221,7 +239,9 @@ def test_block_default_for_large_models_and_chunked():
     assert auto.solver == "block"
     chunked = sweeps.chunked_unbalance_response(system, unb, speeds, chunk=16)
     assert chunked.solver == "block"
-    np.testing.assert_allclose(chunked.amplitudes, auto.amplitudes, rtol=1e-12, atol=0)
+    # same equations, another batch composition: agreement to the two error estimates
+    e_c, e_a = np.asarray(chunked.error_estimate), np.asarray(auto.error_estimate)
+    assert_close_by_estimate(chunked.amplitudes, auto.amplitudes, e_c, e_a, "chunked block")
 
 
 # ----------------------------------------------------------------------------- gradients
@@ -362,10 +382,13 @@ def test_host_redo_paths_when_every_block_solve_fails(monkeypatch):
     monkeypatch.setattr(harmonic, "BLOCK_BACKWARD_TOL", -1.0)
     block = jr.unbalance_response(system, unb, speeds, solver="block")
     assert block.solver == "block+dense:5"
+    # the host redo runs the same dense program on the same speeds: bitwise the same
     np.testing.assert_array_equal(block.amplitudes, dense.amplitudes)
     chunked = sweeps.chunked_unbalance_response(system, unb, speeds, chunk=3, solver="block")
     assert chunked.solver == "block+dense:5"
-    np.testing.assert_allclose(chunked.amplitudes, dense.amplitudes, rtol=1e-12, atol=0)
+    # other chunk shapes: the same equations, rounded in another order
+    e_c, e_d = np.asarray(chunked.error_estimate), np.asarray(dense.error_estimate)
+    assert_close_by_estimate(chunked.amplitudes, dense.amplitudes, e_c, e_d, "redo chunked")
     mc = sweeps.monte_carlo_unbalance_response(
         system,
         unb,
@@ -374,5 +397,10 @@ def test_host_redo_paths_when_every_block_solve_fails(monkeypatch):
         nodes=[("driven", 3)],
         solver="block",
     )
-    want = dense.complex_amplitudes("driven", 3)
-    np.testing.assert_allclose(mc.complex_amplitudes("driven", 3)[0], want, rtol=1e-9, atol=0)
+    want = np.asarray(dense.complex_amplitudes("driven", 3))
+    # superposition of unit solves vs one solve: each side to its error estimate, relative to
+    # the harmonic's largest lateral amplitude (the estimate is normwise over the nodes)
+    scale = np.abs(np.asarray(dense.amplitudes)[..., lateral_index(system.n_dof)]).max(-1)
+    tol = estimate_bound(mc.error_estimate, np.asarray(dense.error_estimate), scale)
+    diff = np.abs(np.asarray(mc.complex_amplitudes("driven", 3))[0] - want).max(-1)
+    within(diff, tol, "redo monte carlo")

@@ -4,6 +4,15 @@ dense scipy eigen-solves of the assembled matrices.
 Cost control: each system is built once (module fixtures) and each compiled function is traced
 once per system structure; parameter variants (damping, mesh stiffness, bearing stiffness) keep
 the structure, so they reuse the compiled code (``test_no_recompile_on_new_values`` checks it).
+
+Tolerances (tests/helpers.py, "tolerances"; jaxrotor.modal docstring): the shift-invert
+eigen-solve errs by ~n EPS s in lambda (s the model's reference frequency, n the pencil size),
+so comparisons of two solves of the same pencil use that absolute bound; scipy references of
+closed-form systems use 1e-10..1e-9 relative (their condition numbers are O(1) in the scaled
+problem, and the references' own dense solves add cond x EPS); closed forms with
+discretisation (FE meshes, Jeffcott stubs) state their model error where used; energy shares
+and whirl fractions are ratios of quadratic forms of the eigenvectors (eigenvector error ~
+n EPS s / gap: 1e-8 absolute).
 """
 
 import importlib
@@ -16,6 +25,7 @@ jax.config.update("jax_enable_x64", True)
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 import scipy.linalg as sla  # noqa: E402
+from helpers import shift_invert_eig_error, within  # noqa: E402
 from scipy.interpolate import CubicSpline  # noqa: E402
 
 import jaxrotor as jr  # noqa: E402
@@ -368,12 +378,28 @@ def test_campbell_arrays_padding_and_tracking(rotor):
         assert np.all(camp.whirl[:, n_osc:] == 0)
         np.testing.assert_allclose(camp.damping_ratios[:, :n_osc], 0.0, atol=1e-9)
     assert plain.mac is None and tracked.mac.shape == (37, 40)
+
     # the same modes, only reordered; and the frequency order matches modal() at one speed
-    np.testing.assert_allclose(
-        np.sort(tracked.frequencies[:, :n_osc], axis=1), plain.frequencies[:, :n_osc], rtol=1e-12
+    # Error model (helpers.shift_invert_eig_error, jaxrotor.modal docstring): the eigen-solve
+    # shift-inverted about the reference frequency s errs by ~n EPS (w^2 + s^2) / s in lambda
+    # (n = 2 n_dof, the pencil's size), so two programs (tracked / plain Campbell, modal at one
+    # speed) may differ by twice that.
+    def s_ref(speed):
+        mats = jr.assemble(rotor, speed)
+        kd, md = np.abs(np.diag(np.asarray(mats.K))), np.diag(np.asarray(mats.M))
+        return np.sqrt(np.min((kd / md)[kd > 0]))
+
+    w_plain = plain.frequencies[:, :n_osc]
+    lam_atol = np.array(
+        [
+            2 * shift_invert_eig_error(w, s_ref(v), 2 * rotor.n_dof)
+            for w, v in zip(w_plain, speeds, strict=True)
+        ]
     )
+    tracked_sorted = np.sort(tracked.frequencies[:, :n_osc], axis=1)
+    within(np.abs(tracked_sorted - w_plain), lam_atol, "campbell tracked vs plain")
     one = jr.modal(rotor, speeds[20], damped=False, n_modes=40)
-    np.testing.assert_allclose(plain.frequencies[20, :n_osc], one.frequencies, rtol=1e-12)
+    within(np.abs(w_plain[20] - one.frequencies), lam_atol[20], "campbell vs modal")
     np.testing.assert_array_equal(plain.whirl[20, :n_osc], one.whirl)
     # the falling backward branch of the 4th pair crosses the 3rd forward one near 2950 rad/s:
     # frequency order swaps labels in a column, MAC tracking keeps each branch's label
@@ -445,14 +471,23 @@ def test_lateral_torsional_energy_shares(geared):
     loose = _vary(system, [".gears[0].stiffness"], 1e-3)
     m_loose = jr.modal(loose, 500.0, damped=False)
     assert np.all((m_loose.torsional_share < 1e-9) | (m_loose.torsional_share > 1 - 1e-9))
-    # (the first: the two rigid shafts turning against the 1e-3 N/m mesh, 0.035 rad/s; the
-    # state-space solve resolves it to ~1e-10 of the reference frequency s ~ 1e4 rad/s)
-    np.testing.assert_allclose(
-        jr.torsional_frequencies(loose, 500.0, lateral="coupled"),
-        jr.torsional_frequencies(loose, 500.0, lateral="fixed"),
-        rtol=1e-9,
-        atol=1e-6,
-    )
+    # (the first: the two rigid shafts turning against the 1e-3 N/m mesh, 0.035 rad/s).
+    # Error model (helpers.shift_invert_eig_error, jaxrotor.modal docstrings): both solves are
+    # shift-inverted, the torsion-only one about s_t = sqrt(sigma_t) (n_t torsional DOFs), the
+    # state-space one about s (pencil size n = 2 n_dof); the 0.035 rad/s pair is set through
+    # w^2, so its w errs by ~n EPS s^2 / (2 w) ~ 1e-6 rad/s. rtol 1e-9: the physical
+    # difference, lateral flexibility seen through a 1e-3 N/m mesh (1e-3 / 1e7 N/m bearings).
+    mats = jr.assemble(loose, 500.0)
+    kd, md = np.abs(np.diag(np.asarray(mats.K))), np.diag(np.asarray(mats.M))
+    tz = np.arange(loose.n_dof) % 5 == 4
+    sigma_t = np.min((kd / md)[tz & (kd > 0)])
+    s_full = np.sqrt(np.min((kd / md)[kd > 0]))
+    w_fixed = np.asarray(jr.torsional_frequencies(loose, 500.0, lateral="fixed"))
+    n_t, n = int(tz.sum()), 2 * loose.n_dof
+    atol = shift_invert_eig_error(w_fixed, np.sqrt(sigma_t), n_t)
+    atol = atol + shift_invert_eig_error(w_fixed, s_full, n)
+    w_coupled = np.asarray(jr.torsional_frequencies(loose, 500.0, lateral="coupled"))
+    within(np.abs(w_coupled - w_fixed), atol + 1e-9 * w_fixed, "loose mesh torsion")
     # gear centres pinned: the coupled torsional modes become the torsion-only ones
     pinned = _vary(system, CENTRES, 1e16)
     np.testing.assert_allclose(

@@ -47,10 +47,17 @@ from pathlib import Path
 import jax
 import numpy as np
 import pytest
+from helpers import EPS, within
 
 import jaxrotor as jr
 import jaxrotor.elements.shaft as jshaft
 from jaxrotor.io.ross import from_ross, load_ross_toml
+
+#: Assembled matrices of the two codes, entry by entry: each entry is a sum of <= 3 element
+#: contributions of ~10 correctly rounded operations (closed-form element formulas), rounded
+#: independently in jaxrotor and in ROSS: <= 2 x 3 x 10 EPS/2 = 30 EPS of the largest entry;
+#: 64 EPS (1.4e-14) allows for the assembly's own sums.
+MATRIX_EPS = 64 * EPS
 
 FIXTURE = Path(__file__).parent / "data" / "ross_rotor_example.toml"
 COEFFS = ("kxx", "kxy", "kyx", "kyy", "cxx", "cxy", "cyx", "cyy")
@@ -382,7 +389,8 @@ def test_rotor_example_matrices_equal_ross(rs):
         ours = jr.assemble(model.system, speed)
         for name, ref in _ross_matrices(rotor, speed).items():
             err = np.abs(np.asarray(getattr(ours, name)) - ref).max()
-            assert err <= 1e-14 * max(np.abs(ref).max(), 1e-300), name
+            # each entry sums <= 3 element contributions of ~10 roundings each, in both codes
+            within(err, MATRIX_EPS * max(np.abs(ref).max(), 1e-300), f"ross {name}")
 
 
 @pytest.mark.parametrize("speed", [0.0, 500.0])
@@ -456,7 +464,7 @@ def test_compressor_exact_against_ross_twin(compressor, compressor_twin):
     ours = jr.assemble(model.system, speed)
     for name, ref in _ross_matrices(compressor_twin, speed).items():
         err = np.abs(np.asarray(getattr(ours, name)) - ref).max()
-        assert err <= 1e-14 * np.abs(ref).max(), name
+        within(err, MATRIX_EPS * np.abs(ref).max(), f"ross twin {name}")
     ref = _ross_eigenvalues(compressor_twin, speed, 12)
     assert np.max(_nearest_rel(ref, jr.modal(model.system, speed).eigenvalues)) < 1e-10
 
@@ -539,4 +547,4 @@ def test_hutchinson_is_only_the_shear_coefficient(rs, monkeypatch, clean_jit_cac
     ours = jr.assemble(system, 500.0)
     for name, ref_m in _ross_matrices(rotor, 500.0).items():
         err = np.abs(np.asarray(getattr(ours, name)) - ref_m).max()
-        assert err <= 1e-14 * max(np.abs(ref_m).max(), 1e-300), name
+        within(err, MATRIX_EPS * max(np.abs(ref_m).max(), 1e-300), f"ross hutchinson {name}")
