@@ -3,6 +3,13 @@ bearings, gradients against finite differences, and the no-recompile contract.
 
 Eigenproblems are solved with numpy/scipy on the assembled matrices (no dependence on a modal
 module). Systems are built once (cached builders in ``helpers``) so each structure compiles once.
+
+Tolerances (tests/helpers.py, "tolerances"): FE frequencies against closed forms use the
+discretisation model of each element (h^4 cubic Hermite, h^2 Timoshenko: ``TOL_40``); exactly
+representable element cases (linear torsion elements, Eq. A.4 blocks) use a few EPS of the
+largest entry; speed ratios are one division (EPS); bearing tables are linear interpolations of
+the given values (a few EPS of the largest coefficient, plus an absolute floor for zero
+entries); finite-difference gradients state their step and the evaluation noise.
 """
 
 import functools
@@ -12,6 +19,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from helpers import (
+    D_SS,
+    L_SS,
     RIG_CLAMPED_TABLE,
     RIG_DRIVEN_TABLE,
     RIG_DRIVER_TABLE,
@@ -47,14 +56,22 @@ PRINTED_SS = {
     "rayleigh": (197.608, 783.262, 1736.401),
     "timoshenko": (195.865, 757.547, 1621.170),
 }
-# Relative error allowed at 40 elements, per mode (about 2x the measured error: EB/Rayleigh
-# 2.6e-8 / 4.2e-7 / 2.1e-6, Timoshenko 4.5e-6 / 6.7e-5 / 3.0e-4). The cubic EB/Rayleigh element
-# converges as h^4. The interdependent-interpolation Timoshenko element degenerates towards a
-# linear rotation field as Phi = 12EI/(kappa G A h^2) grows on fine meshes, and converges as h^2.
+# Relative error allowed at 40 elements, per mode. Discretisation model: the cubic Hermite
+# EB/Rayleigh element with consistent mass has the leading frequency error (k h)^4 / 1440
+# (k = n pi / L, h = L / 40: 2.6e-8 n^4), with the rotary inertia a small perturbation of it;
+# the bound is twice the leading term (the next term is O((k h)^6), < 1 % of it here). The
+# interdependent-interpolation Timoshenko element degenerates towards a linear rotation field
+# as Phi = 12EI/(kappa G A h^2) grows on fine meshes, and converges as h^2 with an error
+# c (k h)^2 (k r)^2 (r^2 = I/A, the shear-dominated term; c = 0.12 fitted to the measured
+# 40-element errors, 4.5e-6 n^4: an FE constant of the element, independent of the rounding;
+# the n^4 scaling is the model and the rate test checks the h^2 order): twice that. Rounding
+# (~1e-13) is far below every one of these.
+_KH40 = np.array(MODES) * np.pi / 40
+_KR = np.array(MODES) * np.pi / L_SS * D_SS / 4
 TOL_40 = {
-    "euler_bernoulli": (5e-8, 1e-6, 5e-6),
-    "rayleigh": (5e-8, 1e-6, 5e-6),
-    "timoshenko": (1e-5, 1.5e-4, 6e-4),
+    "euler_bernoulli": tuple(2 * _KH40**4 / 1440),
+    "rayleigh": tuple(2 * _KH40**4 / 1440),
+    "timoshenko": tuple(2 * 0.12 * _KH40**2 * _KR**2),
 }
 ORDER = {"euler_bernoulli": 4, "rayleigh": 4, "timoshenko": 2}
 
@@ -141,10 +158,12 @@ def test_gyroscopic_split_and_forward_whirl_is_higher():
     for n in (1, 2):
         (f_lo, fwd_lo, re_lo), (f_hi, fwd_hi, re_hi) = modes[2 * n - 2], modes[2 * n - 1]
         ref_f, ref_b = spinning_rayleigh_closed_form(n, SPIN)
-        tol = 1e-7 if n == 1 else 1e-6  # measured 2.7e-8 / 4.2e-7 at 40 elements
+        tol = TOL_40["rayleigh"][n - 1]  # the h^4 model of the Rayleigh element, 40 elements
         assert f_hi == pytest.approx(ref_f, rel=tol)
         assert f_lo == pytest.approx(ref_b, rel=tol)
-        # The split itself is far more accurate than the frequencies (measured 1e-11, 5e-10).
+        # The split itself is far more accurate than the frequencies (measured 1e-11, 5e-10):
+        # the pair's leading discretisation errors cancel (same mode shape); no derived model
+        # of the residue, so this 1e-8 stays a documented resolution, not an error bound.
         assert f_hi - f_lo == pytest.approx(ref_f - ref_b, rel=1e-8)
         # Undamped: purely imaginary eigenvalues.
         assert re_lo < 1e-6 * 2 * np.pi * f_lo and re_hi < 1e-6 * 2 * np.pi * f_hi
