@@ -1,4 +1,9 @@
-"""The command line and the report folder it writes (small geared model, fast settings)."""
+"""The command line and the report folder it writes (small geared model, fast settings).
+
+Tolerances: report numbers are the library's values written to JSON with ``repr`` precision and
+read back (exact), scaled by unit conversions (1e-12 covers a few roundings and the report's own
+reductions of the same arrays).
+"""
 
 from __future__ import annotations
 

@@ -2,6 +2,14 @@
 bearings and the spur gear mesh (seed Eq. A.4), checked alone and where assembly puts them.
 
 DOF order per node: [u, v, theta_x, theta_y, theta_z]; theta_y = du/dz, theta_x = -dv/dz.
+
+Tolerances (tests/helpers.py, "tolerances"): element matrices are closed-form polynomials in
+the section and length, so entries and their symmetric partners are a few (<= 4) roundings of
+the same expressions: symmetry to 1e-15 (4.5 EPS) of the largest entry; rigid-motion products
+``k @ r`` cancel terms of size |k| L, so 1e-12 |k| (n EPS x the length ratio); integrals of
+rigid motions (``r^T M r``) are sums of ~20 products: 1e-13 relative. Assembled gear blocks
+and bearing tables are sums of a handful of terms: 1e-12 of the largest. Exact equality only
+for entries that are exact zeros by construction or copied inputs.
 """
 
 import functools

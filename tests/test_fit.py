@@ -4,6 +4,14 @@ uncertainty, and clear failures when the data cannot determine a parameter.
 
 Uses the small geared model of test_objectives (60 DOF, 40 speeds): each problem shape
 compiles its step once.
+
+Tolerances: the prediction is the dense solve at the probe (two solves of the same equations:
+their forward error, error estimate ~1e-14, so 1e-9 relative per probe entry leaves room for a
+probe amplitude 1e-5 of the largest); the noise scale sigma is a closed formula of the exact
+amplitudes (a few operations: 1e-12); recovered parameters are compared at the fit's
+statistical resolution (the Gauss-Newton standard deviation) or, for Adam vs
+Levenberg-Marquardt, at Adam's stopping tolerance (2 %); statistical checks use 4 standard
+errors of their sample size.
 """
 
 from __future__ import annotations

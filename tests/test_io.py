@@ -2,6 +2,10 @@
 file, the shipped turbo-chiller file, and one test per kind of mistake (table, key and line).
 
 Nothing here compiles JAX code: reading and writing only build the (numpy-validated) components.
+
+Tolerances: round trips are exact (``repr`` of a float64 reads back the same double), so they
+use exact equality; values derived once more from the file (a speed ratio ``-r1/r2``, one
+division) are compared at ``rel = 1e-15`` (<= 4.5 EPS).
 """
 
 import math

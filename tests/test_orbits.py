@@ -3,6 +3,22 @@ ellipse axes (anisotropic Jeffcott, physics notes 5.2), gradients vs finite diff
 
 Random cases are batched, and most tests use batches of NB = 24 cases, so that each compiled
 kernel is reused across tests (compilation dominates the run time).
+
+Tolerances (error model for the whole module; see also tests/helpers.py, "tolerances"). The
+coefficients are O(1) (scale ``s1(A) + s1(B)``), and every radius is a stationary extremum over
+the phase angles of a quadratic form evaluated in a few dozen operations, so its rounding is
+<= ~50 EPS = 1e-14 of the scale; the searches stop at 1e-15 rad (rtsafe), where the value is
+stationary, so the stopping error is quadratic (~1e-30); the scipy oracle stops at gtol 1e-14
+(value error ~gtol^2). Hence ``rtol = 1e-13`` (450 EPS, a factor ~10 over the 50-EPS model)
+for max radii, semi-axes and identities of a few products, ``1e-15``/``1e-14`` where the
+result is one or two correctly rounded operations on exact inputs (a sqrt, a product of
+small integers), and ``1e-12`` where a minimum passes through ``sqrt`` of a difference of
+squares (absolute error EPS scale^2 / r: 1e-12 of the scale for r >= 1e-2 scale). Exact
+equality only for exact zeros by construction (A = B = 0, a kink where the gradient vanishes)
+and integers. Grid-based references state their grid's resolution (torus grid of step h: a
+max is missed by ~h^2/8 relative). Finite differences (``_grad_and_fd``): h = 1e-6 on O(1)
+data, truncation h^2 |f3|/6 ~ 2e-13 (f3 the third derivative) and rounding EPS |f| / h ~
+2e-10: rtol 1e-6 of the largest component leaves x1000 for curvature near kinks.
 """
 
 import logging

@@ -2,6 +2,13 @@
 normalised sensitivities vs finite differences of ln(peak), ranking, the report and the plot.
 
 Uses the model, grid and probes of test_objectives, so the compiled gradient is shared.
+
+Tolerances: ``sens.peaks`` and ``sens.derivatives`` are the compiled gradient's own outputs,
+reshaped and scaled (at most three roundings: 1e-14); the normalised sensitivities are checked
+against central differences of ln(peak) with a relative step h = 1e-4: truncation h^2 |f3|/6
+(f3 the third derivative, ~1/(peak width)^2 relative near a resonance: ~1e-6) plus rounding of
+the peaks' relative error (~1e-13) / h = 1e-9, hence rtol 1e-4 (x100 over the truncation) and
+an atol of 1e-7 for sensitivities that are zero by construction.
 """
 
 from __future__ import annotations

@@ -2,6 +2,15 @@
 
 Reference numbers are from the physics notes (sections 0, 4 and 5.1): the seed's test unbalances
 (2 x 6350 W/N), the chiller A1 limits, the G2.5 totals and the Jeffcott half-power AF.
+
+Tolerances (tests/helpers.py, "tolerances"): every formula is a handful of correctly rounded
+operations on exact inputs, so the comparisons with the same formula written out use
+``rtol = 1e-15`` (one or two operations) or ``1e-14`` (up to ~40 EPS: a chain of unit
+conversions, a sqrt); numbers printed in the standards or the notes are compared by rounding
+to the printed digits (exact), or to half a unit of the last printed digit. Root finding
+(brentq) uses xtol 1e-15, so the half-power frequencies and the amplification factor are
+limited by rounding only (1e-12: the peak formula's sqrt(1 - zeta^2) and the root's
+conditioning 1/zeta). Exact equality for table values returned as given.
 """
 
 import math
@@ -105,6 +114,13 @@ def test_amplification_factor_jeffcott():
     wn = 316.228  # rad/s; AF does not depend on the unit
     r = np.linspace(0.5, 1.5, 2001)  # 80 samples across the half-power band
     res = st.amplification_factor(wn * r, 100e-6 * _jeffcott(r, zeta))
+    # Discretisation model of the sampled curve (dr = 5e-4, half-power band 2 zeta = 0.04 wide):
+    # a raw sample lies within dr/2 of r_peak, low by at most ~(dr/2)^2 / (2 zeta^2) = 8e-5
+    # relative (rtol 1e-4 on the peak; the library's parabola through the sampled maximum and
+    # its neighbours does better), the parabola's vertex is within ~dr^2 / zeta = 1e-5 of the
+    # critical speed (rtol 1e-5), and AF = r_peak / (band width) inherits the linearly
+    # interpolated half-power crossings' error, dr^2 / (8 zeta) / 0.04 ~ 2e-5, plus the peak's
+    # error through the level peak / sqrt(2): ~1e-4 relative (rtol 2e-4)
     np.testing.assert_allclose(res.factor, af_exact, rtol=2e-4)
     np.testing.assert_allclose(res.critical_speed, wn * r_peak, rtol=1e-5)
     np.testing.assert_allclose(res.peak, 100e-6 * peak, rtol=1e-4)
@@ -185,6 +201,7 @@ def test_iso_grades():
     assert "turbo-compressors" in st.ISO_GRADE_EXAMPLES["G2.5"]
     # ratios of successive grades are 2.5 (the series of the standard)
     g = np.array(list(st.ISO_GRADES.values()))
+    # the standard's grades are rounded preferred numbers (6.3 / 2.5 = 2.52): 3 %, not rounding
     np.testing.assert_allclose(g[:-1] / g[1:], 2.5, rtol=0.03)
     with pytest.raises(ValueError, match="unknown grade"):
         st.iso_grade("G3")

@@ -4,6 +4,19 @@ closed forms and scipy.optimize.linprog), gradients, no recompilation, the stand
 
 One small geared rig (two planes on the driver, one on the driven shaft) and one 24-speed grid
 are shared by all tests, so ``unbalance_response`` compiles once.
+
+Tolerances (tests/helpers.py, "tolerances"): superposition of influence coefficients and the
+closed-form worst case are sums of a few products of the same amplitudes: 1e-13 relative
+(~450 EPS, for sums of up to ~50 terms of mixed signs); comparisons against a full
+``unbalance_response`` solve carry the solves' forward error (error estimates ~1e-14 here):
+1e-10 relative; LP / proportional allocations solve small linear programs whose optimum is a
+vertex: both jaxrotor's solver and scipy's HiGHS simplex return a basic solution, exact up to
+the rounding of the final basis solve (cond(B) EPS, B an O(1) random basis here), so they are
+compared at 1e-10 of the objective; utilisations of 1 are ratios of two
+computations of the same peak-to-peak (1e-12); finite-difference gradients state their step
+(eps = 1e-8 relative: rounding EPS f / eps ~ 1e-8 of the largest component, truncation
+negligible for the piecewise-linear worst case away from kinks). Grid-sampled references state
+the grid's resolution.
 """
 
 import functools

@@ -3,6 +3,12 @@
 Model facts against the notes' derived numbers (masses, node positions, speed ratio, API test
 unbalances), the placement of every component, and the first torsional natural frequency against
 the reported 9621 cpm. The two torsional solves dominate the runtime (~20 s of compilation).
+
+Tolerances: model facts are compared with the notes' printed numbers by rounding to the printed
+digits (exact), or at half a unit of the last printed digit; derived geometry (base radii, the
+speed ratio 142/41) is a few correctly rounded operations (1e-14); the first torsional
+frequencies are regression values of ``build()`` (rel 1e-6: they guard the model definition; the
+eigen-solve's rounding, ~n EPS sigma / w^2 for the shift-invert solve, is many orders below).
 """
 
 import math
