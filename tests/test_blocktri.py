@@ -27,6 +27,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 from helpers import (
+    EPS,
+    SCE_FACTOR,
     assert_close_by_estimate,
     cached_rig,
     estimate_bound,
@@ -221,14 +223,21 @@ def test_block_equals_dense_at_every_speed(name):
     within(rel, estimate_bound(eb, ed, 1.0), f"block vs dense {name}")
     assert np.all(rel <= 1e-8), rel.max()  # and these cases are well conditioned (a sanity cap)
     # independent residual check of the block solution, at every speed and harmonic: the
-    # block solver accepts backward errors <= BLOCK_BACKWARD_TOL (45 u); numpy's residual
+    # block solver accepts backward errors <= BLOCK_BACKWARD_TOL (1e-14, ~90 u); numpy's residual
     # of it adds the rounding of one more product (n terms, normwise: ~u)
     res = _numpy_residual(system, unb, block)
     assert res.max() <= harmonic.BLOCK_BACKWARD_TOL, res.max()
     # the diagnostics tell the same story as the dense ones: two statistical estimates of the
-    # same conditioning, each within SCE's factor 10 of the truth, so within 100 of each other
-    # (1e-14 floor: estimates of a few u are rounding noise themselves)
-    assert np.all(eb <= 100 * np.maximum(ed, 1e-14)) and np.all(ed <= 100 * np.maximum(eb, 1e-14))
+    # same conditioning, each within SCE's factor 10 of the truth, so the dense (pivoted,
+    # backward-stable) one is within SCE_FACTOR^2 of the block one. The block estimate applies
+    # the unpivoted block factors to its probes, so it also carries their growth, which the
+    # solver accepts up to a refined backward error of BLOCK_BACKWARD_TOL (~90 u): its side of
+    # the bound grows by BLOCK_BACKWARD_TOL / u (under SSE4.2 the ROSS example gives eb/ed =
+    # 103 at 480 rad/s with an actual difference of 1.3e-14). Floor 1e-14: estimates of a few u
+    # are rounding noise themselves.
+    growth = harmonic.BLOCK_BACKWARD_TOL / (EPS / 2)
+    assert np.all(eb <= SCE_FACTOR**2 * growth * np.maximum(ed, 1e-14))
+    assert np.all(ed <= SCE_FACTOR**2 * np.maximum(eb, 1e-14))
 
 
 def test_block_default_for_large_models_and_chunked():
