@@ -43,7 +43,7 @@ TARGETS = {  # (empty cache, warm cache) upper bounds in seconds, from issue 10
     "jaxrotor demo": (20.0, 8.0),
 }
 _LOG = re.compile(
-    r"Finished (tracing \+ transforming (?P<t>\S+) for p?jit"
+    r"Finished (tracing (?:\+ transforming )?(?P<t>\S+) for p?jit"
     r"|jaxpr to MLIR module conversion jit\((?P<l>[^)]+)\)"
     r"|XLA compilation of jit\((?P<c>[^)]+)\)) in (?P<s>[0-9.e+-]+) sec"
 )
