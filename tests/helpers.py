@@ -430,3 +430,35 @@ def shift_invert_eig_error(w, s: float, n: int) -> np.ndarray:
     w = np.abs(np.asarray(w, dtype=float))
     near_zero = s / (2 * np.where(w > 0, w, np.inf))
     return n * EPS * (w**2 + s**2) / s * np.maximum(1.0, near_zero)
+
+
+# ------------------------------------------------------------------ small geared train (CLI tests)
+def small_geared_system() -> jr.System:
+    """The two-shaft geared train of the CLI and report tests (steel; driver 6 x 0.1 m, pinion
+    6 x 0.05 m; one spur mesh; anisotropic damped bearings). One builder, so the tests that
+    analyse it share compiled code."""
+    steel = jr.Material(rho=7833.0, E=200e9, G=79.3e9)
+    driver = jr.Shaft("driver", lengths=[0.1] * 6, outer_diameters=[0.08] * 6, material=steel)
+    pinion = jr.Shaft("pinion", lengths=[0.05] * 6, outer_diameters=[0.05] * 6, material=steel)
+    return jr.System(
+        shafts=[driver, pinion],
+        disks=[
+            jr.Disk("driver", 5, mass=30.0, Ip=0.6, It=0.3),
+            jr.Disk("pinion", 5, mass=2.0, Ip=4e-3, It=2e-3),
+        ],
+        bearings=[
+            jr.Bearing(s, n, kxx=2e8, kyy=3e8, cxx=2e4, cyy=2e4)
+            for s, n in [("driver", 0), ("driver", 4), ("pinion", 0), ("pinion", 4)]
+        ],
+        gears=[
+            jr.GearMesh.from_pitch(
+                driving_shaft="driver",
+                driving_node=5,
+                driven_shaft="pinion",
+                driven_node=2,
+                driving_pitch_radius=0.18,
+                driven_pitch_radius=0.05,
+                stiffness=8e8,
+            )
+        ],
+    )

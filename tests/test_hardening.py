@@ -20,6 +20,7 @@ from pathlib import Path
 import jax
 import numpy as np
 import pytest
+from helpers import small_geared_system
 
 import jaxrotor as jr
 from jaxrotor import _atomic, cli, io, report, units
@@ -257,30 +258,7 @@ def test_report_of_a_model_without_probes(tmp_path):
 
 
 def _geared_zero_unbalance() -> Model:
-    driver = jr.Shaft("driver", lengths=[0.1] * 6, outer_diameters=[0.08] * 6)
-    pinion = jr.Shaft("pinion", lengths=[0.05] * 6, outer_diameters=[0.05] * 6)
-    system = jr.System(
-        shafts=[driver, pinion],
-        disks=[
-            jr.Disk("driver", 5, mass=30.0, Ip=0.6, It=0.3),
-            jr.Disk("pinion", 5, mass=2.0, Ip=4e-3, It=2e-3),
-        ],
-        bearings=[
-            jr.Bearing(s, n, kxx=2e8, kyy=3e8, cxx=2e4, cyy=2e4)
-            for s, n in [("driver", 0), ("driver", 4), ("pinion", 0), ("pinion", 4)]
-        ],
-        gears=[
-            jr.GearMesh.from_pitch(
-                driving_shaft="driver",
-                driving_node=5,
-                driven_shaft="pinion",
-                driven_node=2,
-                driving_pitch_radius=0.18,
-                driven_pitch_radius=0.05,
-                stiffness=8e8,
-            )
-        ],
-    )
+    system = small_geared_system()
     return Model(
         "zero-unbalance",
         system,
