@@ -60,11 +60,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._background import check_cancelled, shared_map
+from ._geev import geev
 from ._validate import float_array, speed_values
 from .assembly import assemble, assemble_unjitted, check_speed_range
 from .system import DOFS_PER_NODE, System
 
 _RIGID_TOL = 1e-6  # default oscillation threshold, in units of the reference frequency s
+_CHUNK = 16  # Campbell speeds solved (possibly by two threads) before their shapes are dropped
 _NO_LATERAL = 1e-9  # lateral energy share below which a mode has no whirl direction
 
 
@@ -79,12 +82,13 @@ def _reference_frequency(M, K, xp=jnp):
     return xp.sqrt(xp.where(xp.isfinite(s2) & (s2 > 0), s2, 1.0))
 
 
-def _rigid_torsion(system: System):
+def _rigid_torsion(system: System, xp=jnp):
     """Rigid-body twist vectors R (n_dof, g), one per gear-connected group of shafts.
 
     Turning every shaft of a group by its speed ratio (``theta_z = r_s`` on all its nodes) twists
     no shaft and compresses no mesh (``r_b1 r_1 + r_b2 r_2 = 0``), and no bearing or gyroscopic
     term acts on theta_z, so ``K R = K^T R = D R = D^T R = 0``: a double zero root per group.
+    ``xp``: ``jax.numpy`` (traced speed ratios) or ``numpy`` (host; the same values).
     """
     n_shafts = len(system.shafts)
     group = list(range(n_shafts))
@@ -103,6 +107,10 @@ def _rigid_torsion(system: System):
     owner = np.repeat(np.arange(n_shafts), nodes)  # shaft of each node
     rows = np.arange(system.n_dof // DOFS_PER_NODE) * DOFS_PER_NODE + 4
     ratios = system.speed_ratios()
+    if xp is np:
+        out = np.zeros((system.n_dof, len(labels)))
+        out[rows, col[owner]] = np.asarray(ratios)[owner]
+        return out
     return jnp.zeros((system.n_dof, len(labels))).at[rows, col[owner]].set(ratios[owner])
 
 
@@ -178,35 +186,36 @@ def _dof_masks(system: System):
     return spin, twist
 
 
-def _forward_part(phi):
+def _forward_part(phi, xp=jnp):
     """The forward-whirling part (global +Z sense) of the lateral motion of phi (n_dof, m)."""
     p = phi.reshape(-1, DOFS_PER_NODE, phi.shape[-1])
     u, v, tx, ty = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
     uf = 0.5 * (u + 1j * v)
     af = 0.5 * (ty - 1j * tx)  # slope pair (theta_y, -theta_x) turns like (u, v)
-    f = jnp.stack([uf, -1j * uf, 1j * af, af, jnp.zeros_like(uf)], axis=1)
+    f = xp.stack([uf, -1j * uf, 1j * af, af, xp.zeros_like(uf)], axis=1)
     return f.reshape(phi.shape)
 
 
-def _energy(M, phi):
+def _energy(M, phi, xp=jnp):
     """Per-DOF kinetic-energy density Re(conj(phi) * (M phi)), shape (n_dof, m)."""
-    return jnp.real(jnp.conj(phi) * (M.astype(phi.dtype) @ phi))
+    return xp.real(xp.conj(phi) * (M.astype(phi.dtype) @ phi))
 
 
-def _labels(system: System, M, phi):
-    """(torsional share, forward share (own-shaft sense), lateral share) of each column of phi."""
+def _labels(system: System, M, phi, xp=jnp):
+    """(torsional share, forward share (own-shaft sense), lateral share) of each column of phi.
+    ``xp``: ``jax.numpy`` (traced) or ``numpy`` (host)."""
     spin, twist = _dof_masks(system)
-    e = _energy(M, phi)
+    e = _energy(M, phi, xp)
     total = e.sum(0)
-    tors = jnp.where(twist[:, None], e, 0.0).sum(0) / total
-    lat_phi = jnp.where(twist[:, None], 0.0, phi)
-    fwd_phi = _forward_part(phi)
-    e_f, e_b = _energy(M, fwd_phi), _energy(M, lat_phi - fwd_phi)
+    tors = xp.where(twist[:, None], e, 0.0).sum(0) / total
+    lat_phi = xp.where(twist[:, None], 0.0, phi)
+    fwd_phi = _forward_part(phi, xp)
+    e_f, e_b = _energy(M, fwd_phi, xp), _energy(M, lat_phi - fwd_phi, xp)
     plus = spin[:, None] > 0
-    own_f = jnp.where(plus, e_f, e_b).sum(0)
-    own_b = jnp.where(plus, e_b, e_f).sum(0)
+    own_f = xp.where(plus, e_f, e_b).sum(0)
+    own_b = xp.where(plus, e_b, e_f).sum(0)
     lat = own_f + own_b
-    fshare = jnp.where(lat > 0, own_f / jnp.where(lat > 0, lat, 1.0), 0.5)
+    fshare = xp.where(lat > 0, own_f / xp.where(lat > 0, lat, 1.0), 0.5)
     return tors, fshare, lat / total
 
 
@@ -240,44 +249,95 @@ def _modes_one(system: System, speed, min_frequency, damped):
     )
 
 
-#: The one compiled eigen-solve behind ``modal``, ``campbell``, ``critical_speeds`` and
-#: ``torsional_frequencies(lateral="coupled")``: every mode of the system at ONE speed,
-#: labelled (``damped`` and ``min_frequency`` are traced, so they do not recompile). Grids go
-#: through it speed by speed: LAPACK's nonsymmetric eigen-solver takes one matrix at a time on a
-#: CPU anyway, so a batched kernel would save no run time, and a single-speed kernel needs no
-#: padding (a refinement step solves exactly the speeds it needs) and compiles once for all four
-#: analyses (they used to compile three kernels of about 1-3 s each).
+#: The traced form of the eigen-solve, for use inside ``jax.jit`` / ``jax.grad`` (every mode at
+#: ONE speed, labelled; ``damped`` and ``min_frequency`` are traced, so they do not recompile).
+#: The public analyses (``modal``, ``campbell``, ``critical_speeds``, ``torsional_*``) take the
+#: same steps on the host instead (``_solve_host``), where nothing needs a gradient: XLA's CPU
+#: ``eig`` is LAPACK's ``dgeev`` as well, so compiling it bought no speed, only 1-2 s of compile
+#: time per system structure, and the host form can skip the eigenvectors where only frequencies
+#: are needed. The two agree to rounding (``tests/test_modal.py``).
 _modes_jit = jax.jit(_modes_one)
 
 
-def _modes_at(system: System, speed: float, min_frequency: float, damped: float) -> dict:
-    """``_modes_one`` at one concrete speed, as numpy arrays."""
-    r = _modes_jit(
-        system,
-        jnp.asarray(speed, jnp.float64),
-        jnp.asarray(min_frequency, jnp.float64),
-        jnp.asarray(damped, jnp.float64),
-    )
-    return {k: np.asarray(v) for k, v in r.items()}
+class _Host:
+    """What the host eigen-solves of one system need, built once per analysis: the rigid twist
+    vectors and the matrices at each speed (from the compiled ``assemble``, shared by every
+    analysis and grid length)."""
+
+    def __init__(self, system: System):
+        self.system = system
+        self.R = _rigid_torsion(system, xp=np)
+
+    def matrices(self, speed: float) -> tuple[np.ndarray, ...]:
+        """M, K, C, G (numpy) at driving speed ``speed`` (rad/s). Each eigen-solve starts here,
+        so a cancelled background analysis (``jaxrotor._background``) stops here."""
+        check_cancelled()
+        mats = assemble(self.system, float(speed))
+        return tuple(np.asarray(x) for x in (mats.M, mats.K, mats.C, mats.G))
 
 
-def _frequencies(
-    system: System, speeds: np.ndarray, n_modes: int, damped: float, memo: dict | None = None
-) -> np.ndarray:
-    """The n_modes lowest oscillating frequencies ``Im(lambda)`` (NaN-padded), (len(speeds),
-    n_modes), speed by speed through ``_modes_jit``; raises if an eigenvalue is non-finite.
-    ``memo`` (speed -> (whirl, torsional share) per mode) keeps every solve's labels."""
-    out = np.full((speeds.size, n_modes), np.nan)
-    for i, sp in enumerate(speeds):
-        r = _modes_at(system, float(sp), -1.0, damped)
-        if memo is not None:  # only the labels (small), not the mode shapes
-            md = _modes_from(r, None, "critical_speeds", sp)
-            memo[float(sp)] = (md.whirl, md.torsional_share)
+def _eigen_host(M, K, D, R, vectors: bool):
+    """``_eigen`` in numpy/LAPACK: the same shift-invert steps on the same matrices, so the
+    roots agree with the traced solve to rounding. Non-finite matrices, a singular ``P`` or a
+    QR failure give NaN roots (the callers raise, naming the speed), as the traced solve does."""
+    from scipy.linalg import lapack  # imported here: ``import jaxrotor`` stays light
+
+    n = M.shape[0]
+    s = float(_reference_frequency(M, K, xp=np))
+    K, shifted = _shift_rigid(M, K, D, R, -4.0 * s * s, xp=np)
+    m_s, d_s = s * s * M, s * D
+    lu, piv, info = lapack.dgetrf(K + d_s + m_s)
+    x, info_s = lapack.dgetrs(lu, piv, np.concatenate([d_s + m_s, m_s], axis=1))
+    try:
+        if info != 0 or info_s != 0:
+            raise np.linalg.LinAlgError("singular shift-invert matrix")
+        b = np.concatenate([-x, -x], axis=0)
+        b[np.arange(n, 2 * n), np.arange(n)] += 1.0  # [[X1, X2], [I + X1, X2]]
+        nu, vec = geev(b, vectors)
+    except np.linalg.LinAlgError:
+        nan = np.full(2 * n, np.nan + 1j * np.nan)
+        return nan, (np.full((n, 2 * n), np.nan + 0j) if vectors else None), s, shifted
+    tiny = np.finfo(np.float64).tiny
+    safe = np.where(np.abs(nu) > tiny, nu, tiny)
+    lam = s * (1.0 + 1.0 / safe)
+    return lam, (vec[:n] if vectors else None), s, shifted
+
+
+def _solve_host(
+    host: _Host, speed: float, min_frequency: float, damped: bool, n_label: int | None
+) -> dict:
+    """``_modes_one`` on the host, as numpy arrays: every root at ``speed``, the oscillating
+    ones ordered by ascending Im (``idx``, ``valid``), and for the ``n_label`` lowest of them
+    (all if None, none if 0) the mode shapes ``phi`` and their energy labels; with
+    ``n_label=0`` no eigenvectors are computed (about 40 % less work per solve)."""
+    M, K, C, G = host.matrices(speed)
+    D = G + C if damped else G
+    lam, phi, s, shifted = _eigen_host(M, K, D, host.R, vectors=n_label != 0)
+    tol = min_frequency if min_frequency >= 0 else _RIGID_TOL * s
+    osc = lam.imag > tol
+    idx = np.argsort(np.where(osc, lam.imag, np.inf), kind="stable")
+    r = dict(lam_all=lam, tol=tol, idx=idx, valid=osc[idx], s=s, shifted=shifted, M=M, K=K)
+    r["R"] = host.R
+    if phi is not None:
+        phi = phi[:, idx[:n_label]]
+        with np.errstate(invalid="ignore", divide="ignore"):  # NaN roots: raised by the caller
+            r["tors"], r["fshare"], r["lat"] = _labels(host.system, M, phi, xp=np)
+        r["phi"] = phi
+    return r
+
+
+def _frequencies(host: _Host, speeds: np.ndarray, n_modes: int) -> np.ndarray:
+    """The n_modes lowest oscillating undamped frequencies ``Im(lambda)`` (NaN-padded),
+    (len(speeds), n_modes), eigenvalues only; raises if an eigenvalue is non-finite."""
+
+    def one(sp):
+        r = _solve_host(host, float(sp), -1.0, False, 0)
         if not np.all(np.isfinite(r["lam_all"])):
             _raise_non_finite("critical_speeds", sp)
         idx, valid = r["idx"][:n_modes], r["valid"][:n_modes]
-        out[i] = np.where(valid, r["lam_all"][idx].imag, np.nan)
-    return out
+        return np.where(valid, r["lam_all"][idx].imag, np.nan)
+
+    return np.array(shared_map(one, speeds)).reshape(speeds.size, n_modes)
 
 
 def _mac_np(M: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -418,13 +478,12 @@ def modal(
         _check_n_modes(n_modes, "modal")
     mf = _check_min_frequency(min_frequency, "modal")
     check_speed_range(system, speed)
-    return _modes_from(
-        _modes_at(system, speed, mf, 1.0 if damped else 0.0), n_modes, "modal", speed
-    )
+    r = _solve_host(_Host(system), speed, mf, bool(damped), n_modes)
+    return _modes_from(r, n_modes, "modal", speed)
 
 
 def _modes_from(r: dict, n_modes: int | None, where: str, speed) -> Modes:
-    """``Modes`` from one ``_modes_at`` result (the n_modes lowest; all if None)."""
+    """``Modes`` from one ``_solve_host`` result (the n_modes lowest; all if None)."""
     if not np.all(np.isfinite(r["lam_all"])):
         _raise_non_finite(where, speed)
     keep = np.flatnonzero(r["valid"])[:n_modes]
@@ -520,7 +579,7 @@ def campbell(
     min_frequency: float | None = None,
     track: bool = False,
 ) -> Campbell:
-    """Modes over a grid of driving speeds (rad/s): a compiled ``lax.scan`` over the grid.
+    """Modes over a grid of driving speeds (rad/s), one eigen-solve per speed.
 
     Args:
       system: the rotor train.
@@ -533,11 +592,13 @@ def campbell(
         window of the n_modes lowest modes; a column whose branch leaves hands over to the
         entering one (its ``mac`` entry shows the break).
 
-    Peak memory: one speed's (2 n_dof)^2 eigenvectors plus ``n_speeds x n_modes`` results and
-    ``n_speeds x n_modes^2`` MAC values. The grid goes through the single-speed eigen-solve
-    that ``modal`` and ``critical_speeds`` use too (``_modes_jit``), so it compiles once per
-    system structure, whatever the grid length and ``n_modes`` (``damped``, ``min_frequency``
-    and ``track`` do not recompile either); the MAC tracking runs on the host.
+    Peak memory: two speeds' (2 n_dof)^2 eigenvectors, 16 speeds' ``n_dof x n_modes`` shapes
+    and mass matrices (``track`` only), plus ``n_speeds x n_modes`` results and
+    ``n_speeds x n_modes^2`` MAC values. The grid goes speed by speed through the host
+    eigen-solve that ``modal`` and ``critical_speeds`` use too (LAPACK; the matrices from the
+    compiled ``assemble``, which compiles once per system structure, whatever the grid length,
+    ``n_modes``, ``damped``, ``min_frequency`` and ``track``); eigenvectors are kept for the
+    ``n_modes`` lowest modes only.
 
     Example:
       >>> import jaxrotor as jr, numpy as np
@@ -556,23 +617,29 @@ def campbell(
     check_speed_range(system, speeds)
     m = min(int(n_modes), system.n_dof)
     rows = {k: [] for k in ("lam", "valid", "tors", "fshare", "lat", "finite", "mac")}
+    host = _Host(system)
+
+    def one(sp):  # what the grid keeps of one solve (shapes and M only to track)
+        r = _solve_host(host, float(sp), mf, bool(damped), m)
+        keep = {key: r[key][:m] for key in ("valid", "tors", "fshare", "lat")}
+        keep.update(lam=r["lam_all"][r["idx"][:m]], finite=np.all(np.isfinite(r["lam_all"])))
+        return keep, ((r["phi"], r["M"]) if track else None)
+
     prev = None
-    for sp in speeds:
-        r = _modes_at(system, float(sp), mf, 1.0 if damped else 0.0)
-        idx, valid, phi = r["idx"][:m], r["valid"][:m], r["phi"][:, :m]
-        rows["lam"].append(r["lam_all"][idx])
-        rows["valid"].append(valid)
-        for key in ("tors", "fshare", "lat"):
-            rows[key].append(r[key][:m])
-        rows["finite"].append(np.all(np.isfinite(r["lam_all"])))
-        if track and prev is not None:
-            ok = prev[1][:, None] & valid[None, :]
-            with np.errstate(invalid="ignore", divide="ignore"):
-                mac = np.nan_to_num(_mac_np(r["M"], prev[0], phi))
-            rows["mac"].append(np.where(ok, mac, -1.0))
-        else:
-            rows["mac"].append(np.full((m, m), -1.0))
-        prev = (phi, valid)
+    for start in range(0, speeds.size, _CHUNK):  # the speeds are independent; MAC in order
+        for r, shapes in shared_map(one, speeds[start : start + _CHUNK]):
+            for key in ("lam", "valid", "tors", "fshare", "lat", "finite"):
+                rows[key].append(r[key])
+            valid = r["valid"]
+            if track and prev is not None:
+                phi, M = shapes
+                ok = prev[1][:, None] & valid[None, :]
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    mac = np.nan_to_num(_mac_np(M, prev[0], phi))
+                rows["mac"].append(np.where(ok, mac, -1.0))
+            else:
+                rows["mac"].append(np.full((m, m), -1.0))
+            prev = (shapes[0], valid) if track else None
     out = {key: np.stack(v) for key, v in rows.items()}
     if not np.all(out["finite"]):
         _raise_non_finite("campbell", speeds[~out["finite"]])
@@ -695,8 +762,8 @@ def critical_speeds(
     grid = np.linspace(lo, hi, int(n_grid))
     check_speed_range(system, grid)
     m = min(int(n_modes), system.n_dof)
-    memo: dict = {}  # every undamped solve, so that the labels at the roots cost nothing more
-    freqs = _frequencies(system, grid, m, 0.0, memo)
+    host = _Host(system)
+    freqs = _frequencies(host, grid, m)
     ratios = np.abs(np.asarray(system.speed_ratios()))
     brackets = []  # (a, b, fa, fb, branch, |ratio|, shaft name)
     for name in chosen:
@@ -714,7 +781,7 @@ def critical_speeds(
     ratio = np.array([br[5] for br in brackets])
 
     def residual(x, live):
-        f = _frequencies(system, x, m, 0.0, memo)
+        f = _frequencies(host, x, m)
         return f[np.arange(x.size), branch[live]] - ratio[live] * x
 
     x, conv = _illinois(residual, a, b, fa, fb, float(xtol), int(refine))
@@ -728,14 +795,19 @@ def critical_speeds(
             RuntimeWarning,
             stacklevel=2,
         )
+
+    def label(key):  # whirl and torsional share of branch j at a root: one solve with vectors
+        speed, j = key
+        md = _modes_from(_solve_host(host, speed, -1.0, False, j + 1), j + 1, where, speed)
+        return (int(md.whirl[j]), float(md.torsional_share[j])) if j < len(md.whirl) else None
+
+    where = "critical_speeds"
+    keys = sorted({(float(x[k]), br[4]) for k, br in enumerate(brackets)})
+    labels = dict(zip(keys, shared_map(label, keys), strict=True))
     found = []
     for k, br in enumerate(brackets):
-        at = memo.get(float(x[k]))  # the root is the last point the refinement solved
-        if at is None:
-            md = modal(system, float(x[k]), damped=False)
-            at = (md.whirl, md.torsional_share)
         j = br[4]
-        whirl, tors = (int(at[0][j]), float(at[1][j])) if j < len(at[0]) else (0, float("nan"))
+        whirl, tors = labels[(float(x[k]), j)] or (0, float("nan"))
         found.append(CriticalSpeed(float(x[k]), br[6], float(br[5] * x[k]), j, whirl, tors))
     return sorted(found, key=lambda c: (c.speed, c.shaft))
 
@@ -788,7 +860,7 @@ def torsional_pair(system: System, speed, n_modes: int = 4) -> tuple[np.ndarray,
     eigen-solve at ``speed`` (the torsion-only matrices come with it): what a report needs."""
     _check_n_modes(n_modes, "torsional_pair")
     check_speed_range(system, speed)
-    r = _modes_at(system, speed, -1.0, 0.0)
+    r = _solve_host(_Host(system), speed, -1.0, False, None)
     coupled = _modes_from(r, None, "torsional_frequencies", speed)
     f = coupled.natural_frequencies[coupled.torsional_share > 0.5][:n_modes]
     return f, _torsion_only_frequencies(system, r["M"], r["K"], r["R"], speed)[:n_modes]
@@ -827,6 +899,6 @@ def torsional_frequencies(
             f"torsional_frequencies: lateral must be 'coupled' or 'fixed', got {lateral!r}."
         )
     check_speed_range(system, speed)
-    mats = assemble(system, speed)  # the compiled assembly; the eigen-solve runs in numpy
-    R = _rigid_torsion(system)
-    return _torsion_only_frequencies(system, mats.M, mats.K, R, speed)[:n_modes]
+    host = _Host(system)
+    M, K, _, _ = host.matrices(speed)  # the compiled assembly; the eigen-solve runs in numpy
+    return _torsion_only_frequencies(system, M, K, host.R, speed)[:n_modes]

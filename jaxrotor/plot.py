@@ -30,6 +30,21 @@ def close(fig) -> None:
     _plt().close(fig)
 
 
+def _margins(fig, left=0.85, right=0.2, bottom=0.6, top=0.4, wspace=None, hspace=None) -> None:
+    """Fixed margins (inches) around the axes, instead of ``tight_layout``: that measures every
+    text's extent and leaves a layout engine on the figure, which makes ``savefig`` draw it
+    twice; together about half the time of writing a report's figures."""
+    w, h = fig.get_size_inches()
+    fig.subplots_adjust(
+        left=left / w,
+        right=1 - right / w,
+        bottom=bottom / h,
+        top=1 - top / h,
+        wspace=wspace,
+        hspace=hspace,
+    )
+
+
 def _yscale(ax) -> str:
     """ "log" when the plotted data has positive values, else "linear" (a model whose unbalances
     are all zero has a response of exactly zero, which a log axis cannot show)."""
@@ -61,7 +76,7 @@ def response_curves(res, shaft: str):
     )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
+    _margins(fig)
     return fig
 
 
@@ -105,7 +120,7 @@ def cross_response(res):
     )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
+    _margins(fig)
     return fig
 
 
@@ -145,7 +160,7 @@ def orbit_grid(res, n_revolutions: int | None = None, samples_per_rev: int = 200
     fig.suptitle(
         f"Orbits at the rated speed ({revs} driver revolutions, ratio {ratio:.5f})", fontsize=10
     )
-    fig.tight_layout()
+    _margins(fig, left=0.7, right=0.15, bottom=0.5, top=0.55, wspace=0.45, hspace=0.45)
     return fig
 
 
@@ -189,7 +204,7 @@ def campbell_diagram(camp, shaft_names, criticals=()):
     )
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
+    _margins(fig)
     return fig
 
 
@@ -212,7 +227,7 @@ def eq26_vs_exact(res):
     )
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
+    _margins(fig)
     return fig
 
 

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from . import _atomic, orbits, units
+from ._background import Job
 from .harmonic import Unbalance, unbalance_response
 from .modal import campbell, critical_speeds, modal, torsional_pair
 from .model import Model
@@ -96,37 +97,9 @@ def _coefficients(z: np.ndarray, system, probe) -> np.ndarray:
     return np.stack([zz.real, -zz.imag], axis=-1)
 
 
-def analyse(
-    model: Model,
-    *,
-    n_speeds: int = 600,
-    speed_range: tuple[float, float] | None = None,
-    n_campbell: int = 41,
-    progress: Callable[[str], None] | None = None,
-) -> Results:
-    """Run the standard analysis of ``model`` (see the module docstring).
-
-    Compiled work is kept to one function per analysis: the rated speed rides along with the
-    speed grid in both sweeps, the uncoupled sweep reuses the coupled one's code
-    (``without_meshes``), the orbit radii of every probe (coupled and uncoupled) go through one
-    call, and what only numpy needs (coefficients, singular values, time sampling) runs in numpy.
-    """
-    say = progress or (lambda msg: None)
-    lo, hi = speed_range or model.speed_range or (0.0, 0.0)
-    if not 0 <= lo < hi:
-        raise ValueError(
-            f"speed range: need 0 <= lo < hi (rad/s), got ({lo}, {hi}); give the model a "
-            f"speed_range or pass one (CLI: --speed-range LO HI in rpm)."
-        )
-    if n_speeds < 2:
-        raise ValueError(f"n_speeds: need at least 2 speeds, got {n_speeds}.")
-    rated = model.rated_speed if model.rated_speed is not None else hi
-    system = model.system
-    # A model without unbalances is valid: its forced response is zero, which a zero unbalance
-    # on the driver gives through the same code (the modal part of the report is what it is for).
-    unbalances = model.unbalances or (Unbalance(system.shafts[0].name, 0, 0.0),)
-    speeds = np.linspace(lo, hi, n_speeds)
-    grid = np.append(speeds, rated)  # the rated speed rides along: row -1
+def _forced_response(model: Model, system, unbalances, speeds, grid, say):
+    """The unbalance-response half of ``analyse``: both sweeps and the orbit values."""
+    n_speeds = speeds.size
     say(
         f"[1/5] coupled unbalance response, {n_speeds} speeds x {len(system.shafts)} harmonics "
         f"({system.n_dof} DOFs; the first call compiles)"
@@ -180,7 +153,13 @@ def analyse(
                 )
                 out.update(_sampled_values(c, abs(float(ratios[1] / ratios[0])), period))
             rated_out[p.name] = out
-    say("[4/5] torsional natural frequencies, Campbell diagram, critical speeds")
+    return resp, pp, ppu, pph, eq26, rated_out, rated_coef, ratios, period
+
+
+def _modal_analyses(system, rated: float, speed_range: tuple[float, float], n_campbell: int):
+    """The modal half of ``analyse``: torsional frequencies, Campbell diagram, critical speeds
+    (host eigen-solves only, so it can run in a background thread)."""
+    lo, hi = speed_range
     damped = modal(system, rated)
     t_coupled, t_fixed = torsional_pair(system, rated)  # one undamped eigen-solve for both
     tors = {
@@ -192,6 +171,54 @@ def analyse(
     }
     camp = campbell(system, np.linspace(lo, hi, n_campbell), n_modes=16)
     crit = critical_speeds(system, (lo, hi), n_grid=n_campbell, n_modes=16)
+    return tors, camp, crit
+
+
+def analyse(
+    model: Model,
+    *,
+    n_speeds: int = 600,
+    speed_range: tuple[float, float] | None = None,
+    n_campbell: int = 41,
+    progress: Callable[[str], None] | None = None,
+) -> Results:
+    """Run the standard analysis of ``model`` (see the module docstring).
+
+    Compiled work is kept to one function per analysis: the rated speed rides along with the
+    speed grid in both sweeps, the uncoupled sweep reuses the coupled one's code
+    (``without_meshes``), the orbit radii of every probe (coupled and uncoupled) go through one
+    call, and what only numpy needs (coefficients, singular values, time sampling) runs in numpy.
+    The modal half (torsional frequencies, Campbell diagram, critical speeds: host eigen-solves)
+    runs in a background thread beside the forced-response half; the results do not depend on
+    that (the halves share no state), and an error in either stops both.
+    """
+    say = progress or (lambda msg: None)
+    lo, hi = speed_range or model.speed_range or (0.0, 0.0)
+    if not 0 <= lo < hi:
+        raise ValueError(
+            f"speed range: need 0 <= lo < hi (rad/s), got ({lo}, {hi}); give the model a "
+            f"speed_range or pass one (CLI: --speed-range LO HI in rpm)."
+        )
+    if n_speeds < 2:
+        raise ValueError(f"n_speeds: need at least 2 speeds, got {n_speeds}.")
+    rated = model.rated_speed if model.rated_speed is not None else hi
+    system = model.system
+    # A model without unbalances is valid: its forced response is zero, which a zero unbalance
+    # on the driver gives through the same code (the modal part of the report is what it is for).
+    unbalances = model.unbalances or (Unbalance(system.shafts[0].name, 0, 0.0),)
+    speeds = np.linspace(lo, hi, n_speeds)
+    grid = np.append(speeds, rated)  # the rated speed rides along: row -1
+    # The modal analyses (host LAPACK, GIL released) run in a background thread while this one
+    # runs the compiled sweeps and orbits: on 2 cores the two halves overlap (jaxrotor._background).
+    job = Job(_modal_analyses, system, rated, (lo, hi), n_campbell, name="jaxrotor-modal")
+    try:
+        forced = _forced_response(model, system, unbalances, speeds, grid, say)
+        say("[4/5] torsional natural frequencies, Campbell diagram, critical speeds")
+        tors, camp, crit = job.result()
+    except BaseException:
+        job.cancel()
+        raise
+    resp, pp, ppu, pph, eq26, rated_out, rated_coef, ratios, period = forced
     return Results(
         model,
         speeds,
@@ -299,7 +326,8 @@ def write_report(
         names = []
         try:
             for name, fig in figs.items():
-                fig.savefig(tmp / f"{name}.png", dpi=110)
+                # zlib level 3 instead of 6: half the encoding time, 4 % larger files
+                fig.savefig(tmp / f"{name}.png", dpi=110, pil_kwargs={"compress_level": 3})
                 names.append(name)
         finally:
             for fig in figs.values():

@@ -25,10 +25,11 @@ jax.config.update("jax_enable_x64", True)
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 import scipy.linalg as sla  # noqa: E402
-from helpers import shift_invert_eig_error, within  # noqa: E402
+from helpers import EPS, shift_invert_eig_error, within  # noqa: E402
 from scipy.interpolate import CubicSpline  # noqa: E402
 
 import jaxrotor as jr  # noqa: E402
+from jaxrotor.assembly import _assemble_jit  # noqa: E402
 
 modal_mod = importlib.import_module("jaxrotor.modal")
 HZ = 2 * np.pi
@@ -251,9 +252,9 @@ def test_jeffcott_damped_eigenvalues_closed_form(jeffcott):
 
 def test_jeffcott_overdamped_roots_and_no_recompile(jeffcott):
     jr.modal(jeffcott, 0.0)
-    size = modal_mod._modes_jit._cache_size()
+    size = _assemble_jit._cache_size()  # the host eigen-solves' only compiled step
     m = jr.modal(_jeffcott(1.5), 300.0)  # rebuilt with new values: same structure
-    assert modal_mod._modes_jit._cache_size() == size
+    assert _assemble_jit._cache_size() == size
     wn, z = _jeffcott_closed_form(1.5)
     roots = -z * wn + np.array([-1.0, 1.0]) * wn * np.sqrt(z**2 - 1)
     expected = np.sort(np.concatenate([np.repeat(roots, 4), [0.0, 0.0]]))
@@ -363,11 +364,11 @@ def test_critical_speeds_symmetric_rotor(rotor):
 def test_campbell_arrays_padding_and_tracking(rotor):
     speeds = np.linspace(0.0, 3600.0, 37)
     plain = jr.campbell(rotor, speeds, n_modes=40, damped=False)
-    size = modal_mod._modes_jit._cache_size()
+    size = _assemble_jit._cache_size()
     tracked = jr.campbell(rotor, speeds, n_modes=40, damped=False, track=True)
     jr.campbell(rotor, speeds[:5], n_modes=4)  # another grid length and n_modes: no recompile
-    jr.modal(rotor, 100.0)  # modal shares the one compiled eigen-solve
-    assert modal_mod._modes_jit._cache_size() == size
+    jr.modal(rotor, 100.0)  # modal shares the one compiled assembly
+    assert _assemble_jit._cache_size() == size
     n_osc = rotor.n_dof - 1  # one rigid twist; 35 DOFs < 40 columns
     for camp in (plain, tracked):
         assert camp.frequencies.shape == camp.whirl.shape == camp.forward_share.shape == (37, 40)
@@ -521,6 +522,63 @@ def test_critical_speeds_geared_driven_1x(geared):
 
 
 # ----------------------------------------------------------------------------- no-compile units
+def test_host_solve_agrees_with_the_traced_kernel(geared):
+    """The analyses solve on the host (LAPACK); ``_modes_jit``, the traced form for use inside
+    jit, takes the same steps in XLA. Error model: each solve is backward stable in the
+    shift-inverted matrix B (n = 2 n_dof): roots err by ``shift_invert_eig_error`` each, so the
+    two differ by at most twice that; an eigenvector errs by ~n EPS max|nu| / gap_j (first-order
+    perturbation, gap_j the distance of nu_j = 1/(mu_j - 1) to the nearest other eigenvalue of
+    B), and an energy share, a ratio of quadratic forms, by twice that per solve. Shares are
+    compared where that bound is below 1e-6 (a degenerate pair has no unique shape: at speed 0
+    the bull gear's isotropic bearings make its x/y pairs double) and forward shares only where
+    the mode has lateral motion (a pure torsional mode's forward share is 0/0, ``whirl`` 0)."""
+    n = 2 * geared.n_dof
+    host = modal_mod._Host(geared)
+    for speed, damped in ((0.0, True), (500.0, False), (1500.0, True)):
+        h = modal_mod._solve_host(host, speed, -1.0, damped, None)
+        t = modal_mod._modes_jit(geared, speed, -1.0, float(damped))
+        t = {k: np.asarray(v) for k, v in t.items()}
+        mh = modal_mod._modes_from(h, None, "test", speed)
+        mt = modal_mod._modes_from(t, None, "test", speed)
+        assert mh.eigenvalues.size == mt.eigenvalues.size >= 20
+        err = shift_invert_eig_error(np.abs(mh.eigenvalues), h["s"], n)
+        within(np.abs(mh.eigenvalues - mt.eigenvalues), 2 * err, "host vs traced roots")
+        np.testing.assert_array_equal(mh.real_roots, mt.real_roots)  # rigid twist: exact zeros
+        nu_all = 1.0 / (h["lam_all"] / h["s"] - 1.0)
+        nu = 1.0 / (mh.eigenvalues / h["s"] - 1.0)
+        gap = np.array([np.sort(np.abs(nu_all - x))[1] for x in nu])
+        share_err = 4 * n * EPS * np.abs(nu_all).max() / gap
+        ok = share_err < 1e-6
+        assert ok.sum() >= 20
+        d_tors = np.abs(mh.torsional_share - mt.torsional_share)
+        within(d_tors[ok], share_err[ok], "host vs traced torsional share")
+        lat = ok & (t["lat"][: ok.size] > 1e-9)
+        d_fwd = np.abs(mh.forward_share - mt.forward_share)
+        within(d_fwd[lat], share_err[lat], "host vs traced forward share")
+        # whirl = sign(forward share - 1/2): decided where the share is off 1/2 by more than its
+        # error (at speed 0 a mode on anisotropic bearings is linearly polarised: share 1/2)
+        sure = lat & (np.abs(mt.forward_share - 0.5) > share_err)
+        assert sure.sum() >= (10 if speed > 0 else 0)  # no whirl direction at rest
+        np.testing.assert_array_equal(mh.whirl[sure], mt.whirl[sure])
+
+
+def test_geev_is_scipy_eig_without_the_gil():
+    """``_geev.geev`` calls the LAPACK routine ``scipy.linalg.eig`` calls, on the same input
+    with the same workspace: bitwise the same results."""
+    from jaxrotor._geev import geev
+
+    rng = np.random.default_rng(3)
+    for n in (1, 7, 120):
+        a = rng.standard_normal((n, n))
+        w, v = geev(a, True)
+        ws, vs = sla.eig(a)
+        np.testing.assert_array_equal(w, ws)
+        np.testing.assert_array_equal(v, vs)
+        np.testing.assert_array_equal(geev(a, False)[0], sla.eigvals(a))
+    with pytest.raises(np.linalg.LinAlgError, match="NaN"):
+        geev(np.array([[1.0, np.nan], [0.0, 1.0]]), False)
+
+
 def test_illinois_converges_and_warns_when_capped():
     roots = np.array([0.3, 1.7, 2.5])
 
