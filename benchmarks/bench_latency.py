@@ -147,7 +147,7 @@ def report(new: dict, old: dict | None, info: dict, old_label: str) -> str:
         "filled."
         + (
             f" '{old_label}': the same measurements of that checkout in the same run (median "
-            f"of {n_old}; it has no persistent cache, so its warm runs compile again)."
+            f"of {n_old})."
             if old
             else ""
         ),
