@@ -36,11 +36,13 @@ from .components import GearMesh as GearMesh  # noqa: E402
 from .components import InterShaftBearing as InterShaftBearing  # noqa: E402
 from .components import Material as Material  # noqa: E402
 from .components import Shaft as Shaft  # noqa: E402
+from .components import Unbalance as Unbalance  # noqa: E402
 from .harmonic import Response as Response  # noqa: E402
 from .harmonic import SingularResponseError as SingularResponseError  # noqa: E402
-from .harmonic import Unbalance as Unbalance  # noqa: E402
 from .harmonic import unbalance_response as unbalance_response  # noqa: E402
 from .harmonic import uncoupled as uncoupled  # noqa: E402
+from .io.toml import load as load  # noqa: E402
+from .io.toml import save as save  # noqa: E402
 from .modal import Campbell as Campbell  # noqa: E402
 from .modal import CriticalSpeed as CriticalSpeed  # noqa: E402
 from .modal import Modes as Modes  # noqa: E402
@@ -48,5 +50,7 @@ from .modal import campbell as campbell  # noqa: E402
 from .modal import critical_speeds as critical_speeds  # noqa: E402
 from .modal import modal as modal  # noqa: E402
 from .modal import torsional_frequencies as torsional_frequencies  # noqa: E402
+from .model import Model as Model  # noqa: E402
+from .model import Probe as Probe  # noqa: E402
 from .system import DOF_NAMES as DOF_NAMES  # noqa: E402
 from .system import System as System  # noqa: E402

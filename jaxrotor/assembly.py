@@ -22,20 +22,17 @@ topology (numpy), so assembly is one compiled kernel with no Python loop over el
 
 from __future__ import annotations
 
-from functools import partial
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from . import dofs
 from ._validate import is_traced, speed_values
-from .components import InterShaftBearing
-from .elements.bearing import COEFFICIENTS, interpolate_coefficients, relative
-from .elements.disk import disk_element
-from .elements.gear import gear_mesh_element
+from .elements import ElementKind
 from .elements.shaft import shaft_elements
-from .system import DOFS_PER_NODE, System
+from .system import System
 
 
 class Matrices(NamedTuple):
@@ -68,13 +65,13 @@ class _Dense:
 
 
 def _shaft_element_dofs(system: System) -> tuple[np.ndarray, np.ndarray]:
-    """(element DOF indices (n_el, 10), shaft index of each element) for all shafts."""
+    """(element DOF indices (n_el, 2 DOFs per node), shaft index of each element)."""
     idx, owner = [], []
     for s, (off, n_nodes) in enumerate(
         zip(system.topology.offsets, system.topology.n_nodes, strict=True)
     ):
         e = np.arange(n_nodes - 1)
-        idx.append(off + DOFS_PER_NODE * e[:, None] + np.arange(10)[None, :])
+        idx.append(off + dofs.first_dof(e)[:, None] + dofs.element_dofs(0, 2)[None, :])
         owner.append(np.full(n_nodes - 1, s))
     return np.concatenate(idx), np.concatenate(owner)
 
@@ -101,112 +98,50 @@ def _shaft_matrices(system: System, ratios, out):
     return out.scatter(idx, m), out.scatter(idx, k), out.scatter(idx, g)
 
 
-def _disk_matrices(system: System, ratios, out):
-    if not system.disks:
-        z = out.zeros()
-        return z, z
-    idx = np.stack([system.node_dofs(d.shaft, d.node) for d in system.disks])
-    owner = np.array([system.shaft_index(d.shaft) for d in system.disks])
-    m, g = jax.vmap(disk_element)(
-        jnp.stack([jnp.asarray(d.mass) for d in system.disks]),
-        jnp.stack([jnp.asarray(d.Ip) for d in system.disks]),
-        jnp.stack([jnp.asarray(d.It) for d in system.disks]),
-    )
-    g = g * ratios[owner][:, None, None]
-    return out.scatter(idx, m), out.scatter(idx, g)
-
-
-def _table(b):
-    """(speeds (n,), coefficients (8, n)) of a bearing; n = 1 for constant coefficients."""
-    if b.speeds is None:
-        return jnp.zeros((1,)), jnp.stack([jnp.reshape(getattr(b, f), (1,)) for f in COEFFICIENTS])
-    return jnp.asarray(b.speeds), jnp.stack([jnp.asarray(getattr(b, f)) for f in COEFFICIENTS])
-
-
-def _groups(items) -> dict[tuple, list[int]]:
-    """Bearings grouped by (table length, clamp) so each group is one vmapped interpolation."""
-    groups: dict[tuple, list[int]] = {}
-    for i, b in enumerate(items):
-        n = 1 if b.speeds is None else int(np.shape(b.speeds)[0])
-        groups.setdefault((n, b.clamp), []).append(i)
-    return groups
-
-
-def _bearing_coefficients(items, shaft_speeds):
-    """K, C (len(items), 2, 2) of bearings at their speeds (len(items),)."""
-    ks, cs, order = [], [], []
-    for (_, clamp), members in _groups(items).items():
-        sp, tab = zip(*(_table(items[i]) for i in members), strict=True)
-        k, c = jax.vmap(partial(interpolate_coefficients, clamp=clamp))(
-            jnp.stack(sp), jnp.stack(tab), shaft_speeds[np.array(members)]
+def _kind_matrices(system: System, kind: ElementKind, ratios, speed, out) -> dict[str, jax.Array]:
+    """Contributions of all elements of one kind: one vmapped kernel per group, the blocks of
+    all groups scattered together with static indices (numpy, in element order)."""
+    items = system.items(kind)
+    topo = system.topology
+    spin = dict(zip(topo.shaft_names, topo.spin, strict=True))
+    groups: dict = {}
+    for i, it in enumerate(items):
+        groups.setdefault(kind.group(it), []).append(i)
+    blocks: dict[str, list] = {}
+    order: list[int] = []
+    for group, members in groups.items():
+        ps = [{**kind.params(items[i]), **kind.constants(items[i], spin)} for i in members]
+        stacked = {k: jnp.stack([jnp.asarray(p[k], dtype=jnp.float64) for p in ps]) for k in ps[0]}
+        owners = np.array(
+            [[system.shaft_index(s) for s in kind.speed_shafts(items[i])] for i in members]
         )
-        ks.append(k), cs.append(c), order.extend(members)
+        out_g = jax.vmap(lambda p, r, g=group: kind.kernel(p, r, speed, g))(stacked, ratios[owners])
+        for key, b in out_g.items():
+            blocks.setdefault(key, []).append(b)
+        order += members
+    idx = np.stack(
+        [
+            kind.element_dofs(tuple(system.dof(s, n, 0) for s, n in kind.node_refs(it)))
+            for it in items
+        ]
+    )
     inv = np.argsort(np.array(order))
-    return jnp.concatenate(ks)[inv], jnp.concatenate(cs)[inv]
+    same = np.array_equal(inv, np.arange(len(items)))
+    result = {}
+    for key, bs in blocks.items():
+        b = bs[0] if len(bs) == 1 else jnp.concatenate(bs)
+        result[key] = out.scatter(idx, b if same else b[inv])
+    return result
 
 
-def _bearing_matrices(system: System, speed, ratios, out):
-    k_tot, c_tot = out.zeros(), out.zeros()
-    if system.bearings:
-        idx = np.stack([system.node_dofs(b.shaft, b.node)[:2] for b in system.bearings])
-        owner = np.array([system.shaft_index(b.shaft) for b in system.bearings])
-        k, c = _bearing_coefficients(system.bearings, jnp.abs(ratios[owner]) * speed)
-        k_tot, c_tot = k_tot + out.scatter(idx, k), c_tot + out.scatter(idx, c)
-    if system.inter_shaft_bearings:
-        isb = system.inter_shaft_bearings
-        idx = np.stack(
-            [
-                np.concatenate(
-                    [
-                        system.node_dofs(b.shaft_a, b.node_a)[:2],
-                        system.node_dofs(b.shaft_b, b.node_b)[:2],
-                    ]
-                )
-                for b in isb
-            ]
-        )
-        speeds = jnp.stack([_isb_speed(system, b, speed, ratios) for b in isb])
-        k, c = _bearing_coefficients(isb, speeds)
-        k_tot = k_tot + out.scatter(idx, jax.vmap(relative)(k))
-        c_tot = c_tot + out.scatter(idx, jax.vmap(relative)(c))
-    return k_tot, c_tot
-
-
-def _isb_speed(system: System, b, speed, ratios):
-    if b.speed_shaft is not None:
-        return jnp.abs(ratios[system.shaft_index(b.speed_shaft)]) * speed
-    ra, rb = ratios[system.shaft_index(b.shaft_a)], ratios[system.shaft_index(b.shaft_b)]
-    return jnp.abs(ra - rb) * speed
-
-
-def _gear_matrices(system: System, out):
-    if not system.gears:
-        z = out.zeros()
-        return z, z
-    idx, flank = [], []
-    for g in system.gears:
-        a, b = (
-            system.node_dofs(g.driving_shaft, g.driving_node),
-            system.node_dofs(g.driven_shaft, g.driven_node),
-        )
-        idx.append([a[0], a[1], b[0], b[1], a[4], b[4]])
-        flank.append(system.topology.spin[system.shaft_index(g.driving_shaft)])
-    leaf = lambda f: jnp.stack([jnp.asarray(getattr(g, f)) for g in system.gears])  # noqa: E731
-    k, c = jax.vmap(gear_mesh_element)(
-        leaf("driving_base_radius"),
-        leaf("driven_base_radius"),
-        leaf("pressure_angle"),
-        leaf("center_angle"),
-        leaf("stiffness"),
-        leaf("damping"),
-        jnp.asarray(flank, dtype=jnp.float64),
-    )
-    idx = np.asarray(idx)
-    return out.scatter(idx, k), out.scatter(idx, c)
+def _accumulate(acc: dict, parts: dict) -> None:
+    for key, mat in parts.items():
+        acc[key] = mat if acc.get(key) is None else acc[key] + mat
 
 
 def constant_matrices(system: System, layout=None) -> Matrices:
-    """The speed-independent parts: ``M``, ``K`` and ``C`` of shafts, disks and gear meshes, and
+    """The speed-independent parts: ``M``, ``K`` and ``C`` of shafts and of the speed-independent
+    element kinds (disks, gear meshes, ...), and
     ``G`` per unit driving speed (each shaft's ``G_s`` times its signed ratio).
 
     ``layout``: ``None`` for dense n x n matrices, or a ``jaxrotor.blocktri.BlockLayout`` for
@@ -215,16 +150,31 @@ def constant_matrices(system: System, layout=None) -> Matrices:
     ratios = system.speed_ratios()
     out = _Dense(system.n_dof) if layout is None else layout
     m_s, k_s, g_s = _shaft_matrices(system, ratios, out)
-    m_d, g_d = _disk_matrices(system, ratios, out)
-    k_g, c_g = _gear_matrices(system, out)
-    return Matrices(M=m_s + m_d, K=k_s + k_g, C=c_g, G=g_s + g_d)
+    acc = {"M": m_s, "K": k_s, "C": None, "G": g_s}
+    for kind, _ in system.components():
+        if not kind.speed_dependent:
+            _accumulate(acc, _kind_matrices(system, kind, ratios, None, out))
+    acc = {k: out.zeros() if v is None else v for k, v in acc.items()}
+    return Matrices(**acc)
 
 
 def bearing_matrices(system: System, speed, layout=None):
-    """``(K, C)`` of the bearings and inter-shaft bearings at driving speed ``speed``."""
+    """``(K, C)`` of the speed-dependent element kinds (bearings, inter-shaft bearings, ...) at
+    driving speed ``speed``."""
     speed = jnp.asarray(speed, dtype=jnp.float64)
     out = _Dense(system.n_dof) if layout is None else layout
-    return _bearing_matrices(system, speed, system.speed_ratios(), out)
+    ratios = system.speed_ratios()
+    acc: dict = {"K": None, "C": None}
+    for kind, _ in system.components():
+        if kind.speed_dependent:
+            parts = _kind_matrices(system, kind, ratios, speed, out)
+            if set(parts) - {"K", "C"}:
+                raise ValueError(
+                    f"element kind {kind.name!r}: a speed-dependent kind contributes K and C "
+                    f"only, got {sorted(parts)}."
+                )
+            _accumulate(acc, parts)
+    return tuple(out.zeros() if acc[k] is None else acc[k] for k in ("K", "C"))
 
 
 def combine(const: Matrices, bearings, speed) -> Matrices:
@@ -300,31 +250,25 @@ def check_speed_range(system: System, speeds) -> None:
             f"speed: driving speeds must be >= 0 rad/s (got min {sp.min()}); the spin direction "
             f"is set by the shafts' speed_ratio, not by the sign of the speed."
         )
-    items = [(b, f"Bearing(shaft={b.shaft!r}, node={b.node})") for b in system.bearings]
-    items += [
-        (b, f"InterShaftBearing({b.shaft_a!r} node {b.node_a}, {b.shaft_b!r} node " f"{b.node_b})")
-        for b in system.inter_shaft_bearings
+    items = [
+        (kind, it, kind.owner(it))
+        for kind, its in system.components()
+        for it in its
+        if kind.speed_table(it)[0] is not None and not kind.speed_table(it)[1]
     ]
-    if not any(b.speeds is not None and not b.clamp for b, _ in items):
+    if not items:
         return
     ratios = system.speed_ratios()
     if is_traced(ratios):
         return
     ratios = np.asarray(ratios)
-    for b, owner in items:
-        if b.speeds is None or b.clamp or is_traced(b.speeds):
+    for kind, it, owner in items:
+        table = kind.speed_table(it)[0]
+        if is_traced(table):
             continue
-        if isinstance(b, InterShaftBearing):
-            if b.speed_shaft is not None:
-                r = abs(ratios[system.shaft_index(b.speed_shaft)])
-            else:
-                r = abs(
-                    ratios[system.shaft_index(b.shaft_a)] - ratios[system.shaft_index(b.shaft_b)]
-                )
-        else:
-            r = abs(ratios[system.shaft_index(b.shaft)])
+        r = kind.table_speed(ratios[[system.shaft_index(s) for s in kind.speed_shafts(it)]])
         own = r * sp
-        lo, hi = float(np.asarray(b.speeds)[0]), float(np.asarray(b.speeds)[-1])
+        lo, hi = float(np.asarray(table)[0]), float(np.asarray(table)[-1])
         tol = 1e-9 * max(abs(hi), 1.0)
         if own.min() < lo - tol or own.max() > hi + tol:
             raise ValueError(

@@ -1,4 +1,8 @@
-"""Model components: material, shafts, disks, bearings, inter-shaft bearings and gear meshes.
+"""Model components: material, shafts, disks, bearings, inter-shaft bearings, gear meshes, and the
+unbalances that load them.
+
+``Material`` and ``Shaft`` live here; the other components are defined, one per module, by their
+element kinds in ``jaxrotor.elements`` (the element protocol) and re-exported here.
 
 Each component is an immutable pytree (``jaxrotor._pytree.pytree_dataclass``): physical
 parameters are array leaves (differentiable, float64, SI units); topology — which shaft, which
@@ -19,7 +23,10 @@ import numpy as np
 
 from ._pytree import pytree_dataclass
 from ._validate import float_array, is_traced, positive
-from .elements.bearing import COEFFICIENTS
+from .elements.bearing import Bearing as Bearing
+from .elements.disk import Disk as Disk
+from .elements.gear import GearMesh as GearMesh
+from .elements.inter_shaft_bearing import InterShaftBearing as InterShaftBearing
 
 
 @pytree_dataclass()
@@ -146,200 +153,29 @@ class Shaft:
 
 
 @pytree_dataclass(meta=("shaft", "node"))
-class Disk:
-    """Rigid disk (or lumped mass) at a node: mass (kg), polar and transverse inertia (kg m^2)."""
+class Unbalance:
+    """Unbalance ``magnitude`` (kg m; 1 g mm = 1e-6 kg m) at ``angle`` (rad) on a shaft node.
 
-    shaft: str
-    node: int
-    mass: Any
-    Ip: Any
-    It: Any
-
-    def __post_init__(self):
-        owner = f"Disk(shaft='{self.shaft}', node={self.node})"
-        object.__setattr__(self, "mass", positive(self.mass, "mass", owner, unit="kg"))
-        for f in ("Ip", "It"):
-            v = positive(getattr(self, f), f, owner, allow_zero=True, unit="kg m^2")
-            object.__setattr__(self, f, v)
-        for f in ("mass", "Ip", "It"):
-            if np.shape(getattr(self, f)) != ():
-                raise ValueError(f"{owner}: field '{f}' must be a scalar.")
-
-
-def _coefficient_table(obj, owner: str):
-    """Validate the 8 coefficients and the optional speed table of a bearing in place."""
-    speeds = obj.speeds
-    if speeds is None:
-        n = None
-    else:
-        speeds = positive(speeds, "speeds", owner, allow_zero=True, unit="rad/s")
-        if np.ndim(speeds) != 1 or np.shape(speeds)[0] < 2:
-            raise ValueError(
-                f"{owner}: field 'speeds' must be a 1-D table of at least two speeds (rad/s); "
-                f"for constant coefficients leave it None."
-            )
-        if not is_traced(speeds) and np.any(np.diff(np.asarray(speeds)) <= 0):
-            raise ValueError(
-                f"{owner}: field 'speeds' must be strictly increasing, got "
-                f"{np.asarray(speeds).tolist()}; sort the table rows by speed and remove repeats."
-            )
-        n = np.shape(speeds)[0]
-    for f in COEFFICIENTS:
-        v = float_array(getattr(obj, f), f, owner)
-        if n is None and np.shape(v) != ():
-            raise ValueError(
-                f"{owner}: field '{f}' has shape {np.shape(v)} but no 'speeds' table was given; "
-                f"give a scalar, or a 'speeds' table of the same length."
-            )
-        if n is not None and np.shape(v) not in ((), (n,)):
-            raise ValueError(
-                f"{owner}: field '{f}' has shape {np.shape(v)}; with a speed table of {n} rows "
-                f"give a scalar or shape ({n},)."
-            )
-        if n is not None and np.shape(v) == ():
-            v = np.full(n, float(v)) if not is_traced(v) else v
-        object.__setattr__(obj, f, v)
-    object.__setattr__(obj, "speeds", speeds)
-    if not isinstance(obj.clamp, bool):
-        raise ValueError(f"{owner}: field 'clamp' must be True or False.")
-
-
-@pytree_dataclass(meta=("shaft", "node", "clamp"))
-class Bearing:
-    """Bearing (or seal) to ground with 8 coefficients on the lateral DOFs of a node.
-
-    Stiffnesses in N/m, damping in N·s/m, acting as ``f = -K [u, v] - C [u', v']``. Give scalars
-    for constant coefficients, or arrays over ``speeds`` (rad/s, strictly increasing, the speed
-    magnitude of the bearing's own shaft). Outside the table: error, unless ``clamp=True``.
+    The angle is the unbalance's position in global axes at t = 0, measured from +X towards +Y;
+    unbalances on different shafts with the same angle are "in phase" (as in the seed paper).
     """
 
     shaft: str
     node: int
-    kxx: Any = 0.0
-    kxy: Any = 0.0
-    kyx: Any = 0.0
-    kyy: Any = 0.0
-    cxx: Any = 0.0
-    cxy: Any = 0.0
-    cyx: Any = 0.0
-    cyy: Any = 0.0
-    speeds: Any = None
-    clamp: bool = False
+    magnitude: Any
+    angle: Any = 0.0
 
     def __post_init__(self):
-        _coefficient_table(self, f"Bearing(shaft='{self.shaft}', node={self.node})")
-
-
-@pytree_dataclass(meta=("shaft_a", "node_a", "shaft_b", "node_b", "speed_shaft", "clamp"))
-class InterShaftBearing:
-    """Bearing between a node on one shaft and a node on another (relative motion).
-
-    ``speed_shaft``: the shaft whose speed magnitude the ``speeds`` table refers to; ``None``
-    means the relative speed ``|Omega_a - Omega_b|`` (usual for inter-shaft rolling bearings).
-    """
-
-    shaft_a: str
-    node_a: int
-    shaft_b: str
-    node_b: int
-    kxx: Any = 0.0
-    kxy: Any = 0.0
-    kyx: Any = 0.0
-    kyy: Any = 0.0
-    cxx: Any = 0.0
-    cxy: Any = 0.0
-    cyx: Any = 0.0
-    cyy: Any = 0.0
-    speeds: Any = None
-    speed_shaft: str | None = None
-    clamp: bool = False
-
-    def __post_init__(self):
-        owner = (
-            f"InterShaftBearing({self.shaft_a!r} node {self.node_a}, "
-            f"{self.shaft_b!r} node {self.node_b})"
-        )
-        if self.shaft_a == self.shaft_b:
-            raise ValueError(
-                f"{owner}: both nodes are on shaft '{self.shaft_a}'; an inter-shaft bearing "
-                f"joins two different shafts (use a Bearing, or model a stiffness in the shaft)."
-            )
-        _coefficient_table(self, owner)
-
-
-@pytree_dataclass(meta=("driving_shaft", "driving_node", "driven_shaft", "driven_node"))
-class GearMesh:
-    """External spur gear mesh between a driving gear and a driven gear (seed Eq. A.4).
-
-    Attributes:
-      driving_shaft, driving_node: where the driving gear (gear 1, power in) sits.
-      driven_shaft, driven_node: where the driven gear (gear 2) sits.
-      driving_base_radius, driven_base_radius: base-circle radii r_b1, r_b2 (m). The driven
-        shaft turns at -r_b1/r_b2 times the driving shaft (counter-rotation).
-      stiffness: mesh stiffness k_m along the line of action (N/m).
-      damping: mesh damping c_m (N·s/m), default 0.
-      pressure_angle: alpha (rad), default 20 deg.
-      center_angle: angle gamma (rad) of the line of centres from gear 1 to gear 2, measured from
-        global +X towards +Y; default 90 deg (driven gear above the driving gear).
-
-    The gears' own mass and inertia are not part of the mesh: model them as ``Disk``s or shaft
-    elements. Use ``GearMesh.from_pitch`` to give pitch radii instead of base radii.
-    """
-
-    driving_shaft: str
-    driving_node: int
-    driven_shaft: str
-    driven_node: int
-    driving_base_radius: Any
-    driven_base_radius: Any
-    stiffness: Any
-    damping: Any = 0.0
-    pressure_angle: Any = float(np.deg2rad(20.0))
-    center_angle: Any = float(np.deg2rad(90.0))
-
-    def __post_init__(self):
-        owner = (
-            f"GearMesh({self.driving_shaft!r} node {self.driving_node} -> "
-            f"{self.driven_shaft!r} node {self.driven_node})"
-        )
-        if self.driving_shaft == self.driven_shaft:
-            raise ValueError(
-                f"{owner}: the driving and driven gears are on the same shaft "
-                f"'{self.driving_shaft}'; a mesh couples two different shafts."
-            )
-        for f in ("driving_base_radius", "driven_base_radius", "stiffness"):
-            unit = "N/m" if f == "stiffness" else "m"
-            object.__setattr__(self, f, positive(getattr(self, f), f, owner, unit=unit))
-        object.__setattr__(
-            self, "damping", positive(self.damping, "damping", owner, allow_zero=True)
-        )
-        alpha = float_array(self.pressure_angle, "pressure_angle", owner, shape=())
-        if not is_traced(alpha) and not 0.0 <= float(alpha) < np.pi / 2:
-            raise ValueError(
-                f"{owner}: field 'pressure_angle' = {float(alpha)} rad is outside [0, pi/2); "
-                f"angles are in radians (20 deg = {np.deg2rad(20):.6f} rad)."
-            )
-        object.__setattr__(self, "pressure_angle", alpha)
-        object.__setattr__(
-            self, "center_angle", float_array(self.center_angle, "center_angle", owner, shape=())
-        )
-        for f in ("driving_base_radius", "driven_base_radius", "stiffness", "damping"):
-            if np.shape(getattr(self, f)) != ():
+        owner = f"Unbalance(shaft={self.shaft!r}, node={self.node})"
+        m = positive(self.magnitude, "magnitude", owner, allow_zero=True, unit="kg m")
+        a = float_array(self.angle, "angle", owner)
+        for f, v in (("magnitude", m), ("angle", a)):
+            if np.shape(v) != ():
                 raise ValueError(f"{owner}: field '{f}' must be a scalar.")
-
-    @classmethod
-    def from_pitch(
-        cls, *, driving_pitch_radius, driven_pitch_radius, pressure_angle=None, **kwargs
-    ) -> GearMesh:
-        """Build from pitch radii: r_b = r_p cos(alpha)."""
-        alpha = float(np.deg2rad(20.0)) if pressure_angle is None else pressure_angle
-        return cls(
-            driving_base_radius=np.float64(driving_pitch_radius) * np.cos(alpha),
-            driven_base_radius=np.float64(driven_pitch_radius) * np.cos(alpha),
-            pressure_angle=alpha,
-            **kwargs,
-        )
+        object.__setattr__(self, "magnitude", m)
+        object.__setattr__(self, "angle", a)
 
 
-def fields_of(obj) -> tuple[str, ...]:
+def fields_of(obj: Any) -> tuple[str, ...]:
+    """The dataclass field names of a component."""
     return tuple(f.name for f in dataclasses.fields(obj))

@@ -49,38 +49,14 @@ from jax import lax
 
 from . import blocktri, orbits
 from ._pytree import pytree_dataclass
-from ._validate import any_traced, float_array, is_traced, node_index, positive, speed_values
+from ._validate import any_traced, is_traced, node_index, speed_values
 from .assembly import assemble_unjitted, check_speed_range, constant_matrices
-from .components import Shaft
+from .components import Shaft, Unbalance
 from .system import System
 
 
 class SingularResponseError(ValueError):
     """The dynamic stiffness is singular or nearly so at some speeds (an undamped resonance)."""
-
-
-@pytree_dataclass(meta=("shaft", "node"))
-class Unbalance:
-    """Unbalance ``magnitude`` (kg m; 1 g mm = 1e-6 kg m) at ``angle`` (rad) on a shaft node.
-
-    The angle is the unbalance's position in global axes at t = 0, measured from +X towards +Y;
-    unbalances on different shafts with the same angle are "in phase" (as in the seed paper).
-    """
-
-    shaft: str
-    node: int
-    magnitude: Any
-    angle: Any = 0.0
-
-    def __post_init__(self):
-        owner = f"Unbalance(shaft={self.shaft!r}, node={self.node})"
-        m = positive(self.magnitude, "magnitude", owner, allow_zero=True, unit="kg m")
-        a = float_array(self.angle, "angle", owner)
-        for f, v in (("magnitude", m), ("angle", a)):
-            if np.shape(v) != ():
-                raise ValueError(f"{owner}: field '{f}' must be a scalar.")
-        object.__setattr__(self, "magnitude", m)
-        object.__setattr__(self, "angle", a)
 
 
 def _check_unbalances(system: System, unbalances) -> tuple[Unbalance, ...]:
@@ -535,25 +511,25 @@ def _with_ratio(shaft: Shaft, ratio) -> Shaft:
 def uncoupled(system: System) -> System:
     """The paper's "uncoupled" model: gear meshes removed, each shaft keeping its speed ratio.
 
-    Every shaft but the driver gets an explicit ``speed_ratio`` equal to its geared ratio
-    ``System.speed_ratios()``, which stays a function of the (removed) gears' base radii, so the
-    uncoupled response is differentiable with respect to them too, and this works on traced
-    systems. The spin directions are those of the coupled system.
+    Generic over element kinds (``jaxrotor.elements``): each kind keeps, drops or replaces its
+    components (``ElementKind.uncouple``; gear meshes are dropped). Every shaft but the driver
+    gets an explicit ``speed_ratio`` equal to its geared ratio ``System.speed_ratios()``, which
+    stays a function of the (removed) gears' base radii, so the uncoupled response is
+    differentiable with respect to them too, and this works on traced systems. The spin
+    directions are those of the coupled system.
     """
     ratios = system.speed_ratios()
     spin = system.topology.spin
     shafts = list(system.shafts)
+    kept = {
+        kind.name: tuple(x for x in map(kind.uncouple, items) if x is not None)
+        for kind, items in system.components()
+    }
     # Validate the structure with concrete placeholder ratios (the static spin signs) ...
     placeholders = [
         s if i == 0 else _with_ratio(s, np.float64(spin[i])) for i, s in enumerate(shafts)
     ]
-    out = System(
-        shafts=placeholders,
-        disks=system.disks,
-        bearings=system.bearings,
-        inter_shaft_bearings=system.inter_shaft_bearings,
-        gears=(),
-    )
+    out = system.replace_components(kept, shafts=placeholders)
     # ... then put in the actual (possibly traced) ratios; the topology depends only on signs.
     real = tuple(s if i == 0 else _with_ratio(s, ratios[i]) for i, s in enumerate(shafts))
     object.__setattr__(out, "shafts", real)

@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ._validate import float_array, node_index, positive
-from .harmonic import Unbalance
+from .components import Unbalance
 from .system import System
 
 

@@ -1,7 +1,13 @@
 """The system: shafts plus the components that load and couple them, with the DOF map.
 
-Global DOF numbering: shafts in the order given, nodes in order along each shaft, 5 DOFs per node
-``[u, v, theta_x, theta_y, theta_z]``. ``System.dof(shaft, node, dof)`` gives a global index.
+Global DOF numbering: shafts in the order given, nodes in order along each shaft, the DOFs of
+each node in the layout of ``jaxrotor.dofs`` (``[u, v, theta_x, theta_y, theta_z]``).
+``System.dof(shaft, node, dof)`` gives a global index.
+
+Components are element kinds (``jaxrotor.elements``): the built-in ones have their own keyword
+(``disks``, ``bearings``, ``inter_shaft_bearings``, ``gears``); any registered kind can also be
+given through ``elements``. ``System.items(kind)`` and ``System.components()`` iterate over them
+generically.
 
 Speeds: the first shaft is the driver. Its speed ratio is 1 unless its ``speed_ratio`` says
 otherwise (e.g. -1 to spin about -Z). Every other shaft either gets its ratio through gear meshes
@@ -18,24 +24,14 @@ from typing import Any
 import jax.numpy as jnp
 import numpy as np
 
+from . import dofs
 from ._pytree import pytree_dataclass
 from ._validate import is_traced, node_index
 from .components import Bearing, Disk, GearMesh, InterShaftBearing, Shaft
+from .elements import ElementKind, kind_of, kinds
 
-DOF_NAMES = ("u", "v", "theta_x", "theta_y", "theta_z")
-DOFS_PER_NODE = 5
-_DOF_ALIASES = {
-    "u": 0,
-    "x": 0,
-    "v": 1,
-    "y": 1,
-    "theta_x": 2,
-    "tx": 2,
-    "theta_y": 3,
-    "ty": 3,
-    "theta_z": 4,
-    "tz": 4,
-}
+DOF_NAMES = dofs.NAMES
+DOFS_PER_NODE = dofs.PER_NODE
 
 
 @pytree_dataclass(meta=("shaft_names", "n_nodes", "offsets", "spin", "plan"), eq=True)
@@ -89,6 +85,26 @@ def _as_tuple(items: Any, kind: type, field: str) -> tuple:
     return items
 
 
+def _as_elements(items: Any) -> tuple:
+    """The generic ``elements`` field: components of registered kinds."""
+    if kind_of(items) is not None:
+        return (items,)
+    if isinstance(items, str | bytes | dict) or not hasattr(items, "__iter__"):
+        raise ValueError(
+            f"System: field 'elements' must be a list of components of registered element "
+            f"kinds, got {type(items).__name__}."
+        )
+    items = tuple(items)
+    for it in items:
+        if kind_of(it) is None:
+            raise ValueError(
+                f"System: field 'elements' holds a {type(it).__name__}, which is not the "
+                f"component of a registered element kind; register its kind with "
+                f"jaxrotor.elements.register, or pass it through its own keyword."
+            )
+    return items
+
+
 @pytree_dataclass(meta=("topology",))
 class System:
     """A rotor train: any number of shafts coupled by gear meshes and inter-shaft bearings.
@@ -96,6 +112,8 @@ class System:
     Args:
       shafts: the shafts; the first is the driver (its speed is "the speed" everywhere).
       disks, bearings, inter_shaft_bearings, gears: components referring to shafts by name.
+      elements: components of any other registered element kind (``jaxrotor.elements``);
+        components of a built-in kind given here join their own field.
 
     Example:
       >>> import jaxrotor as jr
@@ -112,6 +130,7 @@ class System:
     bearings: tuple[Bearing, ...] = ()
     inter_shaft_bearings: tuple[InterShaftBearing, ...] = ()
     gears: tuple[GearMesh, ...] = ()
+    elements: tuple[Any, ...] = ()
     topology: Topology = None  # derived; do not pass
 
     def __post_init__(self):
@@ -122,39 +141,66 @@ class System:
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
             raise ValueError(f"System: shaft names must be unique; repeated: {dup}.")
-        disks = _as_tuple(self.disks, Disk, "disks")
-        bearings = _as_tuple(self.bearings, Bearing, "bearings")
-        isb = _as_tuple(self.inter_shaft_bearings, InterShaftBearing, "inter_shaft_bearings")
-        gears = _as_tuple(self.gears, GearMesh, "gears")
+        own: dict[str, list] = {}
+        for k in kinds():
+            own[k.name] = list(
+                _as_tuple(getattr(self, k.field), k.component, k.field) if k.field else ()
+            )
+        for it in _as_elements(self.elements):
+            own[kind_of(it).name].append(it)
         n_nodes = tuple(s.n_nodes for s in shafts)
         offsets = tuple(int(x) for x in np.cumsum([0, *n_nodes[:-1]]) * DOFS_PER_NODE)
         probe = Topology(names, n_nodes, offsets, (), ())
-
-        def check(shaft, node, owner, sfield="shaft", nfield="node"):
-            i = probe.shaft_index(shaft, owner, sfield)
-            node_index(node, n_nodes[i], nfield, owner, shaft)
-
-        for d in disks:
-            check(d.shaft, d.node, f"Disk(shaft={d.shaft!r}, node={d.node})")
-        for b in bearings:
-            check(b.shaft, b.node, f"Bearing(shaft={b.shaft!r}, node={b.node})")
-        for b in isb:
-            owner = f"InterShaftBearing({b.shaft_a!r}, {b.shaft_b!r})"
-            check(b.shaft_a, b.node_a, owner, "shaft_a", "node_a")
-            check(b.shaft_b, b.node_b, owner, "shaft_b", "node_b")
-            if b.speed_shaft is not None:
-                probe.shaft_index(b.speed_shaft, owner, "speed_shaft")
-        for g in gears:
-            owner = f"GearMesh({g.driving_shaft!r} -> {g.driven_shaft!r})"
-            check(g.driving_shaft, g.driving_node, owner, "driving_shaft", "driving_node")
-            check(g.driven_shaft, g.driven_node, owner, "driven_shaft", "driven_node")
+        for k in kinds():
+            for it in own[k.name]:
+                owner = k.owner(it)
+                for sfield, nfield in k.nodes:
+                    shaft = getattr(it, sfield)
+                    i = probe.shaft_index(shaft, owner, sfield)
+                    node_index(getattr(it, nfield), n_nodes[i], nfield, owner, shaft)
+                k.validate(it, probe.shaft_index)
+        gears = tuple(it for k in kinds() if k.sets_speed_ratio for it in own[k.name])
         plan, spin = _speed_plan(shafts, gears, probe)
         object.__setattr__(self, "shafts", shafts)
-        object.__setattr__(self, "disks", disks)
-        object.__setattr__(self, "bearings", bearings)
-        object.__setattr__(self, "inter_shaft_bearings", isb)
-        object.__setattr__(self, "gears", gears)
+        for k in kinds():
+            if k.field:
+                object.__setattr__(self, k.field, tuple(own[k.name]))
+        extra = tuple(it for k in kinds() if not k.field for it in own[k.name])
+        object.__setattr__(self, "elements", extra)
         object.__setattr__(self, "topology", Topology(names, n_nodes, offsets, spin, plan))
+
+    # ----------------------------------------------------------------------------- components
+    def items(self, kind: ElementKind | str) -> tuple:
+        """The components of one element kind (a registered ``ElementKind`` or its name)."""
+        if isinstance(kind, str):
+            found = [k for k in kinds() if k.name == kind]
+            if not found:
+                raise ValueError(
+                    f"System.items: {kind!r} is not a registered element kind; kinds are "
+                    f"{[k.name for k in kinds()]}."
+                )
+            kind = found[0]
+        if kind.field:
+            return getattr(self, kind.field)
+        return tuple(it for it in self.elements if type(it) is kind.component)
+
+    def components(self) -> list[tuple[ElementKind, tuple]]:
+        """``(kind, components)`` of every registered kind with components here, in registry
+        order."""
+        return [(k, self.items(k)) for k in kinds() if self.items(k)]
+
+    def replace_components(self, new: dict[str, tuple], shafts: Any = None) -> System:
+        """A system with the components of the kinds named in ``new`` (kind name -> tuple)
+        replaced (and the shafts, if given); validated like any ``System``."""
+        fields: dict[str, Any] = {"shafts": self.shafts if shafts is None else shafts}
+        extra = []
+        for k in kinds():
+            items = tuple(new.get(k.name, self.items(k)))
+            if k.field:
+                fields[k.field] = items
+            else:
+                extra += items
+        return System(**fields, elements=tuple(extra))
 
     # ----------------------------------------------------------------------------- DOF map
     @property
@@ -173,16 +219,18 @@ class System:
         i = self.shaft_index(shaft)
         node_index(node, self.topology.n_nodes[i], "node", "System.dof", self.shafts[i].name)
         if isinstance(dof, str):
-            if dof not in _DOF_ALIASES:
+            if dof not in dofs.ALIASES:
                 raise ValueError(f"System.dof: dof {dof!r} is not one of {DOF_NAMES}.")
-            dof = _DOF_ALIASES[dof]
+            dof = dofs.ALIASES[dof]
         if not 0 <= int(dof) < DOFS_PER_NODE:
-            raise ValueError(f"System.dof: dof {dof} is outside 0..4 {DOF_NAMES}.")
+            raise ValueError(
+                f"System.dof: dof {dof} is outside 0..{DOFS_PER_NODE - 1} {DOF_NAMES}."
+            )
         return self.topology.offsets[i] + DOFS_PER_NODE * node + int(dof)
 
     def node_dofs(self, shaft: str | int, node: int) -> np.ndarray:
-        """The 5 global indices of a node, in the order ``DOF_NAMES``."""
-        return self.dof(shaft, node, 0) + np.arange(DOFS_PER_NODE)
+        """The global indices of a node's DOFs, in the order ``DOF_NAMES``."""
+        return dofs.node_dofs(self.dof(shaft, node, 0))
 
     def dof_table(self) -> list[tuple[str, int, str]]:
         """``(shaft, node, dof name)`` of every global DOF, in global order."""
@@ -190,10 +238,9 @@ class System:
 
     def dof_mask(self, kind: str) -> np.ndarray:
         """Boolean mask of 'lateral' (u, v, theta_x, theta_y) or 'torsional' (theta_z) DOFs."""
-        per_node = np.array([kind == "lateral"] * 4 + [kind == "torsional"])
         if kind not in ("lateral", "torsional"):
             raise ValueError(f"dof_mask: kind must be 'lateral' or 'torsional', got {kind!r}.")
-        return np.tile(per_node, self.n_dof // DOFS_PER_NODE)
+        return dofs.mask(kind, self.n_dof)
 
     # ----------------------------------------------------------------------------- speeds
     def speed_ratios(self):

@@ -679,17 +679,32 @@ def _mass_points(system: System, shaft: str) -> list[tuple[float, float]]:
     rho = np.broadcast_to(np.asarray(s.material.rho, dtype=np.float64), (n,))
     area = np.pi / 4.0 * (np.asarray(s.outer_diameters) ** 2 - np.asarray(s.inner_diameters) ** 2)
     pts = [(0.5 * (x[e] + x[e + 1]), rho[e] * area[e] * (x[e + 1] - x[e])) for e in range(n)]
-    pts += [(x[d.node], float(d.mass)) for d in system.disks if d.shaft == shaft]
+    for kind, items in system.components():  # disks, and any kind with a static mass
+        for it in items:
+            (s_, node), *more = kind.node_refs(it)
+            if s_ == shaft and not more and kind.static_mass(it):
+                pts.append((x[node], kind.static_mass(it)))
     return pts
 
 
 def journal_loads(system: System, shaft: str) -> dict[int, float]:
     """Static journal loads (kg) of a rigid shaft on its two bearings: ``{bearing node: load}``.
 
-    Rigid-body statics of the element and disk masses (gravity only; meshes ignored). ValueError
-    unless the shaft has exactly two bearing nodes (statically determinate).
+    Rigid-body statics of the element and disk masses (gravity only; meshes ignored). The
+    supports are the nodes of every element kind that carries static load to ground
+    (``ElementKind.static_load``: bearings, ...). ValueError unless the shaft has exactly two
+    such nodes (statically determinate).
     """
-    nodes = sorted({b.node for b in system.bearings if b.shaft == shaft})
+    nodes = sorted(
+        {
+            n
+            for kind, items in system.components()
+            if kind.static_load
+            for it in items
+            for s_, n in kind.node_refs(it)
+            if s_ == shaft
+        }
+    )
     if len(nodes) != 2:
         raise ValueError(
             f"journal_loads: shaft {shaft!r} has bearings at nodes {nodes}; static "

@@ -1,5 +1,66 @@
-"""Element kernels, each written for ONE element and batched with ``jax.vmap``.
+"""Element kinds: one module per kind, each declaring everything the rest of jaxrotor needs.
 
-Every kernel returns element matrices in the element's local DOF order, which is the global
-per-node order ``[u, v, theta_x, theta_y, theta_z]`` of the nodes it connects.
+Every kernel is written for ONE element and batched with ``jax.vmap``; element matrices are in
+the element's DOF order, built from the per-node layout of ``jaxrotor.dofs``
+(``[u, v, theta_x, theta_y, theta_z]``).
+
+The element protocol
+--------------------
+A kind is a subclass of ``jaxrotor.elements.protocol.ElementKind``, registered once with
+``register(kind)``. It declares:
+
+* **the component** (``component``): an immutable pytree dataclass whose ``__post_init__``
+  validates the element on its own (ValueError naming the field and the fix); physical
+  parameters are array leaves, topology (shaft names, node numbers, flags) is static.
+* **where it attaches** (``nodes``: (shaft field, node field) pairs, one per node; ``ground``:
+  whether it also attaches to ground). ``System`` checks every reference and the kind's own
+  ``validate`` hook.
+* **its kernel for one element** (``kernel``): contributions ``{"M", "K", "C", "G"}`` on the
+  element's DOFs (``element_dofs``), as functions of the element's parameters (``params``,
+  plus ``constants`` from the static structure, e.g. a flank sign), the signed speed ratios of
+  the shafts it needs (``speed_shafts``) and, for a ``speed_dependent`` kind, the driving speed.
+  ``G`` is per unit driving speed. Assembly batches each ``group`` of identical structure in
+  one ``vmap`` and scatters the kind's blocks with static indices in one ``.at[].add``.
+  Speed-independent kinds are assembled once per sweep (``assembly.constant_matrices``),
+  speed-dependent ones at each speed (``assembly.bearing_matrices``).
+* **the uncoupled model** (``uncoupled``: ``"keep"`` or ``"drop"``, or an ``uncouple`` hook
+  returning a replacement); a kind that ``sets_speed_ratio`` (a gear mesh) leaves the shafts it
+  joined with their ratios given explicitly.
+* **its static load path** (``static_load``: carries its shaft's gravity load to ground, as a
+  bearing does; ``static_mass``: mass it adds to its shaft for statics).
+* **its model-file schema** (``schema``: ``Field``s with the file key, the unit at the edge
+  (``mm``, ``rpm``, ``deg``, ``g_mm``, converted by ``jaxrotor.units.SUFFIXES`` only),
+  required/optional with defaults, positivity checks and speed-table columns). The TOML reader
+  and writer (``jaxrotor.io.toml``) are driven by it; ``from_file`` builds the component from
+  the SI values (a hook for alternatives such as pitch instead of base radii).
+* **its report label** (``label``) and the owner text of messages (``owner``).
+
+The shaft (Timoshenko beam, ``jaxrotor.elements.shaft``) is the one built-in that is not a
+registered kind: shafts define the nodes the others attach to.
+
+The built-in kinds, in assembly and file order: ``disk``, ``bearing``,
+``inter_shaft_bearing``, ``gear``. A kind without its own ``System`` keyword (``field = None``)
+is given through ``System(elements=[...])``.
+
+Limits of the protocol today: an element acts on existing node DOFs (it cannot add DOFs of its
+own: that needs the DOF layout, the block-tridiagonal layout and mode labels to carry extra
+DOFs), and its matrices depend on the speeds, not on the excitation frequency (the dynamic
+stiffness and the eigenproblem are formed from M, K, C, G).
 """
+
+from . import protocol as protocol
+from .protocol import ElementKind as ElementKind
+from .protocol import Field as Field
+from .protocol import kind_of as kind_of
+from .protocol import kinds as kinds
+from .protocol import register as register
+from .protocol import unregister as unregister
+
+# Registration order is the assembly and file order.
+# isort: off
+from . import disk as disk
+from . import bearing as bearing
+from . import inter_shaft_bearing as inter_shaft_bearing
+from . import gear as gear
+
+# isort: on

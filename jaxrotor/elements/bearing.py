@@ -18,7 +18,17 @@ raise, so out-of-range entries become NaN there and the public entry points repo
 
 from __future__ import annotations
 
+from collections.abc import Hashable, Mapping
+from functools import partial
+from typing import Any
+
 import jax.numpy as jnp
+import numpy as np
+
+from .. import dofs
+from .._pytree import pytree_dataclass
+from .._validate import float_array, is_traced, positive
+from .protocol import ElementKind, Field, register
 
 COEFFICIENTS = ("kxx", "kxy", "kyx", "kyy", "cxx", "cxy", "cyx", "cyy")
 
@@ -57,3 +67,142 @@ def interpolate_coefficients(speeds, table, speed, clamp):
 def relative(k):
     """4 x 4 inter-shaft matrix on ``[u_a, v_a, u_b, v_b]`` from a 2 x 2 coefficient matrix."""
     return jnp.block([[k, -k], [-k, k]])
+
+
+def check_coefficient_table(obj: Any, owner: str) -> None:
+    """Validate the 8 coefficients and the optional speed table of a bearing in place."""
+    speeds = obj.speeds
+    if speeds is None:
+        n = None
+    else:
+        speeds = positive(speeds, "speeds", owner, allow_zero=True, unit="rad/s")
+        if np.ndim(speeds) != 1 or np.shape(speeds)[0] < 2:
+            raise ValueError(
+                f"{owner}: field 'speeds' must be a 1-D table of at least two speeds (rad/s); "
+                f"for constant coefficients leave it None."
+            )
+        if not is_traced(speeds) and np.any(np.diff(np.asarray(speeds)) <= 0):
+            raise ValueError(
+                f"{owner}: field 'speeds' must be strictly increasing, got "
+                f"{np.asarray(speeds).tolist()}; sort the table rows by speed and remove repeats."
+            )
+        n = np.shape(speeds)[0]
+    for f in COEFFICIENTS:
+        v = float_array(getattr(obj, f), f, owner)
+        if n is None and np.shape(v) != ():
+            raise ValueError(
+                f"{owner}: field '{f}' has shape {np.shape(v)} but no 'speeds' table was given; "
+                f"give a scalar, or a 'speeds' table of the same length."
+            )
+        if n is not None and np.shape(v) not in ((), (n,)):
+            raise ValueError(
+                f"{owner}: field '{f}' has shape {np.shape(v)}; with a speed table of {n} rows "
+                f"give a scalar or shape ({n},)."
+            )
+        if n is not None and np.shape(v) == ():
+            v = np.full(n, float(v)) if not is_traced(v) else v
+        object.__setattr__(obj, f, v)
+    object.__setattr__(obj, "speeds", speeds)
+    if not isinstance(obj.clamp, bool):
+        raise ValueError(f"{owner}: field 'clamp' must be True or False.")
+
+
+@pytree_dataclass(meta=("shaft", "node", "clamp"))
+class Bearing:
+    """Bearing (or seal) to ground with 8 coefficients on the lateral DOFs of a node.
+
+    Stiffnesses in N/m, damping in N·s/m, acting as ``f = -K [u, v] - C [u', v']``. Give scalars
+    for constant coefficients, or arrays over ``speeds`` (rad/s, strictly increasing, the speed
+    magnitude of the bearing's own shaft). Outside the table: error, unless ``clamp=True``.
+    """
+
+    shaft: str
+    node: int
+    kxx: Any = 0.0
+    kxy: Any = 0.0
+    kyx: Any = 0.0
+    kyy: Any = 0.0
+    cxx: Any = 0.0
+    cxy: Any = 0.0
+    cyx: Any = 0.0
+    cyy: Any = 0.0
+    speeds: Any = None
+    clamp: bool = False
+
+    def __post_init__(self):
+        check_coefficient_table(self, f"Bearing(shaft='{self.shaft}', node={self.node})")
+
+
+def coefficient_fields() -> tuple[Field, ...]:
+    """Model-file fields of the 8 coefficients, the speed table and ``clamp``."""
+    return (
+        *(
+            Field(
+                c, "num_or_nums", default=0.0, table="speeds", doc="N/m" if c[0] == "k" else "N s/m"
+            )
+            for c in COEFFICIENTS
+        ),
+        Field("speeds", "nums", unit="rpm", doc="speed table"),
+        Field("clamp", "bool", default=False),
+    )
+
+
+class CoefficientKind(ElementKind):
+    """Shared numerics of the 8-coefficient kinds: grouped by (table rows, clamp) so each group
+    is one vmapped interpolation; matrices at the table speed of the element."""
+
+    speed_dependent = True
+
+    def group(self, item: Any) -> Hashable:
+        n = 1 if item.speeds is None else int(np.shape(item.speeds)[0])
+        return (n, item.clamp, len(self.speed_shafts(item)))
+
+    def params(self, item: Any) -> Mapping[str, Any]:
+        """Table speeds (n,) and coefficients (8, n); n = 1 for constant coefficients."""
+        if item.speeds is None:
+            return {
+                "speeds": jnp.zeros((1,)),
+                "table": jnp.stack([jnp.reshape(getattr(item, f), (1,)) for f in COEFFICIENTS]),
+            }
+        return {
+            "speeds": jnp.asarray(item.speeds),
+            "table": jnp.stack([jnp.asarray(getattr(item, f)) for f in COEFFICIENTS]),
+        }
+
+    def coefficients(self, p: Mapping[str, Any], ratios: Any, speed: Any, group: Hashable):
+        """``(K, C)`` (2 x 2) of ONE element at driving speed ``speed``."""
+        own = self.table_speed(ratios) * speed
+        return partial(interpolate_coefficients, clamp=group[1])(p["speeds"], p["table"], own)
+
+    def speed_table(self, item: Any) -> tuple[Any, bool]:
+        return item.speeds, item.clamp
+
+
+class BearingKind(CoefficientKind):
+    """The ``bearing`` kind: one shaft node to ground on ``[u, v]``; carries static load."""
+
+    name = "bearing"
+    component = Bearing
+    field = "bearings"
+    label = "bearings"
+    nodes = (("shaft", "node"),)
+    ground = True
+    static_load = True
+    schema = (
+        Field("shaft", "shaft", required=True),
+        Field("node", "node", required=True),
+        *coefficient_fields(),
+    )
+
+    def owner(self, item: Bearing) -> str:
+        return f"Bearing(shaft={item.shaft!r}, node={item.node})"
+
+    def element_dofs(self, first: tuple[int, ...]) -> np.ndarray:
+        return dofs.node_dofs(first[0])[dofs.TRANSLATION]
+
+    def kernel(self, p: Mapping[str, Any], ratios: Any, speed: Any, group: Hashable) -> dict:
+        k, c = self.coefficients(p, ratios, speed, group)
+        return {"K": k, "C": c}
+
+
+BEARING = register(BearingKind())

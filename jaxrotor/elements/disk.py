@@ -1,29 +1,87 @@
-"""Rigid disk at a node: mass, transverse and polar inertia, gyroscopic coupling.
+"""Rigid disk (or lumped mass) at a shaft node: the ``disk`` element kind.
 
-DOF order (one node): ``[u, v, theta_x, theta_y, theta_z]`` (m, m, rad, rad, rad).
+On the node's DOFs ``[u, v, theta_x, theta_y, theta_z]`` (``jaxrotor.dofs``)::
 
-Kinetic energy of a thin rigid disk spinning at Omega about +Z with small tilts (Lalanne &
-Ferraris, "Rotordynamics Prediction in Engineering", 2nd ed., Wiley 1998, ch. 2)::
+    M = diag(m, m, I_t, I_t, I_p),    G = I_p [[0, 1], [-1, 0]] on [theta_x, theta_y]
 
-    M = diag(m, m, I_t, I_t, I_p)
-    G = I_p [[0, 0, 0, 0, 0], [0, 0, 0, 0, 0], [0, 0, 0, 1, 0], [0, 0, -1, 0, 0], [0, 0, 0, 0, 0]]
-
-so that the moments are ``M_x = I_t theta_x'' + I_p Omega theta_y'`` and
-``M_y = I_t theta_y'' - I_p Omega theta_x'``; ``G`` multiplies the signed spin (rad/s). The polar
-inertia also enters the torsional DOF ``theta_z``.
+with ``G`` per rad/s of the disk's own (signed) shaft speed, so the assembled gyroscopic matrix
+is ``Omega_s G``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Hashable, Mapping
+from typing import Any
+
+import jax
 import jax.numpy as jnp
 import numpy as np
 
-_GYRO = np.zeros((5, 5))
-_GYRO[2, 3], _GYRO[3, 2] = 1.0, -1.0
+from .. import dofs
+from .._pytree import pytree_dataclass
+from .._validate import positive
+from .protocol import ElementKind, Field, register
+
+_GYRO = np.zeros((dofs.PER_NODE, dofs.PER_NODE))
+_GYRO[dofs.ROTATION[0], dofs.ROTATION[1]], _GYRO[dofs.ROTATION[1], dofs.ROTATION[0]] = 1.0, -1.0
 
 
-def disk_element(mass, polar_inertia, transverse_inertia):
+def disk_element(mass: Any, polar_inertia: Any, transverse_inertia: Any) -> tuple[jax.Array, ...]:
     """``(M, G)`` (5 x 5 each) of ONE rigid disk; ``G`` per rad/s of signed spin."""
     m = jnp.diag(jnp.stack([mass, mass, transverse_inertia, transverse_inertia, polar_inertia]))
     g = polar_inertia * jnp.asarray(_GYRO)
     return m, g
+
+
+@pytree_dataclass(meta=("shaft", "node"))
+class Disk:
+    """Rigid disk (or lumped mass) at a node: mass (kg), polar and transverse inertia (kg m^2)."""
+
+    shaft: str
+    node: int
+    mass: Any
+    Ip: Any
+    It: Any
+
+    def __post_init__(self):
+        owner = f"Disk(shaft='{self.shaft}', node={self.node})"
+        object.__setattr__(self, "mass", positive(self.mass, "mass", owner, unit="kg"))
+        for f in ("Ip", "It"):
+            v = positive(getattr(self, f), f, owner, allow_zero=True, unit="kg m^2")
+            object.__setattr__(self, f, v)
+        for f in ("mass", "Ip", "It"):
+            if np.shape(getattr(self, f)) != ():
+                raise ValueError(f"{owner}: field '{f}' must be a scalar.")
+
+
+class DiskKind(ElementKind):
+    """The ``disk`` kind: one shaft node, mass and gyroscopics, kept in the uncoupled model."""
+
+    name = "disk"
+    component = Disk
+    field = "disks"
+    label = "disks"
+    nodes = (("shaft", "node"),)
+    schema = (
+        Field("shaft", "shaft", required=True),
+        Field("node", "node", required=True),
+        Field("mass", "num", required=True, check="positive", doc="kg"),
+        Field("Ip", "num", required=True, check="nonneg", doc="kg m^2"),
+        Field("It", "num", required=True, check="nonneg", doc="kg m^2"),
+    )
+
+    def owner(self, item: Disk) -> str:
+        return f"Disk(shaft={item.shaft!r}, node={item.node})"
+
+    def params(self, item: Disk) -> Mapping[str, Any]:
+        return {"mass": item.mass, "Ip": item.Ip, "It": item.It}
+
+    def kernel(self, p: Mapping[str, Any], ratios: Any, speed: Any, group: Hashable) -> dict:
+        m, g = disk_element(p["mass"], p["Ip"], p["It"])
+        return {"M": m, "G": g * ratios[0]}
+
+    def static_mass(self, item: Disk) -> float:
+        return float(item.mass)
+
+
+DISK = register(DiskKind())

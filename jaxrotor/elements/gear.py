@@ -22,7 +22,17 @@ The tilts theta_x, theta_y do not couple for spur gears.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Hashable, Mapping
+from typing import Any
+
 import jax.numpy as jnp
+import numpy as np
+
+from .. import dofs, units
+from .._pytree import pytree_dataclass
+from .._validate import float_array, is_traced, positive
+from .protocol import ElementKind, Field, register
 
 
 def line_of_action_angle(pressure_angle, center_angle, flank_sign):
@@ -44,3 +54,169 @@ def gear_mesh_element(
     h = mesh_vector(base_radius_1, base_radius_2, pressure_angle, center_angle, flank_sign)
     hh = jnp.outer(h, h)
     return stiffness * hh, damping * hh
+
+
+@pytree_dataclass(meta=("driving_shaft", "driving_node", "driven_shaft", "driven_node"))
+class GearMesh:
+    """External spur gear mesh between a driving gear and a driven gear (seed Eq. A.4).
+
+    Attributes:
+      driving_shaft, driving_node: where the driving gear (gear 1, power in) sits.
+      driven_shaft, driven_node: where the driven gear (gear 2) sits.
+      driving_base_radius, driven_base_radius: base-circle radii r_b1, r_b2 (m). The driven
+        shaft turns at -r_b1/r_b2 times the driving shaft (counter-rotation).
+      stiffness: mesh stiffness k_m along the line of action (N/m).
+      damping: mesh damping c_m (N·s/m), default 0.
+      pressure_angle: alpha (rad), default 20 deg.
+      center_angle: angle gamma (rad) of the line of centres from gear 1 to gear 2, measured from
+        global +X towards +Y; default 90 deg (driven gear above the driving gear).
+
+    The gears' own mass and inertia are not part of the mesh: model them as ``Disk``s or shaft
+    elements. Use ``GearMesh.from_pitch`` to give pitch radii instead of base radii.
+    """
+
+    driving_shaft: str
+    driving_node: int
+    driven_shaft: str
+    driven_node: int
+    driving_base_radius: Any
+    driven_base_radius: Any
+    stiffness: Any
+    damping: Any = 0.0
+    pressure_angle: Any = float(np.deg2rad(20.0))
+    center_angle: Any = float(np.deg2rad(90.0))
+
+    def __post_init__(self):
+        owner = (
+            f"GearMesh({self.driving_shaft!r} node {self.driving_node} -> "
+            f"{self.driven_shaft!r} node {self.driven_node})"
+        )
+        if self.driving_shaft == self.driven_shaft:
+            raise ValueError(
+                f"{owner}: the driving and driven gears are on the same shaft "
+                f"'{self.driving_shaft}'; a mesh couples two different shafts."
+            )
+        for f in ("driving_base_radius", "driven_base_radius", "stiffness"):
+            unit = "N/m" if f == "stiffness" else "m"
+            object.__setattr__(self, f, positive(getattr(self, f), f, owner, unit=unit))
+        object.__setattr__(
+            self, "damping", positive(self.damping, "damping", owner, allow_zero=True)
+        )
+        alpha = float_array(self.pressure_angle, "pressure_angle", owner, shape=())
+        if not is_traced(alpha) and not 0.0 <= float(alpha) < np.pi / 2:
+            raise ValueError(
+                f"{owner}: field 'pressure_angle' = {float(alpha)} rad is outside [0, pi/2); "
+                f"angles are in radians (20 deg = {np.deg2rad(20):.6f} rad)."
+            )
+        object.__setattr__(self, "pressure_angle", alpha)
+        object.__setattr__(
+            self, "center_angle", float_array(self.center_angle, "center_angle", owner, shape=())
+        )
+        for f in ("driving_base_radius", "driven_base_radius", "stiffness", "damping"):
+            if np.shape(getattr(self, f)) != ():
+                raise ValueError(f"{owner}: field '{f}' must be a scalar.")
+
+    @classmethod
+    def from_pitch(
+        cls, *, driving_pitch_radius, driven_pitch_radius, pressure_angle=None, **kwargs
+    ) -> GearMesh:
+        """Build from pitch radii: r_b = r_p cos(alpha)."""
+        alpha = float(np.deg2rad(20.0)) if pressure_angle is None else pressure_angle
+        return cls(
+            driving_base_radius=np.float64(driving_pitch_radius) * np.cos(alpha),
+            driven_base_radius=np.float64(driven_pitch_radius) * np.cos(alpha),
+            pressure_angle=alpha,
+            **kwargs,
+        )
+
+
+class GearMeshKind(ElementKind):
+    """The ``gear`` kind: two nodes on two shafts, lateral-torsional; it sets the driven shaft's
+    speed ratio and is dropped in the uncoupled model."""
+
+    name = "gear"
+    component = GearMesh
+    field = "gears"
+    label = "gear meshes"
+    nodes = (("driving_shaft", "driving_node"), ("driven_shaft", "driven_node"))
+    uncoupled = "drop"
+    sets_speed_ratio = True
+    join = " -> "
+    schema = (
+        Field("driving_shaft", "shaft", required=True),
+        Field("driving_node", "node", required=True),
+        Field("driven_shaft", "shaft", required=True),
+        Field("driven_node", "node", required=True),
+        Field("driving_base_radius", "num", unit="mm", check="positive"),
+        Field("driven_base_radius", "num", unit="mm", check="positive"),
+        Field("driving_pitch_radius", "num", unit="mm", check="positive", write=False),
+        Field("driven_pitch_radius", "num", unit="mm", check="positive", write=False),
+        Field("stiffness", "num", required=True, check="positive", doc="N/m"),
+        Field("damping", "num", default=0.0, check="nonneg", doc="N s/m"),
+        Field("pressure_angle", "num", unit="deg", default=20.0),
+        Field("center_angle", "num", unit="deg", default=90.0),
+    )
+
+    def owner(self, item: GearMesh) -> str:
+        return f"GearMesh({item.driving_shaft!r} -> {item.driven_shaft!r})"
+
+    def element_dofs(self, first: tuple[int, ...]) -> np.ndarray:
+        """``[u1, v1, u2, v2, theta_z1, theta_z2]`` (the kernel's order)."""
+        a, b = (dofs.node_dofs(f) for f in first)
+        t = dofs.TRANSLATION
+        return np.r_[a[t], b[t], a[dofs.TORSION], b[dofs.TORSION]]
+
+    def params(self, item: GearMesh) -> Mapping[str, Any]:
+        return {
+            f: getattr(item, f)
+            for f in (
+                "driving_base_radius",
+                "driven_base_radius",
+                "pressure_angle",
+                "center_angle",
+                "stiffness",
+                "damping",
+            )
+        }
+
+    def constants(self, item: GearMesh, spin: Mapping[str, int]) -> Mapping[str, float]:
+        return {"flank": float(spin[item.driving_shaft])}
+
+    def kernel(self, p: Mapping[str, Any], ratios: Any, speed: Any, group: Hashable) -> dict:
+        k, c = gear_mesh_element(
+            p["driving_base_radius"],
+            p["driven_base_radius"],
+            p["pressure_angle"],
+            p["center_angle"],
+            p["stiffness"],
+            p["damping"],
+            p["flank"],
+        )
+        return {"K": k, "C": c}
+
+    def uncouple(self, item: GearMesh) -> None:
+        return None
+
+    def from_file(self, values: dict[str, Any], raw: dict[str, Any], fail) -> GearMesh:
+        """Base radii from ``*_base_radius_mm`` or ``*_pitch_radius_mm`` (exactly one per gear:
+        ``r_b = r_p cos(alpha)``)."""
+        alpha_deg = raw.get("pressure_angle_deg", 20.0)
+        if not 0.0 <= alpha_deg < 90.0:
+            fail("pressure_angle_deg", f"must be in [0, 90) deg, got {alpha_deg!r}.")
+        alpha = values["pressure_angle"]
+        for side in ("driving", "driven"):
+            base, pitch = raw.get(f"{side}_base_radius_mm"), raw.get(f"{side}_pitch_radius_mm")
+            if (base is None) == (pitch is None):
+                fail(
+                    f"{side}_base_radius_mm" if base is not None else None,
+                    f"give exactly one of '{side}_base_radius_mm' and "
+                    f"'{side}_pitch_radius_mm' (base = pitch x cos(pressure angle)).",
+                )
+            values.pop(f"{side}_pitch_radius", None)
+            values[f"{side}_base_radius"] = units.mm_to_m(
+                base if base is not None else pitch * math.cos(alpha)
+            )
+        return GearMesh(**values)
+
+
+GEAR = register(GearMeshKind())

@@ -47,8 +47,7 @@ Example::
 
 from __future__ import annotations
 
-from ..components import Bearing, Disk, InterShaftBearing, Material, Shaft
-from ..harmonic import Unbalance
+from ..components import Bearing, Disk, InterShaftBearing, Material, Shaft, Unbalance
 from ..model import Model, Probe
 from ..system import System
 

@@ -46,8 +46,7 @@ from __future__ import annotations
 
 import math
 
-from ..components import Bearing, Disk, Material, Shaft
-from ..harmonic import Unbalance
+from ..components import Bearing, Disk, Material, Shaft, Unbalance
 from ..model import Model, Probe
 from ..system import System
 

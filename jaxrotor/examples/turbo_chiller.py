@@ -60,8 +60,7 @@ from types import MappingProxyType
 from typing import NamedTuple
 
 from .. import units
-from ..components import STEEL, Bearing, Disk, GearMesh, Shaft
-from ..harmonic import Unbalance
+from ..components import STEEL, Bearing, Disk, GearMesh, Shaft, Unbalance
 from ..model import Model, Probe
 from ..system import System
 

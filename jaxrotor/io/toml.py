@@ -35,9 +35,17 @@ from typing import Any
 import numpy as np
 
 from .. import _atomic, units
-from ..components import STEEL, Bearing, Disk, GearMesh, InterShaftBearing, Material, Shaft
+from ..components import (
+    STEEL,
+    Bearing,
+    Disk,
+    GearMesh,
+    InterShaftBearing,
+    Material,
+    Shaft,
+    Unbalance,
+)
 from ..elements.bearing import COEFFICIENTS
-from ..harmonic import Unbalance
 from ..model import Model, Probe
 from ..system import System
 

@@ -1,0 +1,239 @@
+"""The element protocol: what an element kind declares, and the registry of kinds.
+
+See the package docstring (``jaxrotor.elements``) for the contract in prose. This module holds
+the base class ``ElementKind``, the model-file field description ``Field`` and the registry
+(``register``, ``kinds``, ``kind_of``). It imports nothing else from jaxrotor but the DOF layout,
+so that element modules can import it without cycles.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Hashable, Mapping
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+
+from .. import dofs
+
+#: File value types of ``Field.type``: str, shaft (a shaft name), node (a node number), int,
+#: bool, num, nums (array of numbers), num_or_nums (a number, or a column of a speed table).
+FIELD_TYPES = ("str", "shaft", "node", "int", "bool", "num", "nums", "num_or_nums")
+#: Unit codes of ``Field.unit``: the file key gets the suffix ``_<unit>``; the conversion is
+#: ``jaxrotor.units.SUFFIXES[unit]``. "" is SI as is.
+UNIT_CODES = ("", "mm", "rpm", "deg", "g_mm")
+
+
+@dataclasses.dataclass(frozen=True)
+class Field:
+    """One model-file key of an element kind, and the component field it fills.
+
+    Attributes:
+      name: the component's dataclass field (SI inside).
+      type: one of ``FIELD_TYPES``.
+      unit: one of ``UNIT_CODES``; the file key is ``name + "_" + unit`` unless ``key`` is given.
+      required: the key must be present.
+      default: the value when the key is absent (in file units; ``None``: leave the
+        component's own default).
+      check: ``"positive"`` (> 0), ``"nonneg"`` (>= 0) or ``None``, checked on the file value
+        with a message naming the key and the unit.
+      table: for a ``num_or_nums`` column of a speed table, the ``name`` of the table's axis
+        field (a ``nums`` field, strictly increasing, at least two rows); an array column then
+        has one value per row.
+      write: ``False`` for a file-only alternative key (read by the kind's ``from_file``, never
+        written).
+      key: explicit file key.
+      doc: one line for docs/model-format.md.
+    """
+
+    name: str
+    type: str
+    unit: str = ""
+    required: bool = False
+    default: Any = None
+    check: str | None = None
+    table: str | None = None
+    write: bool = True
+    key: str | None = None
+    doc: str = ""
+
+    def __post_init__(self) -> None:
+        if self.type not in FIELD_TYPES:
+            raise ValueError(
+                f"Field {self.name!r}: type {self.type!r} is not one of {FIELD_TYPES}."
+            )
+        if self.unit not in UNIT_CODES:
+            raise ValueError(f"Field {self.name!r}: unit {self.unit!r} is not one of {UNIT_CODES}.")
+        if self.check not in (None, "positive", "nonneg"):
+            raise ValueError(f"Field {self.name!r}: check must be None, 'positive' or 'nonneg'.")
+
+    @property
+    def file_key(self) -> str:
+        if self.key is not None:
+            return self.key
+        return f"{self.name}_{self.unit}" if self.unit else self.name
+
+
+class ElementKind:
+    """Base class of an element kind; subclass it, fill the class attributes, register an
+    instance with ``register``. See ``jaxrotor.elements`` for the contract.
+
+    Class attributes:
+      name: the kind's name and model-file table (``[[name]]``), e.g. ``"bearing"``.
+      component: the component dataclass (a ``jaxrotor._pytree.pytree_dataclass``; its
+        ``__post_init__`` is the kind's validation).
+      field: the ``System`` keyword holding these components (``"bearings"``), or ``None`` for
+        a kind given through the generic ``System(elements=...)``.
+      label: plural label for reports (``"bearings"``).
+      nodes: the (shaft field, node field) pairs of the nodes the element attaches to.
+      ground: the element also attaches to ground (fixed space).
+      speed_dependent: its matrices depend on the driving speed (computed per speed);
+        otherwise once per sweep.
+      uncoupled: ``"keep"`` or ``"drop"`` in the uncoupled model (``jaxrotor.uncoupled``).
+      sets_speed_ratio: it fixes the speed ratio of the shafts it joins (a gear mesh); the
+        uncoupled model then gives those shafts their ratio explicitly.
+      static_load: it carries its shaft's static (gravity) load to ground
+        (``tolerance.journal_loads``).
+      schema: the model-file fields (``Field``), in the order the writer writes them.
+      join: text between the node descriptions in the writer's header comment.
+    """
+
+    name: ClassVar[str]
+    component: ClassVar[type]
+    field: ClassVar[str | None] = None
+    label: ClassVar[str]
+    nodes: ClassVar[tuple[tuple[str, str], ...]]
+    ground: ClassVar[bool] = False
+    speed_dependent: ClassVar[bool] = False
+    uncoupled: ClassVar[Literal["keep", "drop"]] = "keep"
+    sets_speed_ratio: ClassVar[bool] = False
+    static_load: ClassVar[bool] = False
+    schema: ClassVar[tuple[Field, ...]] = ()
+    join: ClassVar[str] = " - "
+
+    # ------------------------------------------------------------------ topology
+    def node_refs(self, item: Any) -> tuple[tuple[str, int], ...]:
+        """``(shaft name, node)`` of each attached node, in ``nodes`` order."""
+        return tuple((getattr(item, s), int(getattr(item, n))) for s, n in self.nodes)
+
+    def owner(self, item: Any) -> str:
+        """How error messages name the element."""
+        refs = ", ".join(f"{s!r} node {n}" for s, n in self.node_refs(item))
+        return f"{type(item).__name__}({refs})"
+
+    def validate(self, item: Any, shaft_index) -> None:
+        """Cross-checks against the system beyond the node references (default: none).
+        ``shaft_index(name, owner, field)`` raises the usual error for an unknown shaft."""
+
+    def element_dofs(self, first: tuple[int, ...]) -> np.ndarray:
+        """Global DOFs of the kernel's matrices, in kernel order, from the first global DOF of
+        each attached node (``jaxrotor.dofs`` names the local positions); default: every DOF
+        of each node, node by node."""
+        return np.concatenate([dofs.node_dofs(f) for f in first])
+
+    def speed_shafts(self, item: Any) -> tuple[str, ...]:
+        """The shafts whose signed speed ratios the kernel receives (default: the attached
+        shafts). Kinds whose groups differ in this count put it in ``group``."""
+        return tuple(s for s, _ in self.node_refs(item))
+
+    # ------------------------------------------------------------------ numerics
+    def group(self, item: Any) -> Hashable:
+        """Elements of one group share parameter shapes and static flags and are batched in
+        one ``vmap`` of ``kernel``; default: one group."""
+        return ()
+
+    def params(self, item: Any) -> Mapping[str, Any]:
+        """The element's differentiable parameters (array leaves) as kernel inputs."""
+        raise NotImplementedError
+
+    def constants(self, item: Any, spin: Mapping[str, int]) -> Mapping[str, float]:
+        """Numbers the kernel needs from the system's static structure (``spin``: the static
+        spin direction +-1 of each shaft by name); default none."""
+        return {}
+
+    def kernel(self, p: Mapping[str, Any], ratios: Any, speed: Any, group: Hashable) -> dict:
+        """Contributions of ONE element: a dict with any of ``"M"``, ``"K"``, ``"C"``, ``"G"``,
+        each (m, m) on the element's DOFs (``element_dofs``).
+
+        ``p``: ``params`` and ``constants`` of the element; ``ratios``: signed speed ratios of
+        ``speed_shafts`` (per unit driving speed); ``speed``: the driving speed (rad/s) for a
+        ``speed_dependent`` kind, ``None`` otherwise. ``G`` is per unit driving speed (the
+        assembled ``G`` is ``speed`` times the sum), so a gyroscopic element returns its own
+        shaft's ratio times its unit-spin matrix.
+        """
+        raise NotImplementedError
+
+    def speed_table(self, item: Any) -> tuple[Any, bool]:
+        """``(table speeds (rad/s) or None, clamp)`` for the host-side range check."""
+        return None, True
+
+    def table_speed(self, ratios: Any) -> Any:
+        """The element's table speed per unit driving speed from its ``speed_shafts`` ratios:
+        ``|r|`` for one shaft, ``|r_a - r_b|`` (relative) for two."""
+        if len(ratios) == 1:
+            return abs(ratios[0])
+        return abs(ratios[0] - ratios[1])
+
+    # ------------------------------------------------------------------ model edges
+    def uncouple(self, item: Any) -> Any | None:
+        """The element in the uncoupled model, or ``None`` to drop it (from ``uncoupled``)."""
+        return item if self.uncoupled == "keep" else None
+
+    def static_mass(self, item: Any) -> float:
+        """Mass (kg) the element adds to its shaft for statics (default 0)."""
+        return 0.0
+
+    def from_file(self, values: dict[str, Any], raw: dict[str, Any], fail) -> Any:
+        """The component from a model file's SI ``values`` (by field name; absent optional
+        keys without a default are left out); ``raw``: the file's values by key, in file units.
+        ``fail(key, reason)`` raises a located ``ModelFileError``."""
+        return self.component(**values)
+
+    def file_comment(self, item: Any, at) -> str:
+        """The writer's header comment; ``at(shaft, node)`` describes a node."""
+        return self.join.join(at(s, n) for s, n in self.node_refs(item))
+
+
+_REGISTRY: dict[str, ElementKind] = {}
+
+
+def register(kind: ElementKind) -> ElementKind:
+    """Add an element kind (an instance of an ``ElementKind`` subclass) to the registry.
+
+    Registering a kind of the same ``name`` again replaces it (a reloaded module). Raises
+    ``ValueError`` if the name, component class or System field is taken by another kind.
+    """
+    if not isinstance(kind, ElementKind):
+        raise ValueError(f"register: expected an ElementKind instance, got {type(kind).__name__}.")
+    for other in _REGISTRY.values():
+        if other.name == kind.name:
+            continue
+        if other.component is kind.component or (kind.field and other.field == kind.field):
+            raise ValueError(
+                f"register: kind {kind.name!r} uses the component or System field of kind "
+                f"{other.name!r}; each kind has its own."
+            )
+    if not kind.nodes:
+        raise ValueError(f"register: kind {kind.name!r} attaches to no node; give 'nodes'.")
+    if kind.uncoupled not in ("keep", "drop"):
+        raise ValueError(f"register: kind {kind.name!r}: uncoupled must be 'keep' or 'drop'.")
+    _REGISTRY[kind.name] = kind
+    return kind
+
+
+def unregister(name: str) -> None:
+    """Remove a kind from the registry (tests that define their own kind)."""
+    _REGISTRY.pop(name, None)
+
+
+def kinds() -> tuple[ElementKind, ...]:
+    """The registered kinds, in registration order (the assembly and file order)."""
+    return tuple(_REGISTRY.values())
+
+
+def kind_of(item: Any) -> ElementKind | None:
+    """The registered kind of a component, or None."""
+    for k in _REGISTRY.values():
+        if type(item) is k.component:
+            return k
+    return None
