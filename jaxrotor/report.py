@@ -511,6 +511,7 @@ def _markdown(res: Results, summary: dict[str, Any], figs: list[str]) -> str:
         f"- {len(shafts)} shafts, {m.system.n_dof} DOFs; speed ratios "
         + ", ".join(f"{s.name} {r:+.6f}" for s, r in zip(shafts, res.ratios, strict=True))
     )
+    lines.append(f"- components: {m.system.component_summary()}")
     lines.append(
         f"- speed range {rpm(res.speeds[0]):.0f}-{rpm(res.speeds[-1]):.0f} rpm "
         f"(driver), {res.speeds.size} speeds; rated {summary['rated_driver_rpm']:.0f} rpm; "

@@ -189,6 +189,10 @@ class System:
         order."""
         return [(k, self.items(k)) for k in kinds() if self.items(k)]
 
+    def component_summary(self) -> str:
+        """The components by kind, with the kinds' report labels: ``"2 disks, 4 bearings"``."""
+        return ", ".join(f"{len(items)} {k.label}" for k, items in self.components()) or "none"
+
     def replace_components(self, new: dict[str, tuple], shafts: Any = None) -> System:
         """A system with the components of the kinds named in ``new`` (kind name -> tuple)
         replaced (and the shafts, if given); validated like any ``System``."""

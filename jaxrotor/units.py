@@ -8,6 +8,8 @@ line, reports and plots) and are converted here, in one place.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -80,3 +82,20 @@ def deg_to_rad(a):
 
 def rad_to_deg(a):
     return _arr(a) / DEG
+
+
+class Suffix(NamedTuple):
+    """A model-file unit: key suffix ``_<code>``, label, and the conversions to and from SI."""
+
+    label: str
+    to_si: Callable[[Any], Any]
+    from_si: Callable[[Any], Any]
+
+
+#: The units of model-file keys (``jaxrotor.elements.Field.unit``), by suffix code.
+SUFFIXES: dict[str, Suffix] = {
+    "mm": Suffix("mm", mm_to_m, m_to_mm),
+    "rpm": Suffix("rpm", rpm_to_rad_s, rad_s_to_rpm),
+    "deg": Suffix("deg", deg_to_rad, rad_to_deg),
+    "g_mm": Suffix("g mm", gmm_to_kgm, kgm_to_gmm),
+}

@@ -9,7 +9,8 @@ The element protocol
 A kind is a subclass of ``jaxrotor.elements.protocol.ElementKind``, registered once with
 ``register(kind)``. It declares:
 
-* **the component** (``component``): an immutable pytree dataclass whose ``__post_init__``
+* **the component** (``component``): an immutable pytree dataclass
+  (``jaxrotor.elements.pytree_dataclass``, static fields named in ``meta``) whose ``__post_init__``
   validates the element on its own (ValueError naming the field and the fix); physical
   parameters are array leaves, topology (shaft names, node numbers, flags) is static.
 * **where it attaches** (``nodes``: (shaft field, node field) pairs, one per node; ``ground``:
@@ -48,6 +49,7 @@ DOFs), and its matrices depend on the speeds, not on the excitation frequency (t
 stiffness and the eigenproblem are formed from M, K, C, G).
 """
 
+from .._pytree import pytree_dataclass as pytree_dataclass
 from . import protocol as protocol
 from .protocol import ElementKind as ElementKind
 from .protocol import Field as Field

@@ -37,15 +37,11 @@ import numpy as np
 from .. import _atomic, units
 from ..components import (
     STEEL,
-    Bearing,
-    Disk,
-    GearMesh,
-    InterShaftBearing,
     Material,
     Shaft,
     Unbalance,
 )
-from ..elements.bearing import COEFFICIENTS
+from ..elements import ElementKind, Field, kinds
 from ..model import Model, Probe
 from ..system import System
 
@@ -89,8 +85,7 @@ def _ordinal(n: int) -> str:
 # ============================================================================= schema
 # kind codes: str, strs (array of strings), int, bool, num, nums (array of numbers),
 # num_or_nums, material (a [[material]] name or an inline table)
-_COEFFS = {c: ("num_or_nums", False) for c in COEFFICIENTS}
-_TABLES: dict[str, tuple[bool, dict[str, tuple[str, bool]]]] = {
+_HEAD_TABLES: dict[str, tuple[bool, dict[str, tuple[str, bool]]]] = {
     "model": (
         False,
         {
@@ -124,56 +119,8 @@ _TABLES: dict[str, tuple[bool, dict[str, tuple[str, bool]]]] = {
             "rotary_inertia": ("bool", False),
         },
     ),
-    "disk": (
-        True,
-        {
-            "shaft": ("str", True),
-            "node": ("int", True),
-            "mass": ("num", True),
-            "Ip": ("num", True),
-            "It": ("num", True),
-        },
-    ),
-    "bearing": (
-        True,
-        {
-            "shaft": ("str", True),
-            "node": ("int", True),
-            **_COEFFS,
-            "speeds_rpm": ("nums", False),
-            "clamp": ("bool", False),
-        },
-    ),
-    "inter_shaft_bearing": (
-        True,
-        {
-            "shaft_a": ("str", True),
-            "node_a": ("int", True),
-            "shaft_b": ("str", True),
-            "node_b": ("int", True),
-            **_COEFFS,
-            "speeds_rpm": ("nums", False),
-            "speed_shaft": ("str", False),
-            "clamp": ("bool", False),
-        },
-    ),
-    "gear": (
-        True,
-        {
-            "driving_shaft": ("str", True),
-            "driving_node": ("int", True),
-            "driven_shaft": ("str", True),
-            "driven_node": ("int", True),
-            "driving_base_radius_mm": ("num", False),
-            "driven_base_radius_mm": ("num", False),
-            "driving_pitch_radius_mm": ("num", False),
-            "driven_pitch_radius_mm": ("num", False),
-            "stiffness": ("num", True),
-            "damping": ("num", False),
-            "pressure_angle_deg": ("num", False),
-            "center_angle_deg": ("num", False),
-        },
-    ),
+}
+_TAIL_TABLES: dict[str, tuple[bool, dict[str, tuple[str, bool]]]] = {
     "unbalance": (
         True,
         {
@@ -185,20 +132,47 @@ _TABLES: dict[str, tuple[bool, dict[str, tuple[str, bool]]]] = {
     ),
     "probe": (True, {"name": ("str", True), "shaft": ("str", True), "node": ("int", True)}),
 }
+#: File value kind of an element field type (``jaxrotor.elements.Field.type``).
+_FIELD_KINDS = {"shaft": "str", "node": "int"}
+
+
+def _element_spec(kind: ElementKind) -> dict[str, tuple[str, bool]]:
+    return {f.file_key: (_FIELD_KINDS.get(f.type, f.type), f.required) for f in kind.schema}
+
+
+def _tables() -> dict[str, tuple[bool, dict[str, tuple[str, bool]]]]:
+    """Every table of the format: model, material, shaft, one per registered element kind (from
+    its schema, in registry order), unbalance, probe."""
+    out = dict(_HEAD_TABLES)
+    for kind in kinds():
+        out[kind.name] = (True, _element_spec(kind))
+    out.update(_TAIL_TABLES)
+    return out
+
+
+def _kind(table: str) -> ElementKind | None:
+    return next((k for k in kinds() if k.name == table), None)
+
+
 _MATERIAL_KEYS = ("rho", "E", "G")
 #: Python field -> file key, to point constructor errors at the right key.
 _FIELD_KEYS = {
     "lengths": "lengths_mm",
     "outer_diameters": "outer_diameters_mm",
     "inner_diameters": "inner_diameters_mm",
-    "speeds": "speeds_rpm",
-    "driving_base_radius": "driving_base_radius_mm",
-    "driven_base_radius": "driven_base_radius_mm",
-    "pressure_angle": "pressure_angle_deg",
-    "center_angle": "center_angle_deg",
     "magnitude": "magnitude_g_mm",
     "angle": "angle_deg",
 }
+
+
+def _field_key(table: str, field: str) -> str:
+    """The file key of a component field of ``table`` (element kinds: from the schema)."""
+    kind = _kind(table)
+    if kind is not None:
+        for f in kind.schema:
+            if f.name == field:
+                return f.file_key
+    return _FIELD_KEYS.get(field, field)
 
 
 def _suggest(word: str, options) -> str:
@@ -208,7 +182,7 @@ def _suggest(word: str, options) -> str:
 
 
 def _header(table: str) -> str:
-    return f"[[{table}]]" if _TABLES[table][0] else f"[{table}]"
+    return f"[[{table}]]" if _tables()[table][0] else f"[{table}]"
 
 
 # ============================================================================= line locator
@@ -466,7 +440,7 @@ class _Reader:
 
     # ------------------------------------------------------------------ structure and types
     def entries(self, table: str) -> list[dict]:
-        many, _ = _TABLES[table]
+        many, _ = _tables()[table]
         v = self.doc.get(table)
         if v is None:
             return []
@@ -488,7 +462,7 @@ class _Reader:
         return v if many else [v]
 
     def check_keys(self, table: str, index: int | None, entry: dict) -> None:
-        spec = _TABLES[table][1]
+        spec = _tables()[table][1]
         for key in entry:
             if key not in spec:
                 self.fail(
@@ -507,7 +481,7 @@ class _Reader:
         """The value of ``key`` checked against its kind (numbers as float), or ``default``."""
         if key not in entry:
             return default
-        kind = _TABLES[table][1][key][0]
+        kind = _tables()[table][1][key][0]
         v = entry[key]
 
         def bad(expected: str):
@@ -561,8 +535,8 @@ class _Reader:
             yield
         except ValueError as exc:
             m = re.search(r"field '(\w+)'", str(exc))
-            key = _FIELD_KEYS.get(m.group(1), m.group(1)) if m else None
-            if key is not None and key not in _TABLES[table][1]:
+            key = _field_key(table, m.group(1)) if m else None
+            if key is not None and key not in _tables()[table][1]:
                 key = None
             self.fail(table, index, key, str(exc))
         except TypeError as exc:  # pragma: no cover - the schema should prevent these
@@ -605,59 +579,94 @@ class _Reader:
             )
         return name, node
 
-    def speed_table(self, table, index, entry) -> tuple[Any, dict[str, Any]]:
-        speeds = self.get(table, index, entry, "speeds_rpm")
-        coeffs = {c: self.get(table, index, entry, c, 0.0) for c in COEFFICIENTS}
+    def speed_table(self, table, index, axis: Field, columns: list[Field], raw: dict) -> None:
+        """Check a speed table: the axis (``axis``, at least two rows, >= 0, strictly
+        increasing) and its columns (a number, or one value per row)."""
+        speeds, key = raw.get(axis.file_key), axis.file_key
         if speeds is None:
-            for c, v in coeffs.items():
+            for f in columns:
+                v = raw.get(f.file_key)
                 if isinstance(v, list):
                     self.fail(
                         table,
                         index,
-                        c,
+                        f.file_key,
                         f"is an array of {len(v)} values but there is no "
-                        f"'speeds_rpm' table; give a number, or add "
-                        f"speeds_rpm with {len(v)} speeds.",
+                        f"'{key}' table; give a number, or add "
+                        f"{key} with {len(v)} speeds.",
                     )
-            return None, coeffs
+            return
         if len(speeds) < 2:
             self.fail(
                 table,
                 index,
-                "speeds_rpm",
-                "needs at least two speeds; for constant " "coefficients leave speeds_rpm out.",
+                key,
+                f"needs at least two speeds; for constant coefficients leave {key} out.",
             )
-        self.positive(table, index, "speeds_rpm", speeds, allow_zero=True, unit="rpm")
+        unit = units.SUFFIXES[axis.unit].label if axis.unit else ""
+        self.positive(table, index, key, speeds, allow_zero=True, unit=unit)
         for j in range(1, len(speeds)):
             if not speeds[j] > speeds[j - 1]:
                 self.fail(
                     table,
                     index,
-                    "speeds_rpm",
-                    f"must be strictly increasing; entry {j} ({speeds[j]!r} rpm) is not "
-                    f"above entry {j - 1} ({speeds[j - 1]!r} rpm). Sort the rows by speed "
+                    key,
+                    f"must be strictly increasing; entry {j} ({speeds[j]!r} {unit}) is not "
+                    f"above entry {j - 1} ({speeds[j - 1]!r} {unit}). Sort the rows by speed "
                     f"and remove repeats.",
                 )
-        for c, v in coeffs.items():
+        for f in columns:
+            v = raw.get(f.file_key)
             if isinstance(v, list) and len(v) != len(speeds):
                 self.fail(
                     table,
                     index,
-                    c,
-                    f"has {len(v)} values but speeds_rpm has "
+                    f.file_key,
+                    f"has {len(v)} values but {key} has "
                     f"{len(speeds)}; give one value per speed (or a "
                     f"single number).",
                 )
-        return units.rpm_to_rad_s(speeds), coeffs
+
+    def read_element(self, kind: ElementKind, i: int, e: dict) -> Any:
+        """One component of ``kind`` from its table, driven by the kind's schema."""
+        t = kind.name
+        by_name = {f.name: f for f in kind.schema}
+        raw: dict[str, Any] = {}
+        for sfield, nfield in kind.nodes:
+            sk, nk = by_name[sfield].file_key, by_name[nfield].file_key
+            raw[sk], raw[nk] = self.node_ref(t, i, sk, nk, e)
+        for f in kind.schema:
+            key = f.file_key
+            if key in raw:
+                continue
+            v = self.get(t, i, e, key, f.default)
+            if v is None:
+                continue
+            if f.type == "shaft":
+                self.shaft_ref(t, i, key, v)
+            if f.check is not None and f.type in ("num", "nums", "num_or_nums"):
+                unit = units.SUFFIXES[f.unit].label if f.unit else f.doc
+                self.positive(t, i, key, v, allow_zero=f.check == "nonneg", unit=unit)
+            raw[key] = v
+        for axis in {f.table for f in kind.schema if f.table}:
+            columns = [f for f in kind.schema if f.table == axis]
+            self.speed_table(t, i, by_name[axis], columns, raw)
+        values = {}
+        for f in kind.schema:
+            if f.file_key in raw:
+                v = raw[f.file_key]
+                values[f.name] = units.SUFFIXES[f.unit].to_si(v) if f.unit else v
+        with self.wrapping(t, i):
+            return kind.from_file(values, raw, lambda key, reason: self.fail(t, i, key, reason))
 
     # ------------------------------------------------------------------ the model
     def model(self) -> Model:
         for key, v in self.doc.items():
-            if key not in _TABLES:
+            if key not in _tables():
                 if isinstance(v, dict | list):
                     reason = (
-                        f"unknown table '{key}'{_suggest(key, _TABLES)} Tables: "
-                        f"{', '.join(map(_header, _TABLES))}."
+                        f"unknown table '{key}'{_suggest(key, _tables())} Tables: "
+                        f"{', '.join(map(_header, _tables()))}."
                     )
                 else:
                     reason = (
@@ -672,8 +681,8 @@ class _Reader:
             self.fail(None, None, None, "missing the [model] table (name = ...).")
         if not self.entries("shaft"):
             self.fail(None, None, None, "no [[shaft]] table: a model needs at least one shaft.")
-        for table in _TABLES:
-            many = _TABLES[table][0]
+        for table in _tables():
+            many = _tables()[table][0]
             for i, e in enumerate(self.entries(table)):
                 self.check_keys(table, i if many else None, e)
         self.read_materials()
@@ -811,54 +820,15 @@ class _Reader:
                 )
 
     def read_system(self) -> System:
-        disks, bearings, isbs, gears = [], [], [], []
-        for i, e in enumerate(self.entries("disk")):
-            shaft, node = self.node_ref("disk", i, "shaft", "node", e)
-            vals = {k: self.get("disk", i, e, k) for k in ("mass", "Ip", "It")}
-            self.positive("disk", i, "mass", vals["mass"], unit="kg")
-            self.positive("disk", i, "Ip", vals["Ip"], allow_zero=True, unit="kg m^2")
-            self.positive("disk", i, "It", vals["It"], allow_zero=True, unit="kg m^2")
-            with self.wrapping("disk", i):
-                disks.append(Disk(shaft, node, **vals))
-        for i, e in enumerate(self.entries("bearing")):
-            shaft, node = self.node_ref("bearing", i, "shaft", "node", e)
-            speeds, coeffs = self.speed_table("bearing", i, e)
-            clamp = self.get("bearing", i, e, "clamp", False)
-            with self.wrapping("bearing", i):
-                bearings.append(Bearing(shaft, node, **coeffs, speeds=speeds, clamp=clamp))
-        for i, e in enumerate(self.entries("inter_shaft_bearing")):
-            t = "inter_shaft_bearing"
-            sa, na = self.node_ref(t, i, "shaft_a", "node_a", e)
-            sb, nb = self.node_ref(t, i, "shaft_b", "node_b", e)
-            if sa == sb:
-                self.fail(
-                    t,
-                    i,
-                    "shaft_b",
-                    f"both nodes are on shaft '{sa}'; an inter-shaft "
-                    f"bearing joins two different shafts.",
-                )
-            speeds, coeffs = self.speed_table(t, i, e)
-            ss = self.get(t, i, e, "speed_shaft")
-            if ss is not None:
-                self.shaft_ref(t, i, "speed_shaft", ss)
-            clamp = self.get(t, i, e, "clamp", False)
-            with self.wrapping(t, i):
-                isbs.append(
-                    InterShaftBearing(
-                        sa, na, sb, nb, **coeffs, speeds=speeds, speed_shaft=ss, clamp=clamp
-                    )
-                )
-        for i, e in enumerate(self.entries("gear")):
-            gears.append(self.read_gear(i, e))
+        fields: dict[str, list] = {"elements": []}
+        for kind in kinds():
+            items = [self.read_element(kind, i, e) for i, e in enumerate(self.entries(kind.name))]
+            if kind.field:
+                fields[kind.field] = items
+            else:
+                fields["elements"] += items
         try:
-            return System(
-                shafts=list(self.shafts.values()),
-                disks=disks,
-                bearings=bearings,
-                inter_shaft_bearings=isbs,
-                gears=gears,
-            )
+            return System(shafts=list(self.shafts.values()), **fields)
         except ValueError as exc:
             msg = str(exc)
             m = re.match(r"GearMesh (\d+)", msg)
@@ -869,59 +839,6 @@ class _Reader:
             if m and m.group(1) in names:
                 self.fail("shaft", names.index(m.group(1)), "speed_ratio", msg)
             self.fail(None, None, None, msg)
-
-    def read_gear(self, i: int, e: dict) -> GearMesh:
-        def g(k, d=None):
-            return self.get("gear", i, e, k, d)
-
-        s1, n1 = self.node_ref("gear", i, "driving_shaft", "driving_node", e)
-        s2, n2 = self.node_ref("gear", i, "driven_shaft", "driven_node", e)
-        if s1 == s2:
-            self.fail(
-                "gear",
-                i,
-                "driven_shaft",
-                f"the driving and driven gears are both on "
-                f"shaft '{s1}'; a mesh couples two shafts.",
-            )
-        alpha_deg = g("pressure_angle_deg", 20.0)
-        if not 0.0 <= alpha_deg < 90.0:
-            self.fail(
-                "gear", i, "pressure_angle_deg", f"must be in [0, 90) deg, got " f"{alpha_deg!r}."
-            )
-        alpha = units.deg_to_rad(alpha_deg)
-        radii = []
-        for side in ("driving", "driven"):
-            base, pitch = g(f"{side}_base_radius_mm"), g(f"{side}_pitch_radius_mm")
-            if (base is None) == (pitch is None):
-                self.fail(
-                    "gear",
-                    i,
-                    f"{side}_base_radius_mm" if base is not None else None,
-                    f"give exactly one of '{side}_base_radius_mm' and "
-                    f"'{side}_pitch_radius_mm' (base = pitch x cos(pressure angle)).",
-                )
-            key = f"{side}_base_radius_mm" if base is not None else f"{side}_pitch_radius_mm"
-            val = base if base is not None else pitch
-            self.positive("gear", i, key, val, unit="mm")
-            radii.append(units.mm_to_m(val if base is not None else pitch * math.cos(alpha)))
-        k_m, c_m = g("stiffness"), g("damping", 0.0)
-        self.positive("gear", i, "stiffness", k_m, unit="N/m")
-        self.positive("gear", i, "damping", c_m, allow_zero=True, unit="N s/m")
-        gamma = units.deg_to_rad(g("center_angle_deg", 90.0))
-        with self.wrapping("gear", i):
-            return GearMesh(
-                s1,
-                n1,
-                s2,
-                n2,
-                driving_base_radius=radii[0],
-                driven_base_radius=radii[1],
-                stiffness=k_m,
-                damping=c_m,
-                pressure_angle=alpha,
-                center_angle=gamma,
-            )
 
     def read_unbalances(self) -> list[Unbalance]:
         out = []
@@ -1002,7 +919,7 @@ class _Reader:
             key = {"speed_range": "speed_range_rpm", "rated_speed": "rated_speed_rpm"}.get(
                 field, field
             )
-            self.fail("model", None, key if key in _TABLES["model"][1] else None, msg)
+            self.fail("model", None, key if key in _tables()["model"][1] else None, msg)
 
 
 # ============================================================================= writing
@@ -1192,60 +1109,24 @@ def dumps(model: Model, *, strict: bool = False) -> str:
         w.kv("shear", sh.shear)
         w.kv("rotary_inertia", sh.rotary_inertia)
 
-    for d in s.disks:
-        w.header("disk", at(d.shaft, d.node))
-        w.kv("shaft", d.shaft)
-        w.kv("node", int(d.node))
-        for k in ("mass", "Ip", "It"):
-            w.kv(k, _scalar(getattr(d, k)))
-
-    def coefficients(b, where: str) -> None:
-        for c in COEFFICIENTS:
-            w.kv(c, si(getattr(b, c), f"{where}.{c}"))
-        if b.speeds is not None:
-            w.kv("speeds_rpm", rpm(b.speeds, f"{where}.speeds"))
-        w.kv("clamp", b.clamp)
-
-    for i, b in enumerate(s.bearings):
-        w.header("bearing", at(b.shaft, b.node))
-        w.kv("shaft", b.shaft)
-        w.kv("node", int(b.node))
-        coefficients(b, f"bearings[{i}]")
-
-    for i, b in enumerate(s.inter_shaft_bearings):
-        w.header("inter_shaft_bearing", f"{at(b.shaft_a, b.node_a)} - {at(b.shaft_b, b.node_b)}")
-        w.kv("shaft_a", b.shaft_a)
-        w.kv("node_a", int(b.node_a))
-        w.kv("shaft_b", b.shaft_b)
-        w.kv("node_b", int(b.node_b))
-        if b.speed_shaft is not None:
-            w.kv("speed_shaft", b.speed_shaft)
-        coefficients(b, f"inter_shaft_bearings[{i}]")
-
-    for i, g in enumerate(s.gears):
-        where = f"gears[{i}]"
-        w.header(
-            "gear",
-            f"{at(g.driving_shaft, g.driving_node)} -> " f"{at(g.driven_shaft, g.driven_node)}",
-        )
-        w.kv("driving_shaft", g.driving_shaft)
-        w.kv("driving_node", int(g.driving_node))
-        w.kv("driven_shaft", g.driven_shaft)
-        w.kv("driven_node", int(g.driven_node))
-        w.kv("driving_base_radius_mm", mm(g.driving_base_radius, f"{where}.driving_base_radius"))
-        w.kv("driven_base_radius_mm", mm(g.driven_base_radius, f"{where}.driven_base_radius"))
-        w.kv("stiffness", _scalar(g.stiffness))
-        w.kv("damping", _scalar(g.damping))
-        w.kv(
-            "pressure_angle_deg",
-            w.values(
-                g.pressure_angle, units.rad_to_deg, units.deg_to_rad, f"{where}.pressure_angle"
-            ),
-        )
-        w.kv(
-            "center_angle_deg",
-            w.values(g.center_angle, units.rad_to_deg, units.deg_to_rad, f"{where}.center_angle"),
-        )
+    for kind, items in s.components():
+        for i, item in enumerate(items):
+            w.header(kind.name, kind.file_comment(item, at))
+            where = f"{kind.field or kind.name}[{i}]"
+            for f in kind.schema:
+                v = getattr(item, f.name) if f.write else None
+                if v is None:
+                    continue
+                if f.type in ("node", "int"):
+                    w.kv(f.file_key, int(v))
+                elif f.type in ("num", "nums", "num_or_nums"):
+                    u = units.SUFFIXES.get(f.unit)
+                    if u is None:
+                        w.kv(f.file_key, w.values(v, None, None, f"{where}.{f.name}"))
+                    else:
+                        w.kv(f.file_key, w.values(v, u.from_si, u.to_si, f"{where}.{f.name}"))
+                else:
+                    w.kv(f.file_key, v)
 
     for i, u in enumerate(model.unbalances):
         w.header("unbalance", at(u.shaft, u.node))
