@@ -145,13 +145,20 @@ def _node_graph(system: System) -> tuple[int, list[set[int]]]:
         for i in range(nn - 1):
             link(f + i, f + i + 1)
     idx = topo.shaft_index
-    for b in system.inter_shaft_bearings:
-        link(first[idx(b.shaft_a)] + b.node_a, first[idx(b.shaft_b)] + b.node_b)
-    for g in system.gears:
-        link(
-            first[idx(g.driving_shaft)] + g.driving_node, first[idx(g.driven_shaft)] + g.driven_node
-        )
+    for (sa, na), (sb, nb) in _couplings(system):
+        link(first[idx(sa)] + na, first[idx(sb)] + nb)
     return n, adj
+
+
+def _couplings(system: System) -> list[tuple[tuple[str, int], tuple[str, int]]]:
+    """Node pairs joined by elements of every kind with several nodes (inter-shaft bearings,
+    gear meshes, ...), in registry order."""
+    return [
+        (a, b)
+        for kind, items in system.components()
+        for it in items
+        for a, b in zip(kind.node_refs(it), kind.node_refs(it)[1:], strict=False)
+    ]
 
 
 def _levels(adj: list[set[int]], start: int) -> list[list[int]]:
@@ -188,13 +195,7 @@ def _best_levels(adj: list[set[int]], component: list[int]) -> list[list[int]]:
 
 
 def _structure_key(system: System) -> tuple:
-    return (
-        system.topology,
-        tuple((b.shaft_a, b.node_a, b.shaft_b, b.node_b) for b in system.inter_shaft_bearings),
-        tuple(
-            (g.driving_shaft, g.driving_node, g.driven_shaft, g.driven_node) for g in system.gears
-        ),
-    )
+    return (system.topology, tuple(_couplings(system)))
 
 
 #: Layouts by structure (topology + coupling nodes); the systems themselves are not kept.

@@ -20,7 +20,6 @@ What is computed, for every probe of the model:
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import fractions
 import json
@@ -67,7 +66,8 @@ def _period(ratio: float, max_den: int = 1000) -> int:
 
 
 def without_meshes(system):
-    """``system`` with every gear mesh's stiffness and damping set to zero.
+    """``system`` with every element of a kind dropped in the uncoupled model (gear meshes, ...)
+    zeroed (``ElementKind.zeroed``: a mesh keeps its radii, its stiffness and damping are 0).
 
     The same model as ``harmonic.uncoupled(system)`` (each shaft keeps its geared speed ratio,
     nothing couples the shafts; the zeroed meshes add exact zeros to K and C), but with the
@@ -75,17 +75,12 @@ def without_meshes(system):
     instead of compiling its own. The results agree with ``uncoupled`` to rounding (a different
     elimination order in the block solver).
     """
-    if not system.gears:
-        return system
-    gears = []
-    for g in system.gears:
-        z = copy.copy(g)
-        object.__setattr__(z, "stiffness", g.stiffness * 0.0)
-        object.__setattr__(z, "damping", g.damping * 0.0)
-        gears.append(z)
-    out = copy.copy(system)
-    object.__setattr__(out, "gears", tuple(gears))
-    return out
+    dropped = {
+        kind.name: tuple(map(kind.zeroed, items))
+        for kind, items in system.components()
+        if kind.uncoupled == "drop"
+    }
+    return system.with_items(dropped) if dropped else system
 
 
 def _coefficients(z: np.ndarray, system, probe) -> np.ndarray:

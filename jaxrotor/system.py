@@ -19,6 +19,7 @@ ratios as a traced array (they depend on the base radii, which are parameters); 
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import jax.numpy as jnp
@@ -188,6 +189,27 @@ class System:
         """``(kind, components)`` of every registered kind with components here, in registry
         order."""
         return [(k, self.items(k)) for k in kinds() if self.items(k)]
+
+    def with_items(self, new: dict[str, tuple]) -> System:
+        """A copy with the components of the kinds named in ``new`` replaced by as many of the
+        same structure (same nodes and groups; not re-validated, the values may be traced)."""
+        out = copy.copy(self)
+        for k in kinds():
+            if k.name not in new:
+                continue
+            items = tuple(new[k.name])
+            if len(items) != len(self.items(k)):
+                raise ValueError(
+                    f"System.with_items: kind {k.name!r} has {len(self.items(k))} components, "
+                    f"got {len(items)}; use replace_components to change the structure."
+                )
+            if k.field:
+                object.__setattr__(out, k.field, items)
+            else:
+                it = iter(items)
+                elements = tuple(next(it) if type(e) is k.component else e for e in out.elements)
+                object.__setattr__(out, "elements", elements)
+        return out
 
     def component_summary(self) -> str:
         """The components by kind, with the kinds' report labels: ``"2 disks, 4 bearings"``."""

@@ -18,7 +18,7 @@ from typing import Any
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import EPS, small_geared_system
+from helpers import EPS, assert_close_by_estimate, small_geared_system
 
 import jaxrotor as jr
 from jaxrotor import dofs, io
@@ -275,3 +275,26 @@ def test_report_lists_the_kind(tmp_path):
     out = report.write_report(res, tmp_path / "r")
     md = (out / "report.md").read_text(encoding="utf-8")
     assert "- components: 1 disks, 2 pedestals" in md
+
+
+def test_block_solver_and_report_see_a_new_coupling_kind():
+    """A kind with two nodes joins the block solver's coupling graph, and the report's
+    uncoupled model (``without_meshes``) zeroes it like a gear mesh."""
+    from jaxrotor import report
+
+    tie = Tie("driver", 6, "pinion", 0, stiffness=5e5)
+    system = small_geared_system().replace_components({"tie": (tie,)})
+    unbalances = [jr.Unbalance("driver", 3, 1e-4)]
+    speeds = np.array([60.0, 180.0])
+    dense = jr.unbalance_response(system, unbalances, speeds, solver="dense")
+    block = jr.unbalance_response(system, unbalances, speeds, solver="block")
+    # two solves of the same system: each within its own error estimate (lateral u, v DOFs,
+    # per speed) of the exact answer; harmonic 0 (the driver's: the only unbalanced shaft)
+    a, b = np.asarray(block.amplitudes)[:, 0], np.asarray(dense.amplitudes)[:, 0]
+    ea, eb = np.asarray(block.error_estimate)[:, 0], np.asarray(dense.error_estimate)[:, 0]
+    assert_close_by_estimate(a, b, ea, eb, "tie")
+    zeroed = report.without_meshes(system)
+    assert float(zeroed.items("tie")[0].stiffness) == 0.0
+    a, b = jr.assemble(zeroed, 100.0), jr.assemble(jr.uncoupled(system), 100.0)
+    for name in ("M", "K", "C", "G"):  # the zeroed elements add exact zeros
+        assert np.array_equal(np.asarray(getattr(a, name)), np.asarray(getattr(b, name)))

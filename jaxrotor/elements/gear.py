@@ -22,6 +22,7 @@ The tilts theta_x, theta_y do not couple for spur gears.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Hashable, Mapping
 from typing import Any
@@ -196,6 +197,13 @@ class GearMeshKind(ElementKind):
 
     def uncouple(self, item: GearMesh) -> None:
         return None
+
+    def zeroed(self, item: GearMesh) -> GearMesh:
+        """Stiffness and damping 0; the radii stay (they set the speed ratios)."""
+        out = copy.copy(item)
+        object.__setattr__(out, "stiffness", item.stiffness * 0.0)
+        object.__setattr__(out, "damping", item.damping * 0.0)
+        return out
 
     def from_file(self, values: dict[str, Any], raw: dict[str, Any], fail) -> GearMesh:
         """Base radii from ``*_base_radius_mm`` or ``*_pitch_radius_mm`` (exactly one per gear:

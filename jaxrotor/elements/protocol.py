@@ -12,6 +12,7 @@ import dataclasses
 from collections.abc import Hashable, Mapping
 from typing import Any, ClassVar, Literal
 
+import jax
 import numpy as np
 
 from .. import dofs
@@ -178,6 +179,11 @@ class ElementKind:
     def uncouple(self, item: Any) -> Any | None:
         """The element in the uncoupled model, or ``None`` to drop it (from ``uncoupled``)."""
         return item if self.uncoupled == "keep" else None
+
+    def zeroed(self, item: Any) -> Any:
+        """The element with the same structure but zero matrices (the uncoupled model with the
+        coupled structure, ``report.without_meshes``); default: every array leaf times 0."""
+        return jax.tree_util.tree_map(lambda x: x * 0.0, item)
 
     def static_mass(self, item: Any) -> float:
         """Mass (kg) the element adds to its shaft for statics (default 0)."""
