@@ -298,3 +298,19 @@ def test_block_solver_and_report_see_a_new_coupling_kind():
     a, b = jr.assemble(zeroed, 100.0), jr.assemble(jr.uncoupled(system), 100.0)
     for name in ("M", "K", "C", "G"):  # the zeroed elements add exact zeros
         assert np.array_equal(np.asarray(getattr(a, name)), np.asarray(getattr(b, name)))
+
+
+def test_system_elements_field():
+    shaft = jr.Shaft("rotor", lengths=[0.25] * 4, outer_diameters=[0.05] * 4)
+    b = jr.Bearing("rotor", 0, kxx=1e7, kyy=1e7)
+    p = Pedestal("rotor", 4, mass=2.0, stiffness=1e6)
+    s = jr.System(shafts=[shaft], elements=[p, b])
+    assert s.bearings == (b,) and s.elements == (p,)  # a built-in kind joins its own field
+    assert s.items("pedestal") == (p,) and [k.name for k, _ in s.components()] == [
+        "bearing",
+        "pedestal",
+    ]
+    with pytest.raises(ValueError, match="not the component of a registered element kind"):
+        jr.System(shafts=[shaft], elements=[object()])
+    with pytest.raises(ValueError, match=r"Pedestal\('rotor' node 9\): node=9 is outside"):
+        jr.System(shafts=[shaft], elements=[Pedestal("rotor", 9, mass=2.0, stiffness=1e6)])
