@@ -46,7 +46,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from .system import DOFS_PER_NODE, System
+from . import dofs
+from .system import System
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -132,7 +133,7 @@ class BlockLayout:
 def _node_graph(system: System) -> tuple[int, list[set[int]]]:
     """Number of nodes and adjacency (global node numbers) of the coupling graph."""
     topo = system.topology
-    first = [off // DOFS_PER_NODE for off in topo.offsets]
+    first = [off // dofs.PER_NODE for off in topo.offsets]
     n = sum(topo.n_nodes)
     adj: list[set[int]] = [set() for _ in range(n)]
 
@@ -222,13 +223,13 @@ def _build_layout(system: System) -> BlockLayout:
         left -= set(comp)
         levels += _best_levels(adj, sorted(comp))
     width = max(len(x) for x in levels)
-    b = DOFS_PER_NODE * width
+    b = dofs.PER_NODE * width
     position = np.empty(system.n_dof, dtype=np.int64)
     used = np.zeros(len(levels) * b, dtype=bool)
     for k, lvl in enumerate(levels):
         for j, node in enumerate(lvl):
-            p = k * b + DOFS_PER_NODE * j + np.arange(DOFS_PER_NODE)
-            position[DOFS_PER_NODE * node + np.arange(DOFS_PER_NODE)] = p
+            p = dofs.node_dofs(k * b + dofs.PER_NODE * j)
+            position[dofs.node_dofs(dofs.first_dof(node))] = p
             used[p] = True
     return BlockLayout(
         n_dof=system.n_dof,

@@ -76,6 +76,11 @@ def node_dofs(first: int) -> np.ndarray:
     return first + np.arange(PER_NODE)
 
 
+def translational(first: int) -> slice:
+    """Global slice of the lateral translations [u, v] of the node whose first DOF is ``first``."""
+    return slice(first + TRANSLATION.start, first + TRANSLATION.stop)
+
+
 def torsional_indices(n_dof: int) -> np.ndarray:
     """Global indices of every node's theta_z."""
     return np.arange(n_nodes(n_dof)) * PER_NODE + TORSION

@@ -47,7 +47,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from . import blocktri, orbits
+from . import blocktri, dofs, orbits
 from ._pytree import pytree_dataclass
 from ._validate import any_traced, is_traced, node_index, speed_values
 from .assembly import assemble_unjitted, check_speed_range, constant_matrices
@@ -82,12 +82,13 @@ def force_vectors(system: System, unbalances) -> jax.Array:
         return f
     k = np.array([system.shaft_index(u.shaft) for u in unbalances])
     iu = np.array([system.dof(u.shaft, u.node, "u") for u in unbalances])
+    iv = np.array([system.dof(u.shaft, u.node, "v") for u in unbalances])
     sigma = jnp.asarray([float(system.topology.spin[i]) for i in k])
     me = jnp.stack([jnp.asarray(u.magnitude) for u in unbalances])
     ang = jnp.stack([jnp.asarray(u.angle) for u in unbalances])
     fu = me * jnp.exp(1j * sigma * ang)
     f = f.at[k, iu].add(fu)
-    return f.at[k, iu + 1].add(-1j * sigma * fu)
+    return f.at[k, iv].add(-1j * sigma * fu)
 
 
 #: Unit roundoff of float64 (2^-53): the relative rounding of each entry of K, M, C, G and F.
@@ -178,7 +179,7 @@ def _diagnostics(n_dof: int, K, M, CG, w, forces, z, lu, piv):
         [r.T[:, :, None], (_ROUNDOFF * mag.T)[:, :, None] * signs[None]], axis=2
     )
     dz = jax.vmap(lambda f, p, b: jax.scipy.linalg.lu_solve((f, p), b))(lu, piv, probes)
-    lateral = np.flatnonzero(np.tile([True, True, False, False, False], n_dof // 5))
+    lateral = np.flatnonzero(dofs.mask("translational", n_dof))
     dz_uv = jnp.abs(dz[:, lateral, :])
     zmax = jnp.max(az[lateral], axis=0)
     err = jnp.max(dz_uv, axis=(1, 2)) / jnp.where(zmax > 0, zmax, 1.0)
@@ -203,7 +204,7 @@ def _solve_one_block(system: System, layout, forces, speed, const=None):
     cg = mats.C + mats.G
     f_blk = jax.vmap(layout.to_blocks)(forces)  # (n_h, nb, b)
     lateral = np.zeros(layout.size, dtype=bool)
-    lateral[layout.position] = np.tile([True, True, False, False, False], system.n_dof // 5)
+    lateral[layout.position] = dofs.mask("translational", system.n_dof)
     lateral = lateral.reshape(layout.n_blocks, layout.block)
     abs_k, abs_m, abs_cg = (jnp.abs(lax.stop_gradient(a)) for a in (mats.K, mats.M, cg))
 
@@ -435,8 +436,7 @@ class Response:
 
     def complex_amplitudes(self, shaft: str, node: int):
         """Complex ``[U, V]`` of a node per harmonic: (n_speeds, n_h, 2)."""
-        i = self.system.dof(shaft, node, "u")
-        return self.amplitudes[:, :, i : i + 2]
+        return self.amplitudes[:, :, dofs.translational(self.system.dof(shaft, node, 0))]
 
     def coefficients(self, shaft: str, node: int):
         """Orbit coefficient matrices ``[[a1, b1], [a2, b2]]`` per harmonic: (n_speeds, n_h, 2, 2).

@@ -60,9 +60,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from . import dofs
 from ._validate import float_array, speed_values
 from .assembly import assemble, assemble_unjitted, check_speed_range
-from .system import DOFS_PER_NODE, System
+from .system import System
 
 _RIGID_TOL = 1e-6  # default oscillation threshold, in units of the reference frequency s
 _NO_LATERAL = 1e-9  # lateral energy share below which a mode has no whirl direction
@@ -101,7 +102,7 @@ def _rigid_torsion(system: System):
     col = np.array([labels.index(root(i)) for i in range(n_shafts)])
     nodes = np.asarray(system.topology.n_nodes)
     owner = np.repeat(np.arange(n_shafts), nodes)  # shaft of each node
-    rows = np.arange(system.n_dof // DOFS_PER_NODE) * DOFS_PER_NODE + 4
+    rows = dofs.torsional_indices(system.n_dof)
     ratios = system.speed_ratios()
     return jnp.zeros((system.n_dof, len(labels))).at[rows, col[owner]].set(ratios[owner])
 
@@ -173,18 +174,20 @@ def _select(lam, s, min_frequency, n_modes: int):
 def _dof_masks(system: System):
     """(spin sign per DOF, twist mask) as numpy arrays (static topology)."""
     nodes = np.asarray(system.topology.n_nodes)
-    spin = np.repeat(np.asarray(system.topology.spin, dtype=np.float64), nodes * DOFS_PER_NODE)
-    twist = np.tile(np.arange(DOFS_PER_NODE) == 4, system.n_dof // DOFS_PER_NODE)
+    spin = np.repeat(np.asarray(system.topology.spin, dtype=np.float64), nodes * dofs.PER_NODE)
+    twist = dofs.mask("torsional", system.n_dof)
     return spin, twist
 
 
 def _forward_part(phi):
     """The forward-whirling part (global +Z sense) of the lateral motion of phi (n_dof, m)."""
-    p = phi.reshape(-1, DOFS_PER_NODE, phi.shape[-1])
-    u, v, tx, ty = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
+    p = phi.reshape(-1, dofs.PER_NODE, phi.shape[-1])
+    iu, iv, itx, ity = (dofs.ALIASES[n] for n in ("u", "v", "theta_x", "theta_y"))
+    u, v, tx, ty = p[:, iu], p[:, iv], p[:, itx], p[:, ity]
     uf = 0.5 * (u + 1j * v)
     af = 0.5 * (ty - 1j * tx)  # slope pair (theta_y, -theta_x) turns like (u, v)
-    f = jnp.stack([uf, -1j * uf, 1j * af, af, jnp.zeros_like(uf)], axis=1)
+    f = jnp.zeros(p.shape, dtype=uf.dtype)
+    f = f.at[:, iu].set(uf).at[:, iv].set(-1j * uf).at[:, itx].set(1j * af).at[:, ity].set(af)
     return f.reshape(phi.shape)
 
 
@@ -752,7 +755,7 @@ def _torsion_only(system: System, M: np.ndarray, K: np.ndarray, R: np.ndarray):
     (``_shift_rigid``), so it cannot leak into the reported frequencies. A symmetric problem of
     one DOF per node: numpy solves it in far less time than compiling it would take.
     """
-    tz = np.flatnonzero(np.tile(np.arange(DOFS_PER_NODE) == 4, system.n_dof // DOFS_PER_NODE))
+    tz = dofs.torsional_indices(system.n_dof)
     m, k = M[np.ix_(tz, tz)], K[np.ix_(tz, tz)]
     k = 0.5 * (k + k.T)
     sigma = float(_reference_frequency(m, k, xp=np)) ** 2

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _atomic, orbits, units
+from . import _atomic, dofs, orbits, units
 from .harmonic import Unbalance, unbalance_response
 from .modal import campbell, critical_speeds, modal, torsional_pair
 from .model import Model
@@ -86,8 +86,7 @@ def without_meshes(system):
 def _coefficients(z: np.ndarray, system, probe) -> np.ndarray:
     """Orbit coefficients ``[[Re U, -Im U], [Re V, -Im V]]`` per harmonic from amplitudes
     (n_speeds, n_h, n_dof): (n_speeds, n_h, 2, 2) (``Response.coefficients``, in numpy)."""
-    i = system.dof(probe.shaft, probe.node, "u")
-    zz = z[:, :, i : i + 2]
+    zz = z[:, :, dofs.translational(system.dof(probe.shaft, probe.node, 0))]
     return np.stack([zz.real, -zz.imag], axis=-1)
 
 
