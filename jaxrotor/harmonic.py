@@ -47,40 +47,16 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from . import blocktri, orbits
+from . import blocktri, dofs, orbits
 from ._pytree import pytree_dataclass
-from ._validate import any_traced, float_array, is_traced, node_index, positive, speed_values
+from ._validate import any_traced, is_traced, node_index, speed_values
 from .assembly import assemble_unjitted, check_speed_range, constant_matrices
-from .components import Shaft
+from .components import Shaft, Unbalance
 from .system import System
 
 
 class SingularResponseError(ValueError):
     """The dynamic stiffness is singular or nearly so at some speeds (an undamped resonance)."""
-
-
-@pytree_dataclass(meta=("shaft", "node"))
-class Unbalance:
-    """Unbalance ``magnitude`` (kg m; 1 g mm = 1e-6 kg m) at ``angle`` (rad) on a shaft node.
-
-    The angle is the unbalance's position in global axes at t = 0, measured from +X towards +Y;
-    unbalances on different shafts with the same angle are "in phase" (as in the seed paper).
-    """
-
-    shaft: str
-    node: int
-    magnitude: Any
-    angle: Any = 0.0
-
-    def __post_init__(self):
-        owner = f"Unbalance(shaft={self.shaft!r}, node={self.node})"
-        m = positive(self.magnitude, "magnitude", owner, allow_zero=True, unit="kg m")
-        a = float_array(self.angle, "angle", owner)
-        for f, v in (("magnitude", m), ("angle", a)):
-            if np.shape(v) != ():
-                raise ValueError(f"{owner}: field '{f}' must be a scalar.")
-        object.__setattr__(self, "magnitude", m)
-        object.__setattr__(self, "angle", a)
 
 
 def _check_unbalances(system: System, unbalances) -> tuple[Unbalance, ...]:
@@ -106,12 +82,13 @@ def force_vectors(system: System, unbalances) -> jax.Array:
         return f
     k = np.array([system.shaft_index(u.shaft) for u in unbalances])
     iu = np.array([system.dof(u.shaft, u.node, "u") for u in unbalances])
+    iv = np.array([system.dof(u.shaft, u.node, "v") for u in unbalances])
     sigma = jnp.asarray([float(system.topology.spin[i]) for i in k])
     me = jnp.stack([jnp.asarray(u.magnitude) for u in unbalances])
     ang = jnp.stack([jnp.asarray(u.angle) for u in unbalances])
     fu = me * jnp.exp(1j * sigma * ang)
     f = f.at[k, iu].add(fu)
-    return f.at[k, iu + 1].add(-1j * sigma * fu)
+    return f.at[k, iv].add(-1j * sigma * fu)
 
 
 #: Unit roundoff of float64 (2^-53): the relative rounding of each entry of K, M, C, G and F.
@@ -202,7 +179,7 @@ def _diagnostics(n_dof: int, K, M, CG, w, forces, z, lu, piv):
         [r.T[:, :, None], (_ROUNDOFF * mag.T)[:, :, None] * signs[None]], axis=2
     )
     dz = jax.vmap(lambda f, p, b: jax.scipy.linalg.lu_solve((f, p), b))(lu, piv, probes)
-    lateral = np.flatnonzero(np.tile([True, True, False, False, False], n_dof // 5))
+    lateral = np.flatnonzero(dofs.mask("translational", n_dof))
     dz_uv = jnp.abs(dz[:, lateral, :])
     zmax = jnp.max(az[lateral], axis=0)
     err = jnp.max(dz_uv, axis=(1, 2)) / jnp.where(zmax > 0, zmax, 1.0)
@@ -227,7 +204,7 @@ def _solve_one_block(system: System, layout, forces, speed, const=None):
     cg = mats.C + mats.G
     f_blk = jax.vmap(layout.to_blocks)(forces)  # (n_h, nb, b)
     lateral = np.zeros(layout.size, dtype=bool)
-    lateral[layout.position] = np.tile([True, True, False, False, False], system.n_dof // 5)
+    lateral[layout.position] = dofs.mask("translational", system.n_dof)
     lateral = lateral.reshape(layout.n_blocks, layout.block)
     abs_k, abs_m, abs_cg = (jnp.abs(lax.stop_gradient(a)) for a in (mats.K, mats.M, cg))
 
@@ -459,8 +436,7 @@ class Response:
 
     def complex_amplitudes(self, shaft: str, node: int):
         """Complex ``[U, V]`` of a node per harmonic: (n_speeds, n_h, 2)."""
-        i = self.system.dof(shaft, node, "u")
-        return self.amplitudes[:, :, i : i + 2]
+        return self.amplitudes[:, :, dofs.translational(self.system.dof(shaft, node, 0))]
 
     def coefficients(self, shaft: str, node: int):
         """Orbit coefficient matrices ``[[a1, b1], [a2, b2]]`` per harmonic: (n_speeds, n_h, 2, 2).
@@ -535,25 +511,25 @@ def _with_ratio(shaft: Shaft, ratio) -> Shaft:
 def uncoupled(system: System) -> System:
     """The paper's "uncoupled" model: gear meshes removed, each shaft keeping its speed ratio.
 
-    Every shaft but the driver gets an explicit ``speed_ratio`` equal to its geared ratio
-    ``System.speed_ratios()``, which stays a function of the (removed) gears' base radii, so the
-    uncoupled response is differentiable with respect to them too, and this works on traced
-    systems. The spin directions are those of the coupled system.
+    Generic over element kinds (``jaxrotor.elements``): each kind keeps, drops or replaces its
+    components (``ElementKind.uncouple``; gear meshes are dropped). Every shaft but the driver
+    gets an explicit ``speed_ratio`` equal to its geared ratio ``System.speed_ratios()``, which
+    stays a function of the (removed) gears' base radii, so the uncoupled response is
+    differentiable with respect to them too, and this works on traced systems. The spin
+    directions are those of the coupled system.
     """
     ratios = system.speed_ratios()
     spin = system.topology.spin
     shafts = list(system.shafts)
+    kept = {
+        kind.name: tuple(x for x in map(kind.uncouple, items) if x is not None)
+        for kind, items in system.components()
+    }
     # Validate the structure with concrete placeholder ratios (the static spin signs) ...
     placeholders = [
         s if i == 0 else _with_ratio(s, np.float64(spin[i])) for i, s in enumerate(shafts)
     ]
-    out = System(
-        shafts=placeholders,
-        disks=system.disks,
-        bearings=system.bearings,
-        inter_shaft_bearings=system.inter_shaft_bearings,
-        gears=(),
-    )
+    out = system.replace_components(kept, shafts=placeholders)
     # ... then put in the actual (possibly traced) ratios; the topology depends only on signs.
     real = tuple(s if i == 0 else _with_ratio(s, ratios[i]) for i, s in enumerate(shafts))
     object.__setattr__(out, "shafts", real)
