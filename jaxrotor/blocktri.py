@@ -46,7 +46,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from .system import DOFS_PER_NODE, System
+from . import dofs
+from .system import System
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -132,7 +133,7 @@ class BlockLayout:
 def _node_graph(system: System) -> tuple[int, list[set[int]]]:
     """Number of nodes and adjacency (global node numbers) of the coupling graph."""
     topo = system.topology
-    first = [off // DOFS_PER_NODE for off in topo.offsets]
+    first = [off // dofs.PER_NODE for off in topo.offsets]
     n = sum(topo.n_nodes)
     adj: list[set[int]] = [set() for _ in range(n)]
 
@@ -145,13 +146,20 @@ def _node_graph(system: System) -> tuple[int, list[set[int]]]:
         for i in range(nn - 1):
             link(f + i, f + i + 1)
     idx = topo.shaft_index
-    for b in system.inter_shaft_bearings:
-        link(first[idx(b.shaft_a)] + b.node_a, first[idx(b.shaft_b)] + b.node_b)
-    for g in system.gears:
-        link(
-            first[idx(g.driving_shaft)] + g.driving_node, first[idx(g.driven_shaft)] + g.driven_node
-        )
+    for (sa, na), (sb, nb) in _couplings(system):
+        link(first[idx(sa)] + na, first[idx(sb)] + nb)
     return n, adj
+
+
+def _couplings(system: System) -> list[tuple[tuple[str, int], tuple[str, int]]]:
+    """Node pairs joined by elements of every kind with several nodes (inter-shaft bearings,
+    gear meshes, ...), in registry order."""
+    return [
+        (a, b)
+        for kind, items in system.components()
+        for it in items
+        for a, b in zip(kind.node_refs(it), kind.node_refs(it)[1:], strict=False)
+    ]
 
 
 def _levels(adj: list[set[int]], start: int) -> list[list[int]]:
@@ -188,13 +196,7 @@ def _best_levels(adj: list[set[int]], component: list[int]) -> list[list[int]]:
 
 
 def _structure_key(system: System) -> tuple:
-    return (
-        system.topology,
-        tuple((b.shaft_a, b.node_a, b.shaft_b, b.node_b) for b in system.inter_shaft_bearings),
-        tuple(
-            (g.driving_shaft, g.driving_node, g.driven_shaft, g.driven_node) for g in system.gears
-        ),
-    )
+    return (system.topology, tuple(_couplings(system)))
 
 
 #: Layouts by structure (topology + coupling nodes); the systems themselves are not kept.
@@ -221,13 +223,13 @@ def _build_layout(system: System) -> BlockLayout:
         left -= set(comp)
         levels += _best_levels(adj, sorted(comp))
     width = max(len(x) for x in levels)
-    b = DOFS_PER_NODE * width
+    b = dofs.PER_NODE * width
     position = np.empty(system.n_dof, dtype=np.int64)
     used = np.zeros(len(levels) * b, dtype=bool)
     for k, lvl in enumerate(levels):
         for j, node in enumerate(lvl):
-            p = k * b + DOFS_PER_NODE * j + np.arange(DOFS_PER_NODE)
-            position[DOFS_PER_NODE * node + np.arange(DOFS_PER_NODE)] = p
+            p = dofs.node_dofs(k * b + dofs.PER_NODE * j)
+            position[dofs.node_dofs(dofs.first_dof(node))] = p
             used[p] = True
     return BlockLayout(
         n_dof=system.n_dof,

@@ -20,7 +20,6 @@ What is computed, for every probe of the model:
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import fractions
 import json
@@ -33,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _atomic, orbits, units
+from . import _atomic, dofs, orbits, units
 from ._background import Job
 from .harmonic import Unbalance, unbalance_response
 from .modal import campbell, critical_speeds, modal, torsional_pair
@@ -68,7 +67,8 @@ def _period(ratio: float, max_den: int = 1000) -> int:
 
 
 def without_meshes(system):
-    """``system`` with every gear mesh's stiffness and damping set to zero.
+    """``system`` with every element of a kind dropped in the uncoupled model (gear meshes, ...)
+    zeroed (``ElementKind.zeroed``: a mesh keeps its radii, its stiffness and damping are 0).
 
     The same model as ``harmonic.uncoupled(system)`` (each shaft keeps its geared speed ratio,
     nothing couples the shafts; the zeroed meshes add exact zeros to K and C), but with the
@@ -76,24 +76,18 @@ def without_meshes(system):
     instead of compiling its own. The results agree with ``uncoupled`` to rounding (a different
     elimination order in the block solver).
     """
-    if not system.gears:
-        return system
-    gears = []
-    for g in system.gears:
-        z = copy.copy(g)
-        object.__setattr__(z, "stiffness", g.stiffness * 0.0)
-        object.__setattr__(z, "damping", g.damping * 0.0)
-        gears.append(z)
-    out = copy.copy(system)
-    object.__setattr__(out, "gears", tuple(gears))
-    return out
+    dropped = {
+        kind.name: tuple(map(kind.zeroed, items))
+        for kind, items in system.components()
+        if kind.uncoupled == "drop"
+    }
+    return system.with_items(dropped) if dropped else system
 
 
 def _coefficients(z: np.ndarray, system, probe) -> np.ndarray:
     """Orbit coefficients ``[[Re U, -Im U], [Re V, -Im V]]`` per harmonic from amplitudes
     (n_speeds, n_h, n_dof): (n_speeds, n_h, 2, 2) (``Response.coefficients``, in numpy)."""
-    i = system.dof(probe.shaft, probe.node, "u")
-    zz = z[:, :, i : i + 2]
+    zz = z[:, :, dofs.translational(system.dof(probe.shaft, probe.node, 0))]
     return np.stack([zz.real, -zz.imag], axis=-1)
 
 
@@ -539,6 +533,7 @@ def _markdown(res: Results, summary: dict[str, Any], figs: list[str]) -> str:
         f"- {len(shafts)} shafts, {m.system.n_dof} DOFs; speed ratios "
         + ", ".join(f"{s.name} {r:+.6f}" for s, r in zip(shafts, res.ratios, strict=True))
     )
+    lines.append(f"- components: {m.system.component_summary()}")
     lines.append(
         f"- speed range {rpm(res.speeds[0]):.0f}-{rpm(res.speeds[-1]):.0f} rpm "
         f"(driver), {res.speeds.size} speeds; rated {summary['rated_driver_rpm']:.0f} rpm; "
