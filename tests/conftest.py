@@ -1,5 +1,8 @@
 """Test configuration, applied before anything imports jaxrotor or SciPy.
 
+* float64 in JAX (``jax_enable_x64``), set here before any test module is imported: the tests'
+  own arrays and references are float64 whatever a module imports first (jaxrotor sets it too
+  on import; the tests do not rely on that side effect).
 * Single-threaded BLAS (see jaxrotor/__init__) and a non-interactive matplotlib backend.
 * A fresh, empty persistent XLA compilation cache for each test run (``jaxrotor._cache``), so
   that a run measures cold compiles and never depends on what an earlier run left behind; the
@@ -15,6 +18,7 @@ import tempfile
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("MPLBACKEND", "Agg")
+os.environ["JAX_ENABLE_X64"] = "1"  # also for the notebook kernels and CLI subprocesses
 
 if os.environ.get("JAXROTOR_TEST_CACHE", "").strip().lower() != "user":
     # The first process of a run (pytest itself, or xdist's controller) makes the folder; its
@@ -23,3 +27,11 @@ if os.environ.get("JAXROTOR_TEST_CACHE", "").strip().lower() != "user":
         os.environ["JAXROTOR_TEST_CACHE_RUN"] = tempfile.mkdtemp(prefix="jaxrotor-test-xla-")
         atexit.register(shutil.rmtree, os.environ["JAXROTOR_TEST_CACHE_RUN"], True)
     os.environ["JAXROTOR_CACHE_DIR"] = os.environ["JAXROTOR_TEST_CACHE_RUN"]
+
+import jax  # noqa: E402  (after the environment above: BLAS threads are read on import)
+
+jax.config.update("jax_enable_x64", True)
+
+from helpers import watch_compiles  # noqa: E402
+
+watch_compiles()  # for helpers.assert_no_recompile

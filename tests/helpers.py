@@ -1,13 +1,18 @@
 """Shared builders, closed-form references and small linear-algebra tools for the jaxrotor tests.
 
-Closed forms are from /work/shared/docs/physics-notes.md, section 5 (each formula is written out
-here so a test can recompute the printed numbers). Builders are cached (``functools.cache``) so
-that every test file reuses the same systems and ``jr.assemble`` compiles once per structure.
+Closed forms are from ../shared/docs/physics-notes.md (relative to the project), section 5 (each
+formula is written out here so a test can recompute the printed numbers). Builders are cached
+(``functools.cache``) so that every test file reuses the same systems and ``jr.assemble``
+compiles once per structure.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import logging
+import re
+from collections.abc import Callable, Iterator
 
 import jax
 import jax.numpy as jnp
@@ -462,3 +467,143 @@ def small_geared_system() -> jr.System:
             )
         ],
     )
+
+
+# ------------------------------------------------------------------ central differences
+def central_difference(
+    f: Callable, x, directions, h: float, *, vectorized: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """Central differences ``(f(x + h d) - f(x - h d)) / (2 h)`` along each direction ``d``.
+
+    ``x`` is an array (a float for a one-parameter function), ``directions`` an array
+    ``(k, *x.shape)`` of k directions (``np.eye(n)`` for the partial derivatives of a vector,
+    ``np.diag(x)`` for relative steps). Returns the k derivatives along the directions and the
+    k values ``(f(x + h d) + f(x - h d)) / 2`` (= f(x) to O(h^2), the scale of the rounding),
+    each ``(k, *f.shape)``. ``vectorized=True``: ``f`` maps a stack ``(k, *x.shape)`` of points
+    to ``(k, ...)`` and is called twice (one stack per sign), so a ``vmap``ped or batched
+    function evaluates all k perturbations in one compiled call; otherwise ``f`` is called 2k
+    times on points of one shape (a jitted ``f`` compiles once).
+
+    Error model (``central_difference_error``): for f three times differentiable the error is
+    truncation ``h^2 |f3| / 6`` (f3 the third derivative along d) plus rounding
+    ``eta |f| / h`` (``eta`` the relative noise of one evaluation of f: a few EPS for a closed
+    form, ~cond EPS for a linear solve). If f changes on the scale ``L`` of the step parameter
+    (``|f3| <= |f| / L^3``: the definition of L), the error is at most
+    ``(|f| / L) ((h/L)^2 / 6 + eta L / h)``, smallest (``~ eta^(2/3) |f| / L``) at the step
+    ``fd_step(L, eta) = (3 eta)^(1/3) L`` (``eps^(1/3) L`` for f evaluated to ~EPS).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    d = np.asarray(directions, dtype=np.float64).reshape((-1, *x.shape))
+    if vectorized:
+        up, down = np.asarray(f(x + h * d)), np.asarray(f(x - h * d))
+    else:
+        up = np.stack([np.asarray(f(x + h * dj)) for dj in d])
+        down = np.stack([np.asarray(f(x - h * dj)) for dj in d])
+    return (up - down) / (2.0 * h), (up + down) / 2.0
+
+
+def fd_step(scale: float, noise: float = EPS) -> float:
+    """The step ``(3 noise)^(1/3) scale`` that minimises ``central_difference_error``."""
+    return (3.0 * noise) ** (1.0 / 3.0) * scale
+
+
+def central_difference_error(h: float, scale: float, noise: float = EPS) -> float:
+    """Error of ``central_difference`` with step ``h``, in units of ``|f| / scale``, for a
+    function that changes on the scale ``scale`` of the step parameter and is evaluated with
+    relative noise ``noise``: truncation ``(h / scale)^2 / 6`` + rounding ``noise scale / h``."""
+    return (h / scale) ** 2 / 6.0 + noise * scale / h
+
+
+def assert_matches_central_difference(
+    derivative, f: Callable, x, directions, *, scale: float, noise: float, label: str, **kw
+) -> np.ndarray:
+    """Check ``derivative`` (k, *f.shape), the derivatives of f along ``directions`` (e.g. from
+    jax.grad), against ``central_difference`` at the optimal step ``fd_step(scale, noise)``,
+    within its error bound ``central_difference_error * |f| / scale`` (elementwise). ``scale``
+    and ``noise`` are the caller's stated model of f (see central_difference); ``kw`` go to
+    central_difference. Returns the differences."""
+    h = fd_step(scale, noise)
+    fd, value = central_difference(f, x, directions, h, **kw)
+    bound = central_difference_error(h, scale, noise) * np.abs(value) / scale
+    within(np.abs(np.asarray(derivative, dtype=float).reshape(fd.shape) - fd), bound, label)
+    return fd
+
+
+# ------------------------------------------------------------------ compilations
+_COMPILING = re.compile(r"^Compiling (\S+) with global shapes")
+
+
+class CompileLog(list):
+    """Names (``jit(name)``) of the computations JAX compiled inside ``compile_log()``."""
+
+    def of(self, name: str) -> int:
+        """How many of the compilations are of the jitted function ``name``."""
+        return sum(n == f"jit({name})" for n in self)
+
+
+#: Every computation compiled in this process since ``watch_compiles()`` (conftest) ran.
+COMPILED: CompileLog = CompileLog()
+_PXLA_LOGGER = "jax._src.interpreters.pxla"  # where JAX logs "Compiling jit(f) ..."
+
+
+class _Collect(logging.Handler):
+    def __init__(self, log: CompileLog):
+        super().__init__(level=logging.DEBUG)
+        self.log = log
+
+    def emit(self, record: logging.LogRecord) -> None:
+        m = _COMPILING.match(record.getMessage())
+        if m:
+            self.log.append(m.group(1))
+
+
+def _record_compile(record: logging.LogRecord) -> bool:
+    """Logger filter: note each "Compiling ..." record in COMPILED; pass on only the records of
+    WARNING and above (as without the watch: its DEBUG level is for this filter only)."""
+    m = _COMPILING.match(record.getMessage())
+    if m:
+        COMPILED.append(m.group(1))
+    return record.levelno >= logging.WARNING
+
+
+def watch_compiles() -> None:
+    """Record in ``COMPILED`` every compilation of the process (JAX's "Compiling ..." record,
+    DEBUG level unless ``jax.log_compiles``), so that ``assert_no_recompile`` can tell that the
+    name it watches is one that compiles at all. Called once by conftest."""
+    logger = logging.getLogger(_PXLA_LOGGER)
+    if _record_compile not in logger.filters:
+        logger.addFilter(_record_compile)
+        logger.setLevel(logging.DEBUG)
+
+
+@contextlib.contextmanager
+def compile_log() -> Iterator[CompileLog]:
+    """Record every compilation JAX starts in the block, from the public ``jax.log_compiles()``
+    log lines ("Compiling jit(f) with global shapes ..."): each is a miss of the jit cache, i.e.
+    a new trace and lowering (a persistent-cache hit still counts: the program was rebuilt)."""
+    log = CompileLog()
+    handler = _Collect(log)
+    logger = logging.getLogger(_PXLA_LOGGER)
+    logger.addHandler(handler)
+    try:
+        with jax.log_compiles():
+            yield log
+    finally:
+        logger.removeHandler(handler)
+
+
+@contextlib.contextmanager
+def assert_no_recompile(*names: str) -> Iterator[CompileLog]:
+    """Fail if the block compiles any of the jitted functions ``names`` (the name JAX logs: that
+    of the Python function that was jitted, e.g. ``"assemble_unjitted"`` for
+    ``jaxrotor.assembly._assemble_jit``): a call with new values of seen shapes must not compile.
+    Each name must have been compiled before in this process (the warm-up call before the block),
+    so a misspelt or renamed function fails here instead of passing unwatched."""
+    if not names:
+        raise ValueError("assert_no_recompile: name the jitted functions it watches")
+    unseen = [n for n in names if not COMPILED.of(n)]
+    assert not unseen, f"never compiled in this process (misspelt or renamed?): {unseen}"
+    with compile_log() as log:
+        yield log
+    hits = [n for n in log if any(n == f"jit({name})" for name in names)]
+    assert not hits, f"recompiled: {hits}"

@@ -20,11 +20,14 @@ import numpy as np
 import pytest
 from helpers import (
     D_SS,
+    EPS,
     L_SS,
     RIG_CLAMPED_TABLE,
     RIG_DRIVEN_TABLE,
     RIG_DRIVER_TABLE,
     RIG_RATIO,
+    assert_matches_central_difference,
+    assert_no_recompile,
     cached_rig,
     free_free_torsion_closed_form,
     frequencies_hz,
@@ -43,7 +46,6 @@ from helpers import (
 )
 
 import jaxrotor as jr
-from jaxrotor.assembly import _assemble_jit, _dynamic_stiffness_jit
 from jaxrotor.elements.disk import disk_element
 from jaxrotor.elements.shaft import shaft_element
 
@@ -509,37 +511,35 @@ def gradients():
 
 @pytest.mark.parametrize("name", list(PARAMS))
 def test_gradient_matches_central_differences(gradients, name):
-    """jax.grad through dynamic_stiffness + solve vs central differences.
-
-    Step: eps_machine^(1/3) |x| (the optimal step of a central difference: truncation ~ eps^2,
-    rounding ~ noise/eps). f is evaluated with a relative noise of ~1e-13 (cond(D) ~ 5e6), so
-    the step sqrt(eps_machine) |x| (optimal for one-sided differences) leaves 1e-5 of noise.
-    """
+    """jax.grad through dynamic_stiffness + solve vs central differences
+    (helpers.assert_matches_central_difference, a relative step of the parameter): f changes on
+    the scale L = 0.1 |x| of each parameter and is evaluated with a relative noise of ~1e-13
+    (cond(D) ~ 5e6 x EPS on the solve's backward error; eta = 1e3 EPS)."""
     x0, f, grad = gradients
-    eps = np.finfo(float).eps ** (1 / 3) * abs(x0[name])
-    up, down = dict(x0), dict(x0)
-    up[name] += eps
-    down[name] -= eps
-    fd = (f(up) - f(down)) / (2 * eps)
-    assert abs(fd) * abs(x0[name]) > 0.03 * abs(f(x0))  # a sensitivity worth testing
-    assert grad[name] == pytest.approx(fd, rel=1e-6)
+
+    def f1(v):
+        return f({**x0, name: float(v)})
+
+    x = abs(x0[name])
+    fd = assert_matches_central_difference(
+        grad[name] * x, f1, x0[name], [x], scale=0.1, noise=1e3 * EPS, label=name
+    )[0]
+    assert abs(fd) > 0.03 * abs(f(x0))  # a sensitivity worth testing (fd: per relative step)
 
 
 # ============================================================ 9. no recompilation
 def test_new_parameter_values_do_not_recompile():
     system = cached_rig()
     jr.assemble(system, 300.0)
-    n_asm = _assemble_jit._cache_size()
     changed = scale_leaves(scale_leaves(system, ".gears", 1.3), ".shafts[0].outer_diameters", 1.1)
-    m1 = jr.assemble(changed, 450.0)
-    assert _assemble_jit._cache_size() == n_asm
+    with assert_no_recompile("assemble_unjitted"):
+        m1 = jr.assemble(changed, 450.0)
     assert not np.allclose(np.asarray(m1.K), np.asarray(jr.assemble(system, 450.0).K))
     # dynamic_stiffness (on a cheaper system): new frequency, speed and parameters.
     shaft_system, _ = ss_model("timoshenko", 10)
     jr.dynamic_stiffness(shaft_system, 0.0, 50.0)
-    n_dyn = _dynamic_stiffness_jit._cache_size()
-    jr.dynamic_stiffness(scale_leaves(shaft_system, ".shafts[0].material", 1.2), 10.0, 60.0)
-    assert _dynamic_stiffness_jit._cache_size() == n_dyn
+    with assert_no_recompile("dynamic_stiffness_unjitted"):
+        jr.dynamic_stiffness(scale_leaves(shaft_system, ".shafts[0].material", 1.2), 10.0, 60.0)
 
 
 def test_rebuilt_system_with_same_shapes_does_not_recompile():
@@ -549,6 +549,23 @@ def test_rebuilt_system_with_same_shapes_does_not_recompile():
     class ``eq=False``, so each new System has a treedef unequal to the last and jit recompiles.
     """
     jr.assemble(cached_rig(), 300.0)  # built by rig() with its defaults
-    n = _assemble_jit._cache_size()
-    jr.assemble(rig(stiffness=6e8, driver_diameter=0.055), 300.0)
-    assert _assemble_jit._cache_size() == n, "jr.assemble recompiled for new values"
+    with assert_no_recompile("assemble_unjitted"):  # jr.assemble must not recompile for new values
+        jr.assemble(rig(stiffness=6e8, driver_diameter=0.055), 300.0)
+
+
+def test_assert_no_recompile_fails_on_a_recompile_and_on_an_unknown_name():
+    """The helper behind the no-recompile tests is not vacuous."""
+
+    @jax.jit
+    def _probe_fn(x):
+        return 2.0 * x
+
+    _probe_fn(jnp.ones(3))
+    with assert_no_recompile("_probe_fn"):
+        _probe_fn(jnp.asarray(np.full(3, 2.0)))  # new values, same shape: no compile
+    with pytest.raises(AssertionError, match="recompiled"):
+        with assert_no_recompile("_probe_fn"):
+            _probe_fn(jnp.ones(4))  # a new shape compiles again
+    with pytest.raises(AssertionError, match="never compiled"):
+        with assert_no_recompile("no_such_function"):
+            pass

@@ -30,6 +30,7 @@ from helpers import (
     EPS,
     SCE_FACTOR,
     assert_close_by_estimate,
+    assert_matches_central_difference,
     cached_rig,
     estimate_bound,
     lateral_index,
@@ -254,41 +255,65 @@ def test_block_default_for_large_models_and_chunked():
 
 
 # ----------------------------------------------------------------------------- gradients
-def _objective(solver, path, speeds):
+GRAD_PATHS = (".gears[0].stiffness", ".bearings[3].kxx")
+GRAD_SPEEDS = np.array([120.0, 150.0, 185.0])
+
+
+def _objective(solver):
+    """sum |z|^2 at the driven node 3 over GRAD_SPEEDS, as a function of the vector of the
+    GRAD_PATHS parameters (one function for both, so each derivative program compiles once)."""
     system, unb, _ = CASES["geared_rig"]
 
     def f(x):
-        s = replace_leaf(system, path, x)
-        resp = jr.unbalance_response(s, unb, speeds, solver=solver)
+        s = system
+        for path, xi in zip(GRAD_PATHS, x, strict=True):
+            s = replace_leaf(s, path, xi)
+        resp = jr.unbalance_response(s, unb, GRAD_SPEEDS, solver=solver)
         z = resp.complex_amplitudes("driven", 3)
         return jnp.sum(jnp.abs(z) ** 2) * 1e12
 
     return f
 
 
-@pytest.mark.parametrize("path", [".gears[0].stiffness", ".bearings[3].kxx"])
-def test_block_gradients_equal_dense_and_finite_differences(path):
-    speeds = np.array([120.0, 150.0, 185.0])
-    (x0,) = [
-        float(leaf)
+@pytest.fixture(scope="module")
+def block_gradients():
+    """Reverse mode through both solvers and forward mode through the block solver, w.r.t.
+    both GRAD_PATHS parameters at once (three compiled programs shared by the two tests)."""
+    leaves = {
+        jax.tree_util.keystr(p): leaf
         for p, leaf in jax.tree_util.tree_leaves_with_path(CASES["geared_rig"][0])
-        if jax.tree_util.keystr(p) == path
-    ]
-    fb, fd = _objective("block", path, speeds), _objective("dense", path, speeds)
-    gb, gd = jax.grad(fb)(x0), jax.grad(fd)(x0)
-    gf = jax.jacfwd(fb)(x0)
-    h = 1e-4 * x0
-    fdiff = (fd(x0 + h) - fd(x0 - h)) / (2 * h)
-    assert abs(gb - gd) <= 1e-9 * abs(gd), (gb, gd)
-    assert abs(gf - gb) <= 1e-9 * abs(gb), (gf, gb)
-    assert abs(gb - fdiff) <= 1e-5 * abs(fdiff), (gb, fdiff)
+    }
+    x0 = np.array([float(leaves[p]) for p in GRAD_PATHS])
+    fb, fd = _objective("block"), _objective("dense")
+    gb = np.asarray(jax.jit(jax.grad(fb))(x0))
+    gd = np.asarray(jax.jit(jax.grad(fd))(x0))
+    gf = np.asarray(jax.jit(jax.jacfwd(fb))(x0))
+    return x0, fd, gb, gd, gf
+
+
+@pytest.mark.parametrize("path", GRAD_PATHS)
+def test_block_gradients_equal_dense_and_finite_differences(block_gradients, path):
+    x0, fd, gb, gd, gf = block_gradients
+    j = GRAD_PATHS.index(path)
+    assert abs(gb[j] - gd[j]) <= 1e-9 * abs(gd[j]), (gb, gd)
+    assert abs(gf[j] - gb[j]) <= 1e-9 * abs(gb[j]), (gf, gb)
+    # Central differences in a relative step of parameter j (helpers.central_difference): the
+    # response changes on the scale L = 0.1 x0 of either stiffness near the modes (in units of
+    # x0: 0.1), and carries the solves' relative rounding (~cond EPS, cond ~ 1e3 near a mode):
+    # eta = 1e3 EPS; the optimal step and its error bound (units of |f| / L).
+    direction = np.zeros((1, 2))
+    direction[0, j] = x0[j]
+    assert_matches_central_difference(
+        gb[j] * x0[j], jax.jit(fd), x0, direction, scale=0.1, noise=1e3 * EPS, label=path
+    )
 
 
 def test_solve_gradients_with_respect_to_matrix_and_rhs():
     rng = np.random.default_rng(3)
     system = CASES["ross_rotor_example"][0]
     lay = blocktri.block_layout(system)
-    mats = assembly.assemble_unjitted(system, 300.0, layout=lay)
+    # compiled (jit): op-by-op dispatch of the assembly and the solves costs more than one compile
+    mats = jax.jit(lambda s: assembly.assemble_unjitted(s, 300.0, layout=lay))(system)
     w = 250.0
     t = mats.K - w**2 * mats.M + 1j * w * (mats.C + mats.G) + lay.padding_identity()
     rhs = jnp.asarray(rng.standard_normal((lay.n_blocks, lay.block, 2)) + 0j)
@@ -304,11 +329,11 @@ def test_solve_gradients_with_respect_to_matrix_and_rhs():
         x = jnp.linalg.solve(jnp.asarray(a) * scale_t, jnp.asarray(f_glob) * scale_f)
         return jnp.sum(c * jnp.abs(x) ** 2)
 
-    gb = jax.grad(via_block, argnums=(0, 1))(1.0, 1.0)
-    gd = jax.grad(via_dense, argnums=(0, 1))(1.0, 1.0)
+    gb = jax.jit(jax.grad(via_block, argnums=(0, 1)))(1.0, 1.0)
+    gd = jax.jit(jax.grad(via_dense, argnums=(0, 1)))(1.0, 1.0)
     np.testing.assert_allclose(gb, gd, rtol=1e-9)
     np.testing.assert_allclose(
-        np.asarray(lay.from_blocks(blocktri.solve(t, rhs))),
+        np.asarray(jax.jit(lambda t, r: lay.from_blocks(blocktri.solve(t, r)))(t, rhs)),
         scipy.linalg.solve(a, f_glob),
         rtol=1e-10,
         atol=1e-12 * np.abs(scipy.linalg.solve(a, f_glob)).max(),

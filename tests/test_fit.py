@@ -16,11 +16,13 @@ errors of their sample size.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 
 import jax
 import numpy as np
 import pytest
+from helpers import assert_no_recompile, compile_log
 from test_objectives import dense_coefficients, geared_model
 
 from jaxrotor import fit as F
@@ -101,8 +103,10 @@ def test_lm_recovers_mesh_and_bearing_stiffness():
 def test_adam_shares_the_compiled_step_and_descends():
     res, truth = lm_result()
     (system, unbalances), _ = scaled(WHICH, np.exp(0.5 * np.log(START)))  # halfway start
-    n_cache = F._step._cache_size()
-    with pytest.warns(RuntimeWarning, match="did not converge"):  # 120 steps: on the way
+    with (
+        assert_no_recompile("_step"),
+        pytest.warns(RuntimeWarning, match="did not converge"),  # 120 steps: on the way
+    ):
         adam = F.fit(
             system,
             unbalances,
@@ -114,7 +118,6 @@ def test_adam_shares_the_compiled_step_and_descends():
             learning_rate=0.03,
             on_unidentifiable="flag",
         )
-    assert F._step._cache_size() == n_cache
     assert adam.history[-1] < 0.05 * adam.history[0]
     np.testing.assert_allclose(adam.values[1:], res.values[1:], rtol=0.02)
 
@@ -126,6 +129,8 @@ def test_unidentifiable_parameters_fail_clearly():
     system, unbalances = geared_model()
     which = ["gears[0].damping", "bearings[2].cxx[0]"]
     meas = measurement(160.0)
+    compiles = contextlib.ExitStack()
+    log = compiles.enter_context(compile_log())
     info = F.identifiability(system, unbalances, meas, which)
     assert not info.identifiable.any()
     assert np.isinf(info.log_std[1]) and 1.0 < info.log_std[0] < np.inf
@@ -138,7 +143,8 @@ def test_unidentifiable_parameters_fail_clearly():
     with pytest.warns(RuntimeWarning, match="did not converge"):
         flagged = F.fit(system, unbalances, meas, which, max_iter=5, on_unidentifiable="flag")
     assert "bearings[2].cxx[0]" in flagged.message
-    assert F._step._cache_size() == 2  # one compiled step per problem shape (this and WHICH)
+    compiles.close()
+    assert log.of("_step") == 1  # one compiled step per problem shape: both fits share it
 
 
 def test_fit_validation():

@@ -27,6 +27,8 @@ from helpers import (
     RIG_RB1,
     RIG_RB2,
     assert_close_by_estimate,
+    assert_matches_central_difference,
+    assert_no_recompile,
     cached_rig,
     componentwise_error_bound,
     estimate_bound,
@@ -317,8 +319,7 @@ def test_gradients_wrt_bearing_and_mesh_stiffness_match_central_differences(rig_
     """d/dp of (a) max_radius at the driven gear node and (b) |U| of the driver gear node due to
     the driven unbalance (it reaches the driver only through the mesh), at one speed; p = the
     kxx of a constant bearing and the mesh stiffness. Reverse mode (jax.jacrev: jax.grad of both
-    outputs in one compile) vs central differences with a relative step of 1e-4 (the amplitudes
-    carry ~1e-13 relative rounding, so this step balances truncation and rounding at ~1e-8)."""
+    outputs in one compile) vs central differences (helpers.central_difference)."""
     rig, i = cached_rig(), 12
     p0 = np.array([RIG_KM, 2e6])
 
@@ -330,16 +331,14 @@ def test_gradients_wrt_bearing_and_mesh_stiffness_match_central_differences(rig_
             [resp.max_radius("driven", 1)[i], jnp.abs(resp.dof_amplitudes("driver", 3, "u")[i, 1])]
         )
 
-    grad = np.asarray(jax.jacrev(outputs)(jnp.asarray(p0)))  # (2 outputs, 2 parameters)
-    fd = np.zeros_like(grad)
-    for j in range(2):
-        dp = np.zeros(2)
-        dp[j] = 1e-4 * p0[j]
-        fd[:, j] = (np.asarray(outputs(p0 + dp)) - np.asarray(outputs(p0 - dp))) / (2 * dp[j])
-    # Central differences, step h = 1e-4 p: truncation h^2 |f3|/6 (f3 the third derivative)
-    # ~ 2e-9 |f'| for a response whose parameter scale is ~p (|f3| ~ |f'|/p^2; near the mode
-    # x100 -> 2e-7), rounding ~1e-13 |f| / h = 1e-9 |f|/p: rtol 1e-6 holds both with >= x5.
-    np.testing.assert_allclose(grad, fd, rtol=1e-6)
+    grad = np.asarray(jax.jit(jax.jacrev(outputs))(jnp.asarray(p0)))  # (2 outputs, 2 params)
+    # Central differences in relative steps (directions diag(p0)): the response changes on the
+    # scale L = p/10 of each parameter near the mode (|f3| <= |f| / L^3), and carries the
+    # solves' relative rounding, ~1e-13 (cond ~ 1e3 near the mode): eta = 1e3 EPS.
+    # The bound is in units of |f| / L (helpers.assert_matches_central_difference).
+    assert_matches_central_difference(
+        (grad * p0[None, :]).T, outputs, p0, np.diag(p0), scale=0.1, noise=1e3 * EPS, label="fd"
+    )
     # the sensitivities are not negligible (so the comparison means something)
     rel = np.abs(grad) * p0[None, :] / np.asarray(outputs(p0))[:, None]
     assert rel.min() > 1e-2
@@ -477,10 +476,9 @@ def test_dual_spool_inter_shaft_bearing_couples_the_spools():
 # ----------------------------------------------------------------------------- compilation
 def test_second_call_with_new_values_does_not_recompile(jeff):
     model, speeds, _ = jeff
-    before = harmonic._sweep_jit._cache_size()
     other = jeffcott.build(mass=12.0, kx=2e6, zeta=0.05, eccentricity=50e-6)
-    jr.unbalance_response(other.system, other.unbalances, speeds * 1.1)
-    assert harmonic._sweep_jit._cache_size() == before
+    with assert_no_recompile("_sweep"):
+        jr.unbalance_response(other.system, other.unbalances, speeds * 1.1)
 
 
 def test_sweep_is_one_batched_map_without_inverse_and_memory_independent_of_grid_length(jeff):

@@ -25,7 +25,7 @@ jax.config.update("jax_enable_x64", True)
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 import scipy.linalg as sla  # noqa: E402
-from helpers import shift_invert_eig_error, within  # noqa: E402
+from helpers import assert_no_recompile, shift_invert_eig_error, within  # noqa: E402
 from scipy.interpolate import CubicSpline  # noqa: E402
 
 import jaxrotor as jr  # noqa: E402
@@ -251,9 +251,8 @@ def test_jeffcott_damped_eigenvalues_closed_form(jeffcott):
 
 def test_jeffcott_overdamped_roots_and_no_recompile(jeffcott):
     jr.modal(jeffcott, 0.0)
-    size = modal_mod._modes_jit._cache_size()
-    m = jr.modal(_jeffcott(1.5), 300.0)  # rebuilt with new values: same structure
-    assert modal_mod._modes_jit._cache_size() == size
+    with assert_no_recompile("_modes_one"):
+        m = jr.modal(_jeffcott(1.5), 300.0)  # rebuilt with new values: same structure
     wn, z = _jeffcott_closed_form(1.5)
     roots = -z * wn + np.array([-1.0, 1.0]) * wn * np.sqrt(z**2 - 1)
     expected = np.sort(np.concatenate([np.repeat(roots, 4), [0.0, 0.0]]))
@@ -363,11 +362,10 @@ def test_critical_speeds_symmetric_rotor(rotor):
 def test_campbell_arrays_padding_and_tracking(rotor):
     speeds = np.linspace(0.0, 3600.0, 37)
     plain = jr.campbell(rotor, speeds, n_modes=40, damped=False)
-    size = modal_mod._modes_jit._cache_size()
-    tracked = jr.campbell(rotor, speeds, n_modes=40, damped=False, track=True)
-    jr.campbell(rotor, speeds[:5], n_modes=4)  # another grid length and n_modes: no recompile
-    jr.modal(rotor, 100.0)  # modal shares the one compiled eigen-solve
-    assert modal_mod._modes_jit._cache_size() == size
+    with assert_no_recompile("_modes_one"):
+        tracked = jr.campbell(rotor, speeds, n_modes=40, damped=False, track=True)
+        jr.campbell(rotor, speeds[:5], n_modes=4)  # another grid length and n_modes
+        jr.modal(rotor, 100.0)  # modal shares the one compiled eigen-solve
     n_osc = rotor.n_dof - 1  # one rigid twist; 35 DOFs < 40 columns
     for camp in (plain, tracked):
         assert camp.frequencies.shape == camp.whirl.shape == camp.forward_share.shape == (37, 40)

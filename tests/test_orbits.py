@@ -16,9 +16,10 @@ small integers), and ``1e-12`` where a minimum passes through ``sqrt`` of a diff
 squares (absolute error EPS scale^2 / r: 1e-12 of the scale for r >= 1e-2 scale). Exact
 equality only for exact zeros by construction (A = B = 0, a kink where the gradient vanishes)
 and integers. Grid-based references state their grid's resolution (torus grid of step h: a
-max is missed by ~h^2/8 relative). Finite differences (``_grad_and_fd``): h = 1e-6 on O(1)
-data, truncation h^2 |f3|/6 ~ 2e-13 (f3 the third derivative) and rounding EPS |f| / h ~
-2e-10: rtol 1e-6 of the largest component leaves x1000 for curvature near kinks.
+max is missed by ~h^2/8 relative). Finite differences (``_grad_and_fd``,
+``helpers.assert_matches_central_difference``): O(1) data whose radii change on the scale
+L = 0.01 (the smallest family's eps, the closest singular values: curvature near kinks), each
+radius converged to rounding (eta = 100 EPS for the search and the few operations after it).
 """
 
 import logging
@@ -29,6 +30,7 @@ jax.config.update("jax_enable_x64", True)
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from helpers import EPS, assert_matches_central_difference, assert_no_recompile  # noqa: E402
 from scipy.ndimage import maximum_filter, minimum_filter  # noqa: E402
 from scipy.optimize import minimize  # noqa: E402
 
@@ -401,19 +403,31 @@ def test_anisotropic_jeffcott_orbit():
 
 
 # ----------------------------------------------------------------------------- gradients
-def _grad_and_fd(fn, A, B, fd_points=(0, 1, 2, 3, 4, 5), h=1e-6, rtol=1e-6):
+def _grad_and_fd(fn, A, B, fd_points=(0, 1, 2, 3, 4, 5)):
     """jax.grad of sum(fn) over a batch of NB points, checked against central differences at
-    fd_points (perturbations evaluated in batches of 3 points x 8 entries = NB)."""
+    fd_points (helpers.assert_matches_central_difference; the 8 perturbations of 3 points at a
+    time are one batch of 8 x 3 = NB points)."""
     gA, gB = jax.grad(lambda a, b: fn(a, b).sum(), argnums=(0, 1))(A, B)
     g = np.concatenate([gA, gB], axis=-1)
     X = np.concatenate([A, B], axis=-1)  # (NB, 2, 4)
-    E = np.eye(8).reshape(8, 2, 4)
+    E = np.broadcast_to(np.eye(8).reshape(8, 1, 2, 4), (8, 3, 2, 4))  # entry j of each point
+
+    def f(stack):  # (8, 3, 2, 4) -> (8, 3)
+        x = stack.reshape(NB, 2, 4)
+        return np.asarray(fn(x[..., :2], x[..., 2:])).reshape(8, 3)
+
     for chunk in np.reshape(fd_points, (-1, 3)):
-        Xp = (X[chunk, None] + h * E).reshape(NB, 2, 4)
-        Xm = (X[chunk, None] - h * E).reshape(NB, 2, 4)
-        f_p, f_m = fn(Xp[..., :2], Xp[..., 2:]), fn(Xm[..., :2], Xm[..., 2:])
-        fd = ((np.asarray(f_p) - np.asarray(f_m)) / (2 * h)).reshape(3, 2, 4)
-        np.testing.assert_allclose(g[chunk], fd, rtol=rtol, atol=rtol * np.abs(fd).max())
+        derivative = g[chunk].reshape(3, 8).T  # (8 entries, 3 points)
+        assert_matches_central_difference(
+            derivative,
+            f,
+            X[chunk],
+            E,
+            scale=0.01,
+            noise=100 * EPS,
+            label="orbit fd",
+            vectorized=True,
+        )
     return np.asarray(gA), np.asarray(gB)
 
 
@@ -471,9 +485,8 @@ def test_broadcasting_vmap_and_no_recompile(caplog):
     assert r.shape == (3, 4)
     f = jax.jit(jax.vmap(orbits.max_radius))  # the user's jit around vmap over axis 0
     np.testing.assert_allclose(f(A, Bb), r, rtol=1e-15)
-    n = f._cache_size()
-    f(A - 1.0, Bb)
-    assert f._cache_size() == n
+    with assert_no_recompile("max_radius"):
+        f(A - 1.0, Bb)
     assert orbits.closed_form_radii(A, B).r_max.shape == (3, 4)
     assert orbits.ellipse_axes(A).major.shape == (3, 4)
     ratio = np.array([[3.46345], [2.0], [1.5]])

@@ -26,7 +26,10 @@ from helpers import (
     EPS,
     SCE_FACTOR,
     assert_close_by_estimate,
+    assert_matches_central_difference,
+    assert_no_recompile,
     cached_rig,
+    compile_log,
     estimate_bound,
     lateral_index,
     replace_leaf,
@@ -56,12 +59,17 @@ def reference():
 def test_chunked_equals_unchunked_with_one_compilation_and_progress(reference):
     system = cached_rig()
     calls = []
-    before = harmonic._sweep_jit._cache_size()
     # chunk 10, batch 5: chunks of 10, 10, 10 and a last one of 7 speeds padded to 10.
-    resp = sweeps.chunked_unbalance_response(
-        system, _unbalances(), SPEEDS, chunk=10, batch_size=5, progress=lambda *a: calls.append(a)
-    )
-    assert harmonic._sweep_jit._cache_size() - before <= 1  # all four chunks: one program
+    with compile_log() as log:
+        resp = sweeps.chunked_unbalance_response(
+            system,
+            _unbalances(),
+            SPEEDS,
+            chunk=10,
+            batch_size=5,
+            progress=lambda *a: calls.append(a),
+        )
+    assert log.of("_sweep") <= 1  # all four chunks: one program
     assert calls == [(10, 37), (20, 37), (30, 37), (37, 37)]
     assert isinstance(resp.amplitudes, np.ndarray) and resp.amplitudes.shape == (37, 2, 45)
     np.testing.assert_array_equal(resp.speeds, SPEEDS)  # copied values
@@ -84,11 +92,10 @@ def test_chunked_equals_unchunked_with_one_compilation_and_progress(reference):
         np.abs(resp.max_radius("driven", 3) - reference.max_radius("driven", 3)), dr, "chunked r"
     )
     # New unbalance values of the same shapes: no compilation at all.
-    n = harmonic._sweep_jit._cache_size()
-    again = sweeps.chunked_unbalance_response(
-        system, _unbalances(2.0), SPEEDS, chunk=10, batch_size=5
-    )
-    assert harmonic._sweep_jit._cache_size() == n
+    with assert_no_recompile("_sweep"):
+        again = sweeps.chunked_unbalance_response(
+            system, _unbalances(2.0), SPEEDS, chunk=10, batch_size=5
+        )
     # linear in the unbalances (x2 is exact in binary): the same bound as above
     e_a = np.asarray(again.error_estimate)
     assert_close_by_estimate(again.amplitudes, 2.0 * reference.amplitudes, e_a, e_r, "x2")
@@ -106,12 +113,13 @@ def test_chunked_gradient_matches_central_differences():
         return jnp.sum(jnp.abs(resp.amplitudes) ** 2)
 
     k0 = jeffcott.STIFFNESS
-    h = 1e-5 * k0  # ~ sqrt(eps) relative
-    fd = (loss(k0 + h) - loss(k0 - h)) / (2 * h)
-    # Central differences: truncation h^2 |f3|/6 with |f3| ~ |f'|/(k0 zeta)^2 near the mode
-    # (the loss varies on the scale 2 zeta k0 = 0.04 k0): (1e-5/0.04)^2/6 = 1e-8 relative;
-    # rounding EPS |f| / h ~ 2e-11 |f|/k0 relative to |f'| ~ |f|/(0.04 k0): ~1e-12. rtol 1e-6.
-    np.testing.assert_allclose(jax.grad(loss)(k0), fd, rtol=1e-6)
+    # Central differences (helpers.assert_matches_central_difference): near the mode the loss
+    # changes on the scale L = zeta k0 = 0.02 k0 (half the width 2 zeta k0 of the resonance
+    # peak); it is evaluated with the relative noise of the solves, ~cond EPS with cond ~
+    # 1/(2 zeta) = 25 (and a few EPS for forming it): eta = 1e3 EPS covers it.
+    assert_matches_central_difference(
+        jax.grad(loss)(k0), loss, k0, 1.0, scale=0.02 * k0, noise=1e3 * EPS, label="chunked fd"
+    )
 
 
 def test_monte_carlo_equals_each_set_solved_directly(reference):

@@ -26,6 +26,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import EPS, assert_matches_central_difference, assert_no_recompile
 from scipy.optimize import linprog
 
 import jaxrotor as jr
@@ -198,15 +199,17 @@ def test_worst_case_gradient_and_no_recompile():
     mags = jnp.array([3e-4, 1e-4, 2e-5])
     f = lambda m: tl.worst_case_peak_to_peak(infl, m)[N_SPEEDS - 1, 0]  # noqa: E731
     g = np.asarray(jax.grad(f)(mags))
-    eps = 1e-8 * 3e-4
-    fd = [(f(mags.at[j].add(eps)) - f(mags.at[j].add(-eps))) / (2 * eps) for j in range(3)]
-    # FD round-off is ~1e-16 f / eps ~ 1e-8 of the largest component
-    np.testing.assert_allclose(g, np.asarray(fd), rtol=1e-6, atol=1e-7 * np.abs(g).max())
+    # Central differences in relative steps (directions diag(mags)): the worst case is
+    # homogeneous of degree 1 in the magnitudes and changes on their own scale (L = 1 in
+    # relative units); a closed form of the influence coefficients, evaluated to ~100 EPS.
+    m0 = np.asarray(mags)
+    assert_matches_central_difference(
+        g * m0, f, m0, np.diag(m0), scale=1.0, noise=100 * EPS, label="worst-case fd"
+    )
     tl.worst_case_peak_to_peak(infl, mags)
-    n0 = tl._worst_pp_any._cache_size()
-    tl.worst_case_peak_to_peak(infl, 2.0 * mags)
-    tl.scale_factor(infl, 3.0 * mags, LIMITS)
-    assert tl._worst_pp_any._cache_size() == n0
+    with assert_no_recompile("_worst_pp_any"):
+        tl.worst_case_peak_to_peak(infl, 2.0 * mags)
+        tl.scale_factor(infl, 3.0 * mags, LIMITS)
 
 
 # ----------------------------------------------------------------------------- allocations
@@ -237,9 +240,11 @@ def test_scale_factor_gradient():
     w = jnp.array([1e-4, 1e-4, 1e-5])
     f = lambda m: tl.scale_factor(infl, m, LIMITS)  # noqa: E731
     g = np.asarray(jax.grad(f)(w))
-    eps = 1e-9
-    fd = [(f(w.at[j].add(eps)) - f(w.at[j].add(-eps))) / (2 * eps) for j in range(3)]
-    np.testing.assert_allclose(g, np.asarray(fd), rtol=1e-6)
+    # the scale factor is homogeneous of degree -1 in the weights: the model of the worst case
+    w0 = np.asarray(w)
+    assert_matches_central_difference(
+        g * w0, f, w0, np.diag(w0), scale=1.0, noise=100 * EPS, label="scale factor fd"
+    )
 
 
 def _synthetic(amplitudes, harmonics=(0, 0), speeds=(1.0,)):
