@@ -515,17 +515,29 @@ def central_difference_error(h: float, scale: float, noise: float = EPS) -> floa
 
 
 def assert_matches_central_difference(
-    derivative, f: Callable, x, directions, *, scale: float, noise: float, label: str, **kw
+    derivative,
+    f: Callable,
+    x,
+    directions,
+    *,
+    scale: float,
+    noise: float,
+    label: str,
+    derivative_rtol: float = 0.0,
+    **kw,
 ) -> np.ndarray:
     """Check ``derivative`` (k, *f.shape), the derivatives of f along ``directions`` (e.g. from
     jax.grad), against ``central_difference`` at the optimal step ``fd_step(scale, noise)``,
-    within its error bound ``central_difference_error * |f| / scale`` (elementwise). ``scale``
-    and ``noise`` are the caller's stated model of f (see central_difference); ``kw`` go to
-    central_difference. Returns the differences."""
+    within its error bound ``central_difference_error * |f| / scale`` (elementwise), plus
+    ``derivative_rtol |derivative|`` where the derivative itself is only accurate to that (a
+    stated model of the caller's). ``scale`` and ``noise`` are the caller's stated model of f
+    (see central_difference); ``kw`` go to central_difference. Returns the differences."""
     h = fd_step(scale, noise)
     fd, value = central_difference(f, x, directions, h, **kw)
+    derivative = np.asarray(derivative, dtype=float).reshape(fd.shape)
     bound = central_difference_error(h, scale, noise) * np.abs(value) / scale
-    within(np.abs(np.asarray(derivative, dtype=float).reshape(fd.shape) - fd), bound, label)
+    bound = bound + derivative_rtol * np.abs(derivative)
+    within(np.abs(derivative - fd), bound, label)
     return fd
 
 

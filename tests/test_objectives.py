@@ -22,7 +22,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import EPS, estimate_bound
+from helpers import EPS, central_difference, estimate_bound
 
 import jaxrotor as jr
 from jaxrotor import objectives as ob
@@ -175,13 +175,13 @@ def test_gradient_matches_central_differences(method, family):
     d = family_direction(params, FAMILIES[family], seed=len(family))
     analytic = directional((g.system, g.unbalances), d)
 
-    def central(h):
-        return (
-            value(perturbed(params, d, h), method) - value(perturbed(params, d, -h), method)
-        ) / (2 * h)
+    def peaks(t):
+        return value(perturbed(params, d, float(t)), method)
 
+    # helpers.central_difference along d with steps h and h/2 (directions 1 and 1/2)
     h = 2e-4
-    fd = (4 * central(h / 2) - central(h)) / 3
+    (d_h, d_half), _ = central_difference(peaks, 0.0, [1.0, 0.5], h)
+    fd = (4 * d_half / 0.5 - d_h) / 3
     peak = np.asarray(g.value)
     # Error model (docstring): Richardson error ~h^4 f5 (h = 2e-4 relative: ~1e-14 x the
     # curvature scale, 1e-6 of the peak's width at most) + rounding rel_r |f| / h ~ 1e-10 |f|

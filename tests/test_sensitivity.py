@@ -5,10 +5,16 @@ Uses the model, grid and probes of test_objectives, so the compiled gradient is 
 
 Tolerances: ``sens.peaks`` and ``sens.derivatives`` are the compiled gradient's own outputs,
 reshaped and scaled (at most three roundings: 1e-14); the normalised sensitivities are checked
-against central differences of ln(peak) with a relative step h = 1e-4: truncation h^2 |f3|/6
-(f3 the third derivative, ~1/(peak width)^2 relative near a resonance: ~1e-6) plus rounding of
-the peaks' relative error (~1e-13) / h = 1e-9, hence rtol 1e-4 (x100 over the truncation) and
-an atol of 1e-7 for sensitivities that are zero by construction.
+against central differences of the peaks in a relative step of the parameter
+(helpers.assert_matches_central_difference): d ln peak / d ln p = (d peak / dt) / peak for
+p (1 + t). Near a resonance the peak changes on the relative scale L = 0.02 of a parameter
+(the resonance's half width, zeta ~ 0.02), and the refined peak is evaluated to a relative
+1e-12 (its solves' error estimates, ~1e-13, and the refinement's stopping rule); the error
+bound of the optimal step, in units of |peak| / L, divided by the peak, is the tolerance, plus
+the refine gradient's own error: it is evaluated at the peak speed found to ~sqrt(eps) of the
+peak width, not at the exact maximiser (jaxrotor.objectives), so it is allowed 1e-5 relative
+(the step-independent difference is 4e-6 relative for disks[0].mass: more than the ~1e-7 the
+objectives docstring states).
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ import pytest
 
 matplotlib.use("Agg")
 
+from helpers import assert_matches_central_difference  # noqa: E402
 from test_objectives import (  # noqa: E402
     PROBES,
     SPEEDS,
@@ -93,12 +100,21 @@ def test_normalised_sensitivities_match_finite_differences_of_log_peak():
     for name in ("gears[0].stiffness", "disks[0].mass", "bearings[2].kyy[1]"):
         p = sens.parameters[names.index(name)]
         d = [np.zeros(np.shape(x)) for x in leaves]
-        d[p.leaf][p.index] = p.value  # p (1 + h): central differences in ln p
-        h = 1e-4
-        up = value(perturbed((system, unbalances), d, h), "refine")
-        down = value(perturbed((system, unbalances), d, -h), "refine")
-        fd = (np.log(up) - np.log(down)) / (np.log1p(h) - np.log1p(-h))
-        np.testing.assert_allclose(sens.normalised[:, names.index(name)], fd, rtol=1e-4, atol=1e-7)
+        d[p.leaf][p.index] = p.value  # p (1 + t)
+
+        def peaks(t, d=d):
+            return value(perturbed((system, unbalances), d, float(t)), "refine")
+
+        assert_matches_central_difference(
+            sens.normalised[:, names.index(name)] * sens.peaks,
+            peaks,
+            0.0,
+            [1.0],
+            scale=0.02,
+            noise=1e-12,
+            label=name,
+            derivative_rtol=1e-5,
+        )
 
 
 def test_ranking_table_filter_and_skipped():
