@@ -269,9 +269,9 @@ def assemble(system: System, speed) -> Matrices:
 
 
 def dynamic_stiffness_unjitted(system: System, speed, frequency) -> jax.Array:
-    mats = assemble_unjitted(system, speed)
-    w = jnp.asarray(frequency, dtype=jnp.float64)
-    return mats.K - w**2 * mats.M + 1j * w * (mats.C + mats.G)
+    from .solve.stiffness import dynamic_stiffness as form  # the one place D is formed
+
+    return form(assemble_unjitted(system, speed), jnp.asarray(frequency, dtype=jnp.float64))
 
 
 _dynamic_stiffness_jit = jax.jit(dynamic_stiffness_unjitted)

@@ -71,8 +71,8 @@ import numpy as np
 import optax
 
 from . import objectives
-from .harmonic import _check_unbalances, force_vectors
-from .sensitivity import Parameter, _glob, parameters
+from .harmonic import check_unbalances, force_vectors
+from .sensitivity import Parameter, glob_pattern, parameters
 from .system import System
 
 
@@ -104,13 +104,20 @@ class Measurement(NamedTuple):
 
 
 # ----------------------------------------------------------------------------- model output
-def predict_unjitted(system: System, unbalances, speeds, probes, batch_size: int) -> jax.Array:
-    """Complex ``u, v`` amplitudes (n_s, n_h, n_p, 2) at the probes; pure and traceable."""
+def predict_unjitted(
+    system: System, unbalances, speeds, probes, batch_size: int, solver: str = "auto"
+) -> jax.Array:
+    """Complex ``u, v`` amplitudes (n_s, n_h, n_p, 2) at the probes; pure and traceable.
+
+    The solves of ``jaxrotor.solve`` (``objectives.probe_solutions``: the block solver where it
+    pays, with the dense redo of failed block solves)."""
     forces = force_vectors(system, unbalances)
-    dofs = objectives._probe_dofs(system, probes)
-    return objectives.batched_map(
-        lambda s: objectives.amplitudes_at(system, forces, s)[:, dofs], speeds, batch_size
+    dofs = objectives.probe_dofs(system, probes)
+    solver = objectives.solve.choose_solver(system, solver)
+    z, _ = objectives.probe_solutions(
+        system, forces, speeds, batch_size, solver, select=lambda sol: sol.amplitudes[..., dofs]
     )
+    return z
 
 
 _predict_jit = jax.jit(predict_unjitted, static_argnames=("probes", "batch_size"))
@@ -121,10 +128,14 @@ def predict(
 ) -> jax.Array:
     """Model amplitudes in the layout of ``Measurement.values``: complex (n_s, n_h, n_p, 2)."""
     keys, _ = objectives.probe_keys(system, probes)
-    unbalances = _check_unbalances(system, unbalances)
-    speeds = objectives._check_speeds(system, speeds)
+    unbalances = check_unbalances(system, unbalances)
+    speeds = objectives.check_speeds(system, speeds)
     return _predict_jit(
-        system, unbalances, speeds, keys, objectives._batch(system, speeds.shape[0], batch_size)
+        system,
+        unbalances,
+        speeds,
+        keys,
+        objectives.batch_size_for(system, speeds.shape[0], batch_size),
     )
 
 
@@ -153,7 +164,7 @@ def synthetic_measurement(
             f"noise={noise!r}, floor={floor!r}."
         )
     keys, _ = objectives.probe_keys(system, probes)
-    speeds = np.asarray(objectives._check_speeds(system, speeds))
+    speeds = np.asarray(objectives.check_speeds(system, speeds))
     z = np.asarray(predict(system, unbalances, speeds, keys, batch_size=batch_size))
     mag = np.maximum(np.abs(z), floor * np.max(np.abs(z), axis=0, keepdims=True))
     sigma = noise * mag / np.sqrt(2.0)
@@ -174,7 +185,7 @@ def select(system: System, unbalances, which) -> tuple[Parameter, ...]:
         pats = [which] if isinstance(which, str) else list(which)
         chosen = []
         for pat in pats:
-            hit = [p for p in params if _glob(pat).match(p.name)]
+            hit = [p for p in params if glob_pattern(pat).match(p.name)]
             if not hit:
                 raise ValueError(
                     f"fit: the selection {pat!r} matches no parameter; names look like "
@@ -451,9 +462,9 @@ class FitResult(NamedTuple):
 def _problem(system, unbalances, measurement: Measurement, which, batch_size):
     if not isinstance(measurement, Measurement):
         raise ValueError("measurement: give a jaxrotor.fit.Measurement.")
-    unbalances = _check_unbalances(system, unbalances)
+    unbalances = check_unbalances(system, unbalances)
     keys, _ = objectives.probe_keys(system, measurement.probes)
-    speeds = objectives._check_speeds(system, measurement.speeds)
+    speeds = objectives.check_speeds(system, measurement.speeds)
     values = jnp.asarray(measurement.values, dtype=jnp.complex128)
     n_h = len(system.shafts)
     want = (speeds.shape[0], n_h, len(keys), 2)
@@ -477,7 +488,7 @@ def _problem(system, unbalances, measurement: Measurement, which, batch_size):
         treedef=treedef,
         sel=sel,
         probes=keys,
-        batch_size=objectives._batch(system, speeds.shape[0], batch_size),
+        batch_size=objectives.batch_size_for(system, speeds.shape[0], batch_size),
     ), params
 
 

@@ -20,9 +20,10 @@ rotors) gets both the frequency and the resonances wrong.
 
 The sweep is one compiled computation: ``lax.map`` over the speed grid in batches (each batch
 vmapped), one LU solve per (speed, harmonic), no matrix inverse, no Python loop over speeds.
-Two solvers (``choose_solver``): the dense LU with partial pivoting of the n x n dynamic
-stiffness (O(n^3) per solve), and the default for all but small models, the block-tridiagonal
-LU of ``jaxrotor.blocktri`` (O(n b^2) with blocks of b DOFs: b = 5 on a single shaft, 10 on the
+The solves are those of ``jaxrotor.solve`` (one package for every analysis). Two solvers
+(``choose_solver``): the dense LU with partial pivoting of the n x n dynamic stiffness (O(n^3)
+per solve), and the default for all but small models, the block-tridiagonal LU of
+``jaxrotor.solve.blocktri`` (O(n b^2) with blocks of b DOFs: b = 5 on a single shaft, 10 on the
 geared turbo-chiller), whose every solve is refined once and checked, with a dense redo where
 the check fails. Peak memory is one batch's matrices and factorisations (``n^2`` numbers per
 matrix dense, ``3 n b`` block; ``working_bytes_per_speed``) plus the result, ``speeds x
@@ -33,8 +34,10 @@ implicit differentiation in the block solver).
 Accuracy check: LU with partial pivoting is backward stable, so a residual is tiny even at an
 exact undamped resonance, where the amplitudes are meaningless. Each solve therefore also returns
 an estimate of the relative error of its amplitudes (``Response.error_estimate``; see
-``_solve_one``), and ``unbalance_response`` raises ``SingularResponseError`` naming the speeds
-where it exceeds ``singular_tol``.
+``jaxrotor.solve.solvers``) and a status code per speed (``Response.status``, computed in the
+traced code: ``jaxrotor.solve.status``). ``unbalance_response`` raises ``SingularResponseError``
+naming the speeds where the estimate exceeds ``singular_tol`` (or a bearing table does not
+cover the speed, or the result is not finite), or with ``throw=False`` returns the status.
 """
 
 from __future__ import annotations
@@ -45,18 +48,13 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax import lax
 
-from . import blocktri, orbits
+from . import orbits, solve
 from ._pytree import pytree_dataclass
-from ._validate import any_traced, float_array, is_traced, node_index, positive, speed_values
-from .assembly import assemble_unjitted, check_speed_range, constant_matrices
+from ._validate import any_traced, float_array, is_traced, node_index, positive
 from .components import Shaft
+from .solve import SpeedSolution, grid
 from .system import System
-
-
-class SingularResponseError(ValueError):
-    """The dynamic stiffness is singular or nearly so at some speeds (an undamped resonance)."""
 
 
 @pytree_dataclass(meta=("shaft", "node"))
@@ -83,7 +81,9 @@ class Unbalance:
         object.__setattr__(self, "angle", a)
 
 
-def _check_unbalances(system: System, unbalances) -> tuple[Unbalance, ...]:
+def check_unbalances(system: System, unbalances) -> tuple[Unbalance, ...]:
+    """The unbalances as a tuple, validated against ``system`` (``ValueError`` naming the
+    unbalance and the fix)."""
     unbalances = tuple(unbalances)
     if not unbalances:
         raise ValueError("unbalances: give at least one jaxrotor.Unbalance.")
@@ -96,6 +96,19 @@ def _check_unbalances(system: System, unbalances) -> tuple[Unbalance, ...]:
         i = system.topology.shaft_index(u.shaft, owner)
         node_index(u.node, system.topology.n_nodes[i], "node", owner, u.shaft)
     return unbalances
+
+
+_check_unbalances = check_unbalances
+SingularResponseError = solve.SingularResponseError
+#: Names kept from before the solve package (``jaxrotor.solve`` holds them).
+SOLVERS = solve.SOLVERS
+BLOCK_BACKWARD_TOL = solve.BLOCK_BACKWARD_TOL
+choose_solver = solve.choose_solver
+grid_bucket = solve.grid_bucket
+bucket_batch = solve.bucket_batch
+equal_batches = solve.equal_batches
+working_bytes_per_speed = solve.working_bytes_per_speed
+default_batch_size = solve.default_batch_size
 
 
 def force_vectors(system: System, unbalances) -> jax.Array:
@@ -114,168 +127,6 @@ def force_vectors(system: System, unbalances) -> jax.Array:
     return f.at[k, iu + 1].add(-1j * sigma * fu)
 
 
-#: Unit roundoff of float64 (2^-53): the relative rounding of each entry of K, M, C, G and F.
-_ROUNDOFF = float(np.finfo(np.float64).eps) / 2.0
-#: Seed of the two fixed random-sign probe vectors of the error estimate (deterministic).
-_PROBE_SEED = 20050101
-
-
-def _probe_signs(n: int) -> np.ndarray:
-    """Two fixed +-1 vectors (n, 2), built once per trace in numpy (static)."""
-    return np.random.default_rng(_PROBE_SEED).choice([-1.0, 1.0], size=(n, 2))
-
-
-def _solve_one(system: System, forces, speed, const=None):
-    """Z (n_h, n_dof) and the diagnostics (n_h,) each at one driving speed.
-
-    Per harmonic k: ``D_k Z_k = w_k^2 F_k`` with ``D_k = K - w_k^2 M + i w_k (C + G)``, one LU
-    factorisation (partial pivoting) and one solve; no inverse. A harmonic whose frequency is 0
-    (speed 0) has no force, so ``Z_k = 0``: it is solved with ``M`` (positive definite) in place
-    of ``D_k = K``, which is singular for every free-floating twist (all geared trains).
-    The diagnostics are described in ``_diagnostics``.
-    """
-    mats = assemble_unjitted(system, speed, const=const)
-    w = jnp.abs(system.speed_ratios()) * speed
-    cg = mats.C + mats.G
-
-    def factor_solve(wk, fk):
-        d = mats.K - wk**2 * mats.M + 1j * wk * cg
-        d = jnp.where(wk == 0, mats.M.astype(d.dtype), d)
-        lu, piv = jax.scipy.linalg.lu_factor(d)
-        return jax.scipy.linalg.lu_solve((lu, piv), wk**2 * fk), lu, piv
-
-    z, lu, piv = jax.vmap(factor_solve)(w, forces)
-    return (z, *_diagnostics(system.n_dof, mats.K, mats.M, cg, w, forces, z, lu, piv))
-
-
-def _diagnostics(n_dof: int, K, M, CG, w, forces, z, lu, piv):
-    """``(residual, pivot_ratio, error_estimate)``, each (n_h,), of the solves of one speed.
-
-    No gradient flows through them. With ``|D| <= |K| + w^2 |M| + w |C + G|`` entrywise and
-    ``r = w^2 F - (K Z - w^2 M Z + i w (C + G) Z)`` (the residual against the unrounded data):
-
-    * ``residual``: normwise backward error ``|r|_inf / |(|K| + w^2 |M| + w |C + G|) |Z| +
-      |w^2 F||_inf`` (~1e-16: LU with partial pivoting is backward stable, so this stays small
-      even at an exact resonance).
-    * ``pivot_ratio``: smallest / largest |U_ii| of the LU factors (a rough singularity flag).
-    * ``error_estimate``: estimated relative error ``|dZ|_inf / |Z|_inf`` of the lateral
-      amplitudes (the u, v DOFs that orbits are made of; rotations and twists are left out, so
-      that the free rigid-body twist of a geared train, nearly singular at low speed but never
-      excited and without lateral motion, does not count). A backward-stable solve is exact for
-      a matrix within roundoff of ``D``, and ``D`` itself carries the roundoff of forming
-      ``K - w^2 M + i w (C + G)``; the resulting error is ``dZ = D^-1 dr`` with
-      ``|dr| <~ u ((|K| + w^2 |M| + w |C + G|) |Z| + |w^2 F|)`` componentwise (u = 2^-53), plus
-      the iterative-refinement correction ``D^-1 r`` of the computed solution. ``D^-1`` is
-      applied, with the same LU factors, to ``r`` and to two fixed random-sign versions of the
-      componentwise bound (statistical condition estimation: Kenney & Laub 1994, SIAM J. Sci.
-      Comput. 15, 36-61; Higham, "Accuracy and Stability of Numerical Algorithms", 2nd ed.,
-      SIAM 2002, chapters 7, 12 and 15); the largest wins. It costs one extra triangular solve
-      with 3 right-hand sides per harmonic, is invariant to the scaling of the DOFs (a stiff
-      element next to a light node does not trigger it), is ~1e-14 for damped models, and
-      reaches O(1) at an undamped resonance on the grid, where ``D`` is singular to working
-      precision.
-
-    The products with ``K, M, C + G`` (shared by the harmonics) are real matrix products with
-    the harmonics as columns, which is cheaper than a complex product with each ``D``.
-    """
-    K, M, CG, w, forces, z, lu = (lax.stop_gradient(x) for x in (K, M, CG, w, forces, z, lu))
-    zt = z.T  # (n_dof, n_h)
-    rhs = (w[:, None] ** 2 * forces).T
-
-    def real_times(a, x):
-        return a @ x.real + 1j * (a @ x.imag)
-
-    r = rhs - (real_times(K, zt) - w**2 * real_times(M, zt) + 1j * w * real_times(CG, zt))
-    az = jnp.abs(zt)
-    mag = jnp.abs(K) @ az + w**2 * (jnp.abs(M) @ az) + w * (jnp.abs(CG) @ az) + jnp.abs(rhs)
-    r_max, mag_max = jnp.max(jnp.abs(r), axis=0), jnp.max(mag, axis=0)
-    resid = jnp.where(
-        mag_max > 0,
-        r_max / jnp.where(mag_max > 0, mag_max, 1.0),
-        jnp.where(r_max == 0, 0.0, jnp.inf),
-    )
-    du = jnp.abs(jnp.diagonal(lu, axis1=-2, axis2=-1))
-    pivot_ratio = jnp.min(du, axis=-1) / jnp.max(du, axis=-1)
-    signs = jnp.asarray(_probe_signs(n_dof))
-    # (n_h, n_dof, 3): the residual and the two signed componentwise bounds of each harmonic
-    probes = jnp.concatenate(
-        [r.T[:, :, None], (_ROUNDOFF * mag.T)[:, :, None] * signs[None]], axis=2
-    )
-    dz = jax.vmap(lambda f, p, b: jax.scipy.linalg.lu_solve((f, p), b))(lu, piv, probes)
-    lateral = np.flatnonzero(np.tile([True, True, False, False, False], n_dof // 5))
-    dz_uv = jnp.abs(dz[:, lateral, :])
-    zmax = jnp.max(az[lateral], axis=0)
-    err = jnp.max(dz_uv, axis=(1, 2)) / jnp.where(zmax > 0, zmax, 1.0)
-    err = jnp.where(
-        zmax > 0, err, jnp.where(jnp.all(jnp.isfinite(dz_uv), axis=(1, 2)), 0.0, jnp.inf)
-    )
-    return resid, pivot_ratio, err
-
-
-def _solve_one_block(system: System, layout, forces, speed, const=None):
-    """``_solve_one`` with the block-tridiagonal solver (``jaxrotor.blocktri``).
-
-    Same equations, same outputs (global DOF order) and the same three diagnostics, computed on
-    the block storage (``blocktri.solve_checked``): the solve is refined once, ``residual`` is
-    the backward error of the refined solution, which the caller checks against
-    ``BLOCK_BACKWARD_TOL`` before trusting it (there is no pivoting across blocks), and the
-    error estimate applies the block factors to the same kind of probes as the dense path.
-    """
-    mats = assemble_unjitted(system, speed, layout=layout, const=const)
-    pad = jnp.asarray(layout.padding_identity())
-    w = jnp.abs(system.speed_ratios()) * speed
-    cg = mats.C + mats.G
-    f_blk = jax.vmap(layout.to_blocks)(forces)  # (n_h, nb, b)
-    lateral = np.zeros(layout.size, dtype=bool)
-    lateral[layout.position] = np.tile([True, True, False, False, False], system.n_dof // 5)
-    lateral = lateral.reshape(layout.n_blocks, layout.block)
-    abs_k, abs_m, abs_cg = (jnp.abs(lax.stop_gradient(a)) for a in (mats.K, mats.M, cg))
-
-    def one(wk, fk):
-        d = mats.K - wk**2 * mats.M + 1j * wk * cg + pad
-        d = jnp.where(wk == 0, (mats.M + pad).astype(d.dtype), d)
-        ws = lax.stop_gradient(wk)
-        bound = jnp.where(ws == 0, abs_m, abs_k + ws**2 * abs_m + ws * abs_cg)
-        z, (resid, piv, err) = blocktri.solve_checked(d, (wk**2 * fk)[..., None], bound, lateral)
-        return layout.from_blocks(z[..., 0]), resid[0], piv[0], err[0]
-
-    if w.shape[0] == 1:  # one harmonic: no vmap (less to trace and lower)
-        return tuple(x[None] for x in one(w[0], f_blk[0]))
-    return jax.vmap(one)(w, f_blk)
-
-
-#: Solvers of ``unbalance_response``: see ``choose_solver``.
-SOLVERS = ("auto", "block", "dense")
-#: Largest backward error of a refined block-tridiagonal solve that is accepted as is (about 45
-#: unit roundoffs; a dense LU with partial pivoting gives 1e-16 to 1e-15). Solves above it, or
-#: non-finite ones, are re-solved with the dense LU.
-BLOCK_BACKWARD_TOL = 1e-14
-#: ``solver="auto"`` takes the block solver when it needs at most this fraction of the dense
-#: LU's estimated flops (``BlockLayout.dense_cost_ratio`` >= 1 / fraction).
-_AUTO_MIN_GAIN = 3.0
-
-
-def choose_solver(system: System, solver: str = "auto") -> str:
-    """``"block"`` or ``"dense"``: the solver ``unbalance_response`` uses for ``system``.
-
-    * ``"dense"``: one LU with partial pivoting of the full ``n x n`` dynamic stiffness per
-      (speed, harmonic), O(n^3).
-    * ``"block"``: the block-tridiagonal LU of ``jaxrotor.blocktri`` on the node ordering that
-      makes the matrices block-tridiagonal (gear meshes and inter-shaft bearings included),
-      O(n b^2) with blocks of ``b`` DOFs; refined once and checked (``BLOCK_BACKWARD_TOL``);
-      any solve that fails the check is redone with the dense LU.
-    * ``"auto"`` (default): ``"block"`` when its estimated cost is at most a third of the dense
-      one (a single shaft of 7 nodes or more, the turbo-chiller, ROSS's examples), else
-      ``"dense"`` (small models, where the dense LU is as fast and compiles sooner).
-    """
-    if solver not in SOLVERS:
-        raise ValueError(f"solver: must be one of {SOLVERS}, got {solver!r}.")
-    if solver != "auto":
-        return solver
-    gain = blocktri.block_layout(system).dense_cost_ratio
-    return "block" if gain >= _AUTO_MIN_GAIN else "dense"
-
-
 def _sweep(
     system: System,
     unbalances,
@@ -283,127 +134,23 @@ def _sweep(
     batch_size: int,
     solver: str = "dense",
     fallback: bool = False,
-):
-    """The solver's ``_solve_one`` over the grid: ``lax.map`` over batches of ``batch_size``
-    speeds (each batch vmapped).
-
-    The grid is padded (with its last speed) to a whole number of batches, so the computation
-    is ONE scan whose iterations run one after the other. ``lax.map`` would otherwise solve the
-    remainder in a separate branch that XLA may run at the same time as the scan; with jaxlib
-    0.10's CPU LAPACK kernels, which wait for helpers from the same intra-op thread pool
-    (``ParallelBatchMap``), two concurrent LU calls can take every thread of a small pool and
-    deadlock (observed on 2 cores). The padded speeds are dropped from the result.
-
-    ``fallback`` (block solver only, for traced calls where the host cannot redo a solve): a
-    batch in which any solve fails the backward-error check is solved again with the dense LU
-    (``lax.cond``; under an outer ``vmap`` both branches run).
-    """
+    singular_tol=1e-6,
+) -> SpeedSolution:
+    """The unbalances' solves over the grid (``jaxrotor.solve.speed.sweep``): ONE ``lax.map``
+    over batches of ``batch_size`` speeds, each batch vmapped, the grid padded to whole batches
+    (``jaxrotor.solve.grid.map_batches``). ``fallback`` (block solver only, for traced calls
+    where the host cannot redo a solve): a batch in which any solve fails the backward-error
+    check is solved again with the dense LU in the compiled code."""
     forces = force_vectors(system, unbalances)
-    n = speeds.shape[0]
-    n_pad = -n % batch_size
-    if n_pad:
-        speeds = jnp.concatenate([speeds, jnp.broadcast_to(speeds[-1], (n_pad,))])
-    # the speed-independent matrices once, outside the loop over speeds
-    const_dense = constant_matrices(system) if solver == "dense" or fallback else None
-    dense = jax.vmap(lambda s: _solve_one(system, forces, s, const_dense))
-    if solver == "dense":
-        body = dense
-    else:
-        layout = blocktri.block_layout(system)
-        const = constant_matrices(system, layout)
-        block = jax.vmap(lambda s: _solve_one_block(system, layout, forces, s, const))
-        if fallback:
-
-            def body(sb):
-                out = block(sb)
-                bad = jnp.any(~(out[1] <= BLOCK_BACKWARD_TOL))
-                return lax.cond(bad, dense, lambda _: out, sb)
-
-        else:
-            body = block
-    out = lax.map(body, speeds.reshape(-1, batch_size))
-    return tuple(x.reshape(-1, *x.shape[2:])[:n] for x in out)
+    return solve.sweep(system, forces, speeds, batch_size, solver, fallback, singular_tol)
 
 
 _sweep_jit = jax.jit(_sweep, static_argnames=("batch_size", "solver", "fallback"))
-
-
-def _redo_dense(system: System, unbalances, speeds: np.ndarray, out, batch_size: int):
-    """Host side: re-solve with the dense LU the speeds where a block solve failed its check.
-
-    ``out`` = (Z, residual, pivot ratio, error estimate) of the block sweep. Returns the
-    outputs (unchanged arrays if nothing failed, else numpy arrays with the failed speeds
-    replaced) and the ``Response.solver`` label (``"block"`` or ``"block+dense:N"``). The
-    redone speeds are padded to a power of two so that only a few sizes are ever compiled.
-    """
-    bad = np.flatnonzero(~np.all(np.asarray(out[1]) <= BLOCK_BACKWARD_TOL, axis=1))
-    if bad.size == 0:
-        return out, "block"
-    m = 1 << int(np.ceil(np.log2(bad.size)))
-    sp = np.concatenate([speeds[bad], np.repeat(speeds[bad[-1:]], m - bad.size)])
-    batch = 1 << int(np.log2(min(batch_size, m)))  # a power of two, so it divides m
-    redo = _sweep_jit(system, unbalances, jnp.asarray(sp), batch_size=batch, solver="dense")
-    fixed = []
-    for x, y in zip(out, redo, strict=True):
-        x = np.array(x)
-        x[bad] = np.asarray(y)[: bad.size]
-        fixed.append(x)
-    return tuple(fixed), f"block+dense:{bad.size}"
-
-
-def grid_bucket(n: int) -> int:
-    """The padded length a concrete speed grid of ``n`` points is solved at (``n`` itself
-    inside ``jit``): 1, 2, 4, 8, 16, then four sizes per octave, ``2^p (5, 6, 7, 8) / 4``
-    (20, 24, 28, 32, 40, 48, ..., 512, 640, 768, 896, 1024, ...).
-
-    Every grid length compiles its own sweep, so the grid is padded (with its last speed, the
-    padded results dropped) to the next of these sizes: any length between two sizes reuses one
-    compiled sweep, at a cost of at most 25 % more solves (under 14 % above 16 speeds' octave,
-    6.5 % for 600 speeds -> 640).
-    """
-    if n <= 16:
-        return 1 << max(0, n - 1).bit_length()
-    step = 1 << ((n - 1).bit_length() - 3)  # a quarter of the octave's lower end
-    return -(-n // step) * step
-
-
-def bucket_batch(n_padded: int, batch_size: int) -> int:
-    """The largest batch size, at most ``batch_size``, that divides ``n_padded`` speeds."""
-    b = max(1, min(int(batch_size), n_padded))
-    while n_padded % b:
-        b -= 1
-    return b
-
-
-def equal_batches(n: int, batch_size: int) -> int:
-    """The batch size, at most ``batch_size``, that splits ``n`` speeds into the fewest equal
-    batches (so the padding to whole batches is less than one speed per batch)."""
-    k = -(-n // max(1, min(batch_size, n)))
-    return -(-n // k)
-
-
-def working_bytes_per_speed(n_dof: int, n_harmonics: int, layout=None) -> int:
-    """Bytes of working matrices one speed of a batch needs (the budget ``default_batch_size``
-    divides).
-
-    Dense: a complex ``D`` and its LU factors per harmonic (2 x 16 n^2 bytes each) and eight
-    real n x n matrices (``M, K, C, G``, ``C + G`` and the magnitudes of the error estimate).
-    Block (``layout`` given): the same count of block-storage arrays (``n_blocks x 3 x b^2``
-    numbers each) plus the factors (2 complex ``n_blocks x b^2`` per harmonic).
-    """
-    if layout is None:
-        return (2 * 16 * n_harmonics + 8 * 8) * n_dof**2
-    nb, b = layout.n_blocks, layout.block
-    return (2 * 16 * n_harmonics + 8 * 8) * 3 * nb * b**2 + 2 * 16 * n_harmonics * nb * b**2
-
-
-def default_batch_size(
-    n_dof: int, n_harmonics: int, budget_bytes: float = 64e6, layout=None
-) -> int:
-    """Speeds per vmapped batch so that the working matrices of a batch stay within a budget
-    (``working_bytes_per_speed``; at most 256 speeds)."""
-    per_speed = working_bytes_per_speed(n_dof, n_harmonics, layout)
-    return int(max(1, min(256, budget_bytes // per_speed)))
+#: The compiled sweep of ``unbalance_response`` (``_sweep`` under ``jax.jit``; static:
+#: ``batch_size``, ``solver``, ``fallback``), for the drivers in ``jaxrotor.sweeps``.
+response_sweep = _sweep_jit
+#: The uncompiled sweep, for use inside other traced code (``jax.shard_map`` bodies).
+response_sweep_unjitted = _sweep
 
 
 @pytree_dataclass(meta=("solver",))
@@ -419,7 +166,11 @@ class Response:
       pivot_ratio: (n_speeds, n_h) smallest/largest LU pivot magnitude (near 0: near-singular).
       error_estimate: (n_speeds, n_h) estimated relative error of the lateral (u, v)
         ``amplitudes``, normwise over the nodes (~1e-14 typically, O(1) at an undamped
-        resonance). ``check=True`` raises where it exceeds ``singular_tol``.
+        resonance). ``throw=True`` raises where it exceeds ``singular_tol``.
+      status: int32 (n_speeds,) status code per speed, the bitwise or over the harmonics
+        (``jaxrotor.solve.status``: 0 ok, 1 refined dense, 2 near-singular, 4 outside a
+        bearing table, 8 non-finite); computed in the traced code.
+      harmonic_status: int32 (n_speeds, n_h) the same per harmonic.
       solver: how the solves were done: ``"dense"``, ``"block"``, or ``"block+dense:N"`` when N
         speeds failed the block solver's backward-error check and were redone densely.
     """
@@ -432,21 +183,36 @@ class Response:
     pivot_ratio: Any
     error_estimate: Any = None
     solver: str = "dense"
+    status: Any = None
+    harmonic_status: Any = None
 
     @classmethod
-    def from_sweep(cls, system: System, speeds, out, solver: str = "dense") -> Response:
-        """The response of a sweep's ``(Z, residual, pivot ratio, error estimate)``."""
-        z, resid, piv, err = out
+    def from_solution(
+        cls, system: System, speeds, sol: SpeedSolution, solver: str = "dense"
+    ) -> Response:
+        """The response of a sweep's ``jaxrotor.solve.SpeedSolution`` (speeds, harmonics)."""
+        code = sol.status
+        if isinstance(code, np.ndarray):
+            per_speed = np.bitwise_or.reduce(code, axis=1)
+        else:
+            per_speed = solve.status.reduce(code, axis=1)
         return cls(
             system=system,
             speeds=speeds,
             ratios=system.speed_ratios(),
-            amplitudes=z,
-            residual=resid,
-            pivot_ratio=piv,
-            error_estimate=err,
+            amplitudes=sol.amplitudes,
+            residual=sol.residual,
+            pivot_ratio=sol.pivot_ratio,
+            error_estimate=sol.error_estimate,
             solver=solver,
+            status=per_speed,
+            harmonic_status=code,
         )
+
+    @property
+    def ok(self):
+        """(n_speeds,) True where the status has no error bit (``jaxrotor.solve.status``)."""
+        return ~solve.status.failed(self.status)
 
     @property
     def frequencies(self):
@@ -567,9 +333,10 @@ def unbalance_response(
     *,
     coupled: bool = True,
     batch_size: int | None = None,
-    check: bool = True,
+    throw: bool = True,
     singular_tol: float = 1e-6,
     solver: str = "auto",
+    check: bool | None = None,
 ) -> Response:
     """Unbalance response of ``system`` over driving ``speeds`` (rad/s).
 
@@ -584,10 +351,13 @@ def unbalance_response(
       coupled: ``False`` removes the gear meshes (each shaft on its own, seed Figs. 9-10).
       batch_size: speeds per vmapped batch (default from a 64 MB budget). Peak memory is about
         ``batch_size x (32 n_h + 64) n_dof^2`` bytes plus the result.
-      check: with concrete inputs, raise ``SingularResponseError`` where a solve is singular or
+      throw: with concrete inputs, raise ``SingularResponseError`` where a solve is singular or
         nearly so (estimated relative error of the amplitudes, ``Response.error_estimate``,
-        above ``singular_tol``, or non-finite amplitudes), naming the speeds, instead of
-        returning meaningless numbers; ``check=False`` returns the raw values.
+        above ``singular_tol``), a bearing table does not cover the speed, or the amplitudes
+        are not finite, naming the speeds, instead of returning meaningless numbers;
+        ``throw=False`` returns the raw values with ``Response.status`` (also the behaviour
+        inside ``jit``/``vmap``/``grad``, where nothing can be raised: check ``status``).
+      check: the former name of ``throw`` (kept; ``throw`` wins when ``check`` is None).
       singular_tol: the largest acceptable estimated relative error (default 1e-6).
       solver: ``"auto"`` (default), ``"block"`` or ``"dense"``; see ``choose_solver``. The
         block-tridiagonal solver costs O(n_dof) per solve instead of O(n_dof^3); every one of
@@ -609,74 +379,61 @@ def unbalance_response(
         >>> round(float(abs(z)) * 1e6, 3), round(float(-np.angle(z, deg=True)), 3)
         (133.286, 178.472)
     """
+    if check is not None:
+        throw = check
     if not coupled:
         system = uncoupled(system)
-    unbalances = _check_unbalances(system, unbalances)
+    unbalances = check_unbalances(system, unbalances)
     traced = is_traced(speeds)
-    if not traced:
-        speeds = np.atleast_1d(speed_values(speeds, "unbalance_response"))
-        if speeds.ndim != 1 or speeds.size == 0:
-            raise ValueError("speeds: give a non-empty 1-D array of driving speeds (rad/s).")
-        check_speed_range(system, speeds)
-    speeds = jnp.asarray(speeds, dtype=jnp.float64)
+    speeds = jnp.asarray(grid.check_grid(system, speeds, "unbalance_response"), jnp.float64)
     n_h = len(system.shafts)
     solver = choose_solver(system, solver)
-    layout = blocktri.block_layout(system) if solver == "block" else None
+    layout = solve.blocktri.block_layout(system) if solver == "block" else None
     if batch_size is None:
         batch_size = default_batch_size(system.n_dof, n_h, layout=layout)
     n = speeds.shape[0]
     if traced:  # the shape is fixed by the caller's trace: no padding needed
-        grid, batch_size = speeds, equal_batches(n, int(batch_size))
+        padded, batch_size = speeds, equal_batches(n, int(batch_size))
     else:  # pad to a bucket size, so that nearby grid lengths share one compiled sweep
         n_pad = grid_bucket(n)
-        grid = jnp.concatenate([speeds, jnp.broadcast_to(speeds[-1], (n_pad - n,))])
+        padded = grid.pad_rows(speeds, n_pad)
         batch_size = bucket_batch(n_pad, int(batch_size))
     concrete = not traced and not any_traced((system, unbalances))
     out = _sweep_jit(
         system,
         unbalances,
-        grid,
+        padded,
         batch_size=batch_size,
         solver=solver,
         fallback=solver == "block" and not concrete,
+        singular_tol=singular_tol,
     )
-    out = tuple(x[:n] for x in out)
+    out = SpeedSolution(*(x[:n] for x in out))
     label = solver
     if solver == "block" and concrete:
-        out, label = _redo_dense(system, unbalances, np.asarray(speeds), out, batch_size)
-        out = tuple(jnp.asarray(x) for x in out)
-    resp = Response.from_sweep(system, speeds, out, label)
-    if check and concrete:
-        _raise_if_singular(resp, singular_tol)
+        forces = force_vectors(system, unbalances)
+        out, label = solve.redo_dense(
+            system, forces, np.asarray(speeds), out, batch_size, singular_tol
+        )
+        out = SpeedSolution(*(jnp.asarray(x) for x in out))
+    resp = Response.from_solution(system, speeds, out, label)
+    if throw and concrete:
+        raise_if_singular(resp, singular_tol)
     return resp
 
 
-def _raise_if_singular(resp: Response, tol: float) -> None:
-    z = np.asarray(resp.amplitudes)
-    err = np.asarray(resp.error_estimate)
-    finite = np.all(np.isfinite(z), axis=2)
-    bad = (~finite) | ~(err <= tol)
-    if not np.any(bad):
-        return
-    si, hi = np.nonzero(bad)
-    sp = np.asarray(resp.speeds)
-    names = [s.name for s in resp.system.shafts]
-    piv = np.asarray(resp.pivot_ratio)
-    lines = [
-        f"  speed {sp[i]:.9g} rad/s ({sp[i] * 30 / np.pi:.9g} rpm), harmonic of shaft "
-        f"{names[h]!r} (frequency {abs(float(resp.ratios[h])) * sp[i]:.9g} rad/s): "
-        f"estimated relative error {err[i, h]:.2e}, pivot ratio {piv[i, h]:.2e}"
-        + ("" if finite[i, h] else ", non-finite amplitudes")
-        for i, h in list(zip(si, hi, strict=True))[:8]
-    ]
-    more = f"\n  ... and {len(si) - 8} more" if len(si) > 8 else ""
-    raise SingularResponseError(
-        "unbalance_response: the dynamic stiffness is singular or nearly singular (an undamped "
-        f"resonance on the speed grid, or a free body with no support) at {len(si)} "
-        "(speed, harmonic) pair(s):\n"
-        + "\n".join(lines)
-        + more
-        + f"\nThe amplitudes there are not accurate to the requested {tol:.1e} (singular_tol). "
-        "Add damping (bearings or mesh), support every shaft, or move the grid off the "
-        "resonance; pass check=False to get the raw numbers."
+def raise_if_singular(resp: Response, tol: float, owner: str = "unbalance_response") -> None:
+    """Host side: raise ``SingularResponseError`` naming the (speed, harmonic) pairs whose
+    solves failed (status with an error bit; non-finite amplitudes count too)."""
+    code = np.asarray(resp.harmonic_status)
+    solve.status.raise_if_failed(
+        owner,
+        code,
+        np.asarray(resp.speeds),
+        tol=tol,
+        harmonics=tuple(
+            (s.name, abs(float(r))) for s, r in zip(resp.system.shafts, resp.ratios, strict=True)
+        ),
+        error_estimate=resp.error_estimate,
+        pivot_ratio=resp.pivot_ratio,
     )

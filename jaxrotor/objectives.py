@@ -37,9 +37,13 @@ diameters, material constants, gear geometry, unbalance magnitudes and angles â€
 * ``method="lse"``: ``P_T = T log sum_j exp(r_j / T)`` with an absolute temperature ``T`` (m):
   ``max r <= P_T <= max r + T ln N``.
 
-The solves use ``jnp.linalg.solve``, whose custom linear-solve rule reuses the LU factors for
-the tangent and adjoint solves (``D^T lambda = dL/dZ``): a reverse pass costs one extra
-triangular solve per speed instead of differentiating through the factorisation. All entry
+The solves are those of ``jaxrotor.solve`` (as ``unbalance_response``: the block-tridiagonal
+solver where it pays, with its backward-error check and a dense redo in the compiled code, and
+the error estimate and status of every solve). Gradients are implicit (``jaxrotor.solve``):
+the tangent and adjoint solves (``D^T lambda = dL/dZ``) reuse the factors, so a reverse pass
+costs one extra solve per speed instead of differentiating through the factorisation. With
+``throw=True`` (default) a concrete result whose solves failed (``jaxrotor.solve.status``)
+raises ``SingularResponseError``; ``throw=False`` returns the status with the result. All entry
 points are jit-compiled; the probes, the grid size and the method family are static, the speeds
 and every parameter are traced, so new values of the same shapes reuse the compiled code.
 :func:`peak_radius_grad` compiles one function for ``grid`` and ``refine`` and one for
@@ -51,7 +55,6 @@ Reference: Danskin (1967), *The theory of max-min*; physics notes sections 2-3.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from functools import partial
 from typing import Any, NamedTuple
 
@@ -60,60 +63,22 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from . import orbits
-from ._validate import is_traced, speed_values
-from .assembly import assemble_unjitted, check_speed_range
-from .harmonic import (
-    SingularResponseError,
-    _check_unbalances,
-    default_batch_size,
-    force_vectors,
-)
-from .model import Probe
+from . import orbits, solve
+from ._validate import is_traced
+from .harmonic import SingularResponseError, check_unbalances, force_vectors
+from .solve import status as st
+from .solve.grid import ProbeKey
+from .solve.grid import probe_keys as probe_keys
 from .system import System
 
 METHODS = ("grid", "refine", "pnorm", "lse")
-ProbeKey = tuple[str, int]
 
 
 # ----------------------------------------------------------------------------- validation
-def probe_keys(system: System, probes) -> tuple[tuple[ProbeKey, ...], bool]:
-    """Normalise probes to ``((shaft, node), ...)`` and say whether a single probe was given.
-
-    Accepts a ``jaxrotor.model.Probe``, a ``(shaft, node)`` pair, or a sequence of them.
-    """
-    single = isinstance(probes, Probe) or (
-        isinstance(probes, tuple) and len(probes) == 2 and isinstance(probes[0], str)
-    )
-    items = [probes] if single else list(probes)
-    if not items:
-        raise ValueError("probes: give at least one probe, e.g. [('driver', 3)].")
-    keys = []
-    for p in items:
-        if isinstance(p, Probe):
-            key = (p.shaft, int(p.node))
-        elif isinstance(p, Sequence) and len(p) == 2 and isinstance(p[0], str):
-            key = (p[0], int(p[1]))
-        else:
-            raise ValueError(
-                f"probes: each probe must be a jaxrotor.model.Probe or a (shaft, node) pair, got "
-                f"{p!r}."
-            )
-        system.dof(key[0], key[1], "u")  # raises ValueError naming shaft/node
-        keys.append(key)
-    return tuple(keys), single
-
-
-def _check_speeds(system: System, speeds) -> jax.Array:
-    if not is_traced(speeds):
-        sp = np.atleast_1d(speed_values(speeds, "objectives"))
-        if sp.ndim != 1 or sp.size == 0:
-            raise ValueError("speeds: give a non-empty 1-D array of driving speeds (rad/s).")
-        if sp.size > 1 and np.any(np.diff(sp) <= 0):
-            raise ValueError("speeds: the driving speeds must be strictly increasing (rad/s).")
-        check_speed_range(system, sp)
-        return jnp.asarray(sp)
-    return jnp.atleast_1d(jnp.asarray(speeds, dtype=jnp.float64))
+def check_speeds(system: System, speeds) -> jax.Array:
+    """A strictly increasing, non-empty speed grid (rad/s) as a float64 array; traced grids are
+    taken as they are (``jaxrotor.solve.check_grid``)."""
+    return jnp.asarray(solve.check_grid(system, speeds, "objectives", increasing=True))
 
 
 def _check_method(method: str, temperature) -> None:
@@ -127,9 +92,15 @@ def _check_method(method: str, temperature) -> None:
             )
 
 
-def _batch(system: System, n_speeds: int, batch_size: int | None) -> int:
+def batch_size_for(
+    system: System, n_speeds: int, batch_size: int | None, solver: str = "auto"
+) -> int:
+    """Speeds per vmapped batch: ``batch_size`` checked, or the default of the solver's storage
+    (``jaxrotor.solve.default_batch_size``), at most ``n_speeds``."""
     if batch_size is None:
-        batch_size = default_batch_size(system.n_dof, len(system.shafts))
+        solver = solve.choose_solver(system, solver)
+        layout = solve.blocktri.block_layout(system) if solver == "block" else None
+        batch_size = solve.default_batch_size(system.n_dof, len(system.shafts), layout=layout)
     if not (isinstance(batch_size, int) and batch_size >= 1):
         raise ValueError(f"batch_size: must be an int >= 1, got {batch_size!r}.")
     return int(min(batch_size, n_speeds))
@@ -140,29 +111,43 @@ def _concrete(x) -> bool:
 
 
 # ----------------------------------------------------------------------------- the pure core
-def amplitudes_at(system: System, forces, speed) -> jax.Array:
+def amplitudes_at(system: System, forces, speed, solver: str = "auto") -> jax.Array:
     """Complex amplitudes ``Z_k`` (n_h, n_dof) at one driving speed; pure and traceable.
 
     Solves ``(K - w_k^2 M + i w_k (C + G)) Z_k = w_k^2 F_k`` for each harmonic (shaft) k with
-    ``w_k = |r_k| Omega`` (``jaxrotor.harmonic``); ``forces`` from ``harmonic.force_vectors``.
+    ``w_k = |r_k| Omega`` (``jaxrotor.solve.solve_at_speed``); ``forces`` from
+    ``harmonic.force_vectors``. No dense redo of a failed block solve here (one speed, no batch):
+    use ``solve.solve_batch`` for that, or ``solver="dense"``.
     """
-    mats = assemble_unjitted(system, speed)
-    w = jnp.abs(system.speed_ratios()) * speed
-    cg = mats.C + mats.G
-
-    def per_harmonic(wk, fk):
-        d = mats.K - wk**2 * mats.M + 1j * wk * cg
-        # At rest there is no force and Z = 0; solve with M (positive definite) instead of the
-        # singular K of a free-floating twist, as jaxrotor.harmonic does.
-        d = jnp.where(wk == 0, mats.M.astype(d.dtype), d)
-        return jnp.linalg.solve(d, wk**2 * fk)
-
-    return jax.vmap(per_harmonic)(w, forces)
+    obj = solve.solver_object(system, solver)
+    return solve.solve_at_speed(system, forces, speed, obj).amplitudes
 
 
-def _probe_dofs(system: System, probes: tuple[ProbeKey, ...]) -> np.ndarray:
+def probe_dofs(system: System, probes: tuple[ProbeKey, ...]) -> np.ndarray:
     """(n_p, 2) global indices of ``u, v`` of each probe (static)."""
     return np.array([[system.dof(s, n, "u"), system.dof(s, n, "v")] for s, n in probes])
+
+
+_probe_dofs = probe_dofs
+
+
+def probe_solutions(
+    system: System, forces, speeds, batch_size: int, solver: str, tol=1e-6, select=None
+):
+    """``select(SpeedSolution of a batch)`` over ``speeds`` in batches, with the status of each
+    speed: ``(selected (n_speeds, ...), status (n_speeds,))``; pure and traceable.
+
+    The solves of ``jaxrotor.solve.solve_batch`` with the dense redo of failed block solves in
+    the compiled code; ``select`` keeps what the caller needs of each batch (default: the
+    amplitudes), so the full amplitudes of a long grid are never stored.
+    """
+    select = (lambda sol: sol.amplitudes) if select is None else select
+
+    def batch(sb):
+        sol = solve.solve_batch(system, forces, sb, solver, fallback=solver == "block", tol=tol)
+        return select(sol), st.reduce(sol.status, axis=1)
+
+    return solve.map_batches(batch, speeds, batch_size)
 
 
 def _radii_from_amplitudes(z, dofs: np.ndarray) -> jax.Array:
@@ -173,32 +158,44 @@ def _radii_from_amplitudes(z, dofs: np.ndarray) -> jax.Array:
     return orbits.max_radius_multi(coeffs)
 
 
+def radii_and_status(
+    system: System,
+    unbalances,
+    speeds,
+    probes: tuple[ProbeKey, ...],
+    batch_size: int,
+    solver: str = "dense",
+    tol=1e-6,
+):
+    """Exact max orbit radius (n_p, n_speeds) and status (n_speeds,); pure and traceable."""
+    forces = force_vectors(system, unbalances)
+    dofs = probe_dofs(system, probes)
+    radii, code = probe_solutions(
+        system,
+        forces,
+        speeds,
+        batch_size,
+        solver,
+        tol,
+        select=lambda sol: _radii_from_amplitudes(sol.amplitudes, dofs),
+    )
+    return radii.T, code
+
+
 def probe_radii_unjitted(
-    system: System, unbalances, speeds, probes: tuple[ProbeKey, ...], batch_size: int
+    system: System,
+    unbalances,
+    speeds,
+    probes: tuple[ProbeKey, ...],
+    batch_size: int,
+    solver: str = "auto",
 ) -> jax.Array:
     """Exact max orbit radius (n_p, n_speeds) at each probe and speed; pure and traceable."""
-    forces = force_vectors(system, unbalances)
-    dofs = _probe_dofs(system, probes)
-    radii = batched_map(
-        lambda s: _radii_from_amplitudes(amplitudes_at(system, forces, s), dofs), speeds, batch_size
-    )
-    return radii.T
+    solver = solve.choose_solver(system, solver)
+    return radii_and_status(system, unbalances, speeds, probes, batch_size, solver)[0]
 
 
-def batched_map(f, xs, batch_size: int):
-    """``f`` over the leading axis of ``xs`` in vmapped batches of ``batch_size``.
-
-    Unlike ``lax.map(f, xs, batch_size=b)``, which traces ``f`` twice when ``b`` does not divide
-    ``len(xs)`` (a scan plus a vmapped remainder: two copies of the whole solve to compile), the
-    input is padded with its last entry to a whole number of batches; one batch is a plain vmap.
-    """
-    n = xs.shape[0]
-    if n <= batch_size:
-        return jax.vmap(f)(xs)
-    n_b = -(-n // batch_size)
-    pad = jnp.concatenate([xs, jnp.broadcast_to(xs[-1:], (n_b * batch_size - n, *xs.shape[1:]))])
-    ys = lax.map(jax.vmap(f), pad.reshape(n_b, batch_size, *xs.shape[1:]))
-    return jax.tree_util.tree_map(lambda y: y.reshape(-1, *y.shape[2:])[:n], ys)
+batched_map = solve.grid.batched_map
 
 
 def smooth_max(x, temperature, *, kind: str = "pnorm", axis: int = -1) -> jax.Array:
@@ -255,8 +252,11 @@ def _search_peaks(
     n_candidates: int,
     n_zoom,
     rtol: float = 1e-9,
+    solver: str = "dense",
+    tol=1e-6,
 ):
-    """Peak speed (n_p,) of each probe's r(Omega) over [Omega_0, Omega_N]; no gradient.
+    """Peak speed (n_p,) of each probe's r(Omega) over [Omega_0, Omega_N], and the status (or
+    over every speed evaluated); no gradient.
 
     Step 0 evaluates the grid and takes the ``n_candidates`` largest local maxima (range ends
     included) with brackets ``[Omega_{j-1}, Omega_{j+1}]``. Each of up to ``n_zoom`` further steps
@@ -302,41 +302,41 @@ def _search_peaks(
         take = rs > best_r
         return lo2, hi2, jnp.where(take, xs, best_s), jnp.where(take, rs, best_r)
 
-    def cond(st):
-        k, lo, hi = st[0], st[1], st[2]
+    def cond(state):
+        k, lo, hi = state[0], state[1], state[2]
         wide = jnp.any(hi - lo > rtol * jnp.maximum(jnp.abs(hi), 1.0))
         return (k == 0) | ((k <= n_zoom) & wide)
 
-    def body(st):
-        k, lo, hi, best_s, best_r = st
+    def body(state):
+        k, lo, hi, best_s, best_r, code = state
         pts = jnp.concatenate(
             [zoom_points(lo, hi).reshape(-1), jnp.full((n_b - n_p * n_c * n_z,), speeds[-1])]
         )
-        r = probe_radii_unjitted(
-            system, unbalances, jnp.where(k == 0, grid, pts), probes, batch_size
+        r, c = radii_and_status(
+            system, unbalances, jnp.where(k == 0, grid, pts), probes, batch_size, solver, tol
         )
         init, step = from_grid(r), from_zoom(r, lo, hi, best_s, best_r)
-        return (k + 1, *(jnp.where(k == 0, a, b) for a, b in zip(init, step, strict=True)))
+        new = (jnp.where(k == 0, a, b) for a, b in zip(init, step, strict=True))
+        return (k + 1, *new, code | st.reduce(c))
 
     zeros = jnp.zeros((n_p, n_c))
-    _, _, _, best_s, best_r = lax.while_loop(cond, body, (0, zeros, zeros, zeros, zeros))
+    init = (0, zeros, zeros, zeros, zeros, jnp.int32(0))
+    _, _, _, best_s, best_r, code = lax.while_loop(cond, body, init)
     best = jnp.argmax(best_r, axis=1)[:, None]
-    return jnp.take_along_axis(best_s, best, 1)[:, 0]
+    return jnp.take_along_axis(best_s, best, 1)[:, 0], code
 
 
-def _peak_at_search(system, unbalances, speeds, probes, batch_size, n_candidates, n_zoom):
-    """``grid``/``refine``: r(p, stop_gradient(Omega*)) (n_p,) and Omega* (n_p,) (envelope)."""
-    s_star = lax.stop_gradient(
-        _search_peaks(system, unbalances, speeds, probes, batch_size, n_candidates, n_zoom)
+def _peak_at_search(
+    system, unbalances, speeds, probes, batch_size, n_candidates, n_zoom, solver, tol
+):
+    """``grid``/``refine``: r(p, stop_gradient(Omega*)) (n_p,), Omega* (n_p,) (envelope) and
+    the status."""
+    s_star, code = _search_peaks(
+        system, unbalances, speeds, probes, batch_size, n_candidates, n_zoom, 1e-9, solver, tol
     )
-    r = probe_radii_unjitted(system, unbalances, s_star, probes, len(probes))
-    return jnp.diagonal(r), s_star
-
-
-def _smooth_peak(system, unbalances, speeds, probes, batch_size, temperature, kind):
-    radii = probe_radii_unjitted(system, unbalances, speeds, probes, batch_size)
-    s_arg = speeds[jnp.argmax(lax.stop_gradient(radii), axis=1)]
-    return smooth_max(radii, temperature, kind=kind, axis=1), s_arg
+    s_star = lax.stop_gradient(s_star)
+    r, c = radii_and_status(system, unbalances, s_star, probes, len(probes), solver, tol)
+    return jnp.diagonal(r), s_star, code | st.reduce(c)
 
 
 _BRANCH = {"grid": "peak", "refine": "peak", "pnorm": "smooth", "lse": "smooth"}
@@ -353,15 +353,18 @@ def _peak_branch(
     n_zoom,
     batch_size: int,
     n_candidates: int,
+    solver: str = "dense",
+    tol=1e-6,
 ):
     """The two compiled shapes of the objective; ``k`` (index into ``METHODS``) may be traced.
+    Returns the value (n_p,), the peak speed (n_p,) and the status (n_p,) of each probe.
 
     ``branch="peak"`` serves ``grid`` (no zoom) and ``refine``; ``branch="smooth"`` serves
     ``pnorm`` and ``lse`` (both reductions of one sweep; the one not chosen gets temperature 1 so
     that it stays finite and cannot poison the gradient through the selection).
     """
     if branch == "peak":
-        return _peak_at_search(
+        value, s_arg, code = _peak_at_search(
             system,
             unbalances,
             speeds,
@@ -369,12 +372,17 @@ def _peak_branch(
             batch_size,
             n_candidates,
             jnp.where(k == 1, n_zoom, 0),
+            solver,
+            tol,
         )
-    radii = probe_radii_unjitted(system, unbalances, speeds, probes, batch_size)
-    s_arg = speeds[jnp.argmax(lax.stop_gradient(radii), axis=1)]
-    vp = smooth_max(radii, jnp.where(k == 2, temperature, 1.0), kind="pnorm", axis=1)
-    vl = smooth_max(radii, jnp.where(k == 3, temperature, 1.0), kind="lse", axis=1)
-    return jnp.where(k == 2, vp, vl), s_arg
+    else:
+        radii, c = radii_and_status(system, unbalances, speeds, probes, batch_size, solver, tol)
+        s_arg = speeds[jnp.argmax(lax.stop_gradient(radii), axis=1)]
+        vp = smooth_max(radii, jnp.where(k == 2, temperature, 1.0), kind="pnorm", axis=1)
+        vl = smooth_max(radii, jnp.where(k == 3, temperature, 1.0), kind="lse", axis=1)
+        value, code = jnp.where(k == 2, vp, vl), st.reduce(c)
+    finite = jnp.isfinite(lax.stop_gradient(value))
+    return value, s_arg, code | st.flag(~finite, st.NON_FINITE)
 
 
 def peak_radius_unjitted(
@@ -388,13 +396,16 @@ def peak_radius_unjitted(
     batch_size: int = 64,
     n_candidates: int = 2,
     n_zoom: int = 60,
+    solver: str = "auto",
+    singular_tol=1e-6,
 ):
-    """Peak radius (n_p,) and the speed of each peak (n_p,); pure and traceable.
+    """Peak radius (n_p,), the speed of each peak (n_p,) and the status of each (n_p,); pure
+    and traceable.
 
     For the smooth maxima the speed returned is the grid argmax (a smooth maximum has no
     maximiser). ``grid`` and ``refine`` evaluate the radius, with gradient, only at the peak
     speed found by a gradient-free search (envelope theorem); the smooth maxima differentiate the
-    whole sweep.
+    whole sweep. The status is the or of every solve's status (``jaxrotor.solve.status``).
     """
     return _peak_branch(
         system,
@@ -407,26 +418,52 @@ def peak_radius_unjitted(
         n_zoom,
         batch_size,
         n_candidates,
+        solve.choose_solver(system, solver),
+        singular_tol,
     )
 
 
-_STATIC = ("probes", "branch", "batch_size", "n_candidates")
+_STATIC = ("probes", "branch", "batch_size", "n_candidates", "solver")
 _peak_jit = jax.jit(_peak_branch, static_argnames=_STATIC)
-_radii_jit = jax.jit(probe_radii_unjitted, static_argnames=("probes", "batch_size"))
+_radii_jit = jax.jit(radii_and_status, static_argnames=("probes", "batch_size", "solver"))
 
 
 @partial(jax.jit, static_argnames=_STATIC)
 def _peak_grad_jit(
-    system, unbalances, speeds, probes, branch, k, temperature, n_zoom, batch_size, n_candidates
+    system,
+    unbalances,
+    speeds,
+    probes,
+    branch,
+    k,
+    temperature,
+    n_zoom,
+    batch_size,
+    n_candidates,
+    solver,
+    tol,
 ):
     def f(params):
-        v, s = _peak_branch(
-            *params, speeds, probes, branch, k, temperature, n_zoom, batch_size, n_candidates
+        v, s, c = _peak_branch(
+            *params,
+            speeds,
+            probes,
+            branch,
+            k,
+            temperature,
+            n_zoom,
+            batch_size,
+            n_candidates,
+            solver,
+            tol,
         )
-        return v, (v, s)
+        return v, (v, s, c)
 
-    jac, (value, speed) = jax.jacrev(f, has_aux=True)((system, unbalances))
-    return value, speed, jac
+    jac, (value, speed, code) = jax.jacrev(f, has_aux=True)((system, unbalances))
+    leaves = jax.tree.leaves(jac)
+    finite = jnp.stack([jnp.all(jnp.isfinite(x.reshape(x.shape[0], -1)), axis=1) for x in leaves])
+    code = code | st.flag(~jnp.all(finite, axis=0), st.NON_FINITE)
+    return value, speed, code, jac
 
 
 def _traced_args(method, temperature, n_zoom):
@@ -438,15 +475,23 @@ def _traced_args(method, temperature, n_zoom):
     )
 
 
-def _raise_if_bad(values, what: str) -> None:
-    if _concrete(values) and not all(
-        np.all(np.isfinite(np.asarray(v))) for v in jax.tree_util.tree_leaves(values)
-    ):
+def _raise_if_bad(code, speeds, what: str, tol: float) -> None:
+    """Host side, concrete results only: raise where a status failed (naming the speeds of the
+    failed solves for a sweep; the failure kind for a peak)."""
+    if not _concrete(code):
+        return
+    code = np.asarray(code)
+    if what == "probe_radii":
+        if not _concrete(speeds):
+            speeds = np.full(code.shape, np.nan)
+        st.raise_if_failed(what, code, np.asarray(speeds), tol=tol)
+    elif np.any(st.failed(code)):
         raise SingularResponseError(
-            f"{what}: the result is not finite (a singular dynamic stiffness at an undamped "
-            f"resonance on the speed grid, or a bearing table that does not cover the speeds). "
-            f"Add damping, move the grid off the resonance or extend the table; "
-            f"jaxrotor.unbalance_response(..., check=True) names the speeds."
+            f"{what}: the result is not trustworthy ({st.describe(np.bitwise_or.reduce(code))}): "
+            f"a singular dynamic stiffness at an undamped resonance on the speed grid, or a "
+            f"bearing table that does not cover the speeds. Add damping, move the grid off the "
+            f"resonance or extend the table; jaxrotor.unbalance_response names the speeds. "
+            f"Pass throw=False to get the value with its status."
         )
 
 
@@ -457,27 +502,47 @@ def _check_search(n_candidates, n_zoom) -> None:
         raise ValueError(f"n_zoom: must be an int >= 0, got {n_zoom!r}.")
 
 
+def _prepared(system, unbalances, speeds, probes, batch_size, solver):
+    keys, single = probe_keys(system, probes)
+    unbalances = check_unbalances(system, unbalances)
+    speeds = check_speeds(system, speeds)
+    solver = solve.choose_solver(system, solver)
+    batch = batch_size_for(system, speeds.shape[0], batch_size, solver)
+    return keys, single, unbalances, speeds, batch, solver
+
+
 # ----------------------------------------------------------------------------- public API
 def probe_radii(
-    system: System, unbalances, speeds, probes, *, batch_size: int | None = None
-) -> jax.Array:
+    system: System,
+    unbalances,
+    speeds,
+    probes,
+    *,
+    batch_size: int | None = None,
+    throw: bool = True,
+    singular_tol: float = 1e-6,
+    solver: str = "auto",
+):
     """Exact maximum orbit radius (m) at each probe and driving speed: (n_p, n_speeds).
 
     ``probes``: ``Probe``/``(shaft, node)`` or a sequence of them (a single probe gives
     (n_speeds,)). Differentiable w.r.t. ``system`` and ``unbalances`` (all leaves).
+    ``throw=True``: raise ``SingularResponseError`` naming the speeds whose solves failed
+    (concrete inputs); ``throw=False``: return ``(radii, status)`` with the int32 (n_speeds,)
+    status codes (``jaxrotor.solve.status``), usable under ``jit``/``vmap``/``grad``.
+    ``solver``: as ``unbalance_response``.
     """
-    keys, single = probe_keys(system, probes)
-    unbalances = _check_unbalances(system, unbalances)
-    speeds = _check_speeds(system, speeds)
-    out = _radii_jit(
-        system,
-        unbalances,
-        speeds,
-        probes=keys,
-        batch_size=_batch(system, speeds.shape[0], batch_size),
+    keys, single, unbalances, speeds, batch, solver = _prepared(
+        system, unbalances, speeds, probes, batch_size, solver
     )
-    _raise_if_bad(out, "probe_radii")
-    return out[0] if single else out
+    out, code = _radii_jit(
+        system, unbalances, speeds, probes=keys, batch_size=batch, solver=solver, tol=singular_tol
+    )
+    code = code | st.flag(~jnp.all(jnp.isfinite(out), axis=0), st.NON_FINITE)
+    if throw:
+        _raise_if_bad(code, speeds, "probe_radii", singular_tol)
+    out = out[0] if single else out
+    return out if throw else (out, code)
 
 
 def peak_radius(
@@ -492,6 +557,9 @@ def peak_radius(
     n_candidates: int = 2,
     n_zoom: int = 60,
     return_speed: bool = False,
+    throw: bool = True,
+    singular_tol: float = 1e-6,
+    solver: str = "auto",
 ):
     r"""Peak orbit radius (m) of each probe over the driving ``speeds`` (rad/s).
 
@@ -507,8 +575,10 @@ def peak_radius(
         ``<= n^tau - 1``), metres for ``"lse"`` (overshoot ``<= T ln n``).
       n_candidates, n_zoom: ``"refine"`` settings (grid maxima refined; most zoom steps).
       return_speed: also return the speed (rad/s) of each peak (grid argmax for smooth maxima).
-
-    Raises ``SingularResponseError`` when the (concrete) result is not finite.
+      throw: ``True``: raise ``SingularResponseError`` when a (concrete) solve failed or the
+        result is not finite; ``False``: also return the status of each probe (the or over
+        every solve used, ``jaxrotor.solve.status``) as the last element of a tuple.
+      singular_tol, solver: as ``unbalance_response``.
 
     Example::
 
@@ -517,22 +587,28 @@ def peak_radius(
     """
     _check_method(method, temperature)
     _check_search(n_candidates, n_zoom)
-    keys, single = probe_keys(system, probes)
-    unbalances = _check_unbalances(system, unbalances)
-    speeds = _check_speeds(system, speeds)
-    value, speed = _peak_jit(
+    keys, single, unbalances, speeds, batch, solver = _prepared(
+        system, unbalances, speeds, probes, batch_size, solver
+    )
+    value, speed, code = _peak_jit(
         system,
         unbalances,
         speeds,
         keys,
         *_traced_args(method, temperature, n_zoom),
-        _batch(system, speeds.shape[0], batch_size),
+        batch,
         n_candidates,
+        solver,
+        singular_tol,
     )
-    _raise_if_bad(value, "peak_radius")
+    if throw:
+        _raise_if_bad(code, speeds, "peak_radius", singular_tol)
     if single:
-        value, speed = value[0], speed[0]
-    return (value, speed) if return_speed else value
+        value, speed, code = value[0], speed[0], code[0]
+    out = (value, speed) if return_speed else (value,)
+    if not throw:
+        out = (*out, code)
+    return out[0] if len(out) == 1 else out
 
 
 class PeakGradient(NamedTuple):
@@ -541,12 +617,14 @@ class PeakGradient(NamedTuple):
     ``value`` and ``speed`` have shape (n_p,) (scalars for a single probe); ``system`` and
     ``unbalances`` are pytrees shaped like the model whose leaves carry a leading (n_p,) axis
     (none for a single probe): ``system.bearings[2].kxx[i]`` is ``d peak_i / d kxx``.
+    ``status``: int32 per probe (``jaxrotor.solve.status``; non-finite gradients count).
     """
 
     value: Any
     speed: Any
     system: Any
     unbalances: Any
+    status: Any = None
 
 
 def peak_radius_grad(
@@ -560,30 +638,36 @@ def peak_radius_grad(
     batch_size: int | None = None,
     n_candidates: int = 2,
     n_zoom: int = 60,
+    throw: bool = True,
+    singular_tol: float = 1e-6,
+    solver: str = "auto",
 ) -> PeakGradient:
     """Peaks of :func:`peak_radius` and their gradients w.r.t. ALL parameters, compiled once.
 
     ``jax.jacrev`` over the probes: one reverse pass per probe, every parameter at once. The
     compiled function is shared by ``grid`` and ``refine`` and by ``pnorm`` and ``lse`` (the
     method is a run-time argument inside each pair), per model structure, probe set and grid
-    size.
+    size. ``throw``: as :func:`peak_radius` (the status is always in ``PeakGradient.status``).
     """
     _check_method(method, temperature)
     _check_search(n_candidates, n_zoom)
-    keys, single = probe_keys(system, probes)
-    unbalances = _check_unbalances(system, unbalances)
-    speeds = _check_speeds(system, speeds)
-    value, speed, (g_sys, g_unb) = _peak_grad_jit(
+    keys, single, unbalances, speeds, batch, solver = _prepared(
+        system, unbalances, speeds, probes, batch_size, solver
+    )
+    value, speed, code, (g_sys, g_unb) = _peak_grad_jit(
         system,
         unbalances,
         speeds,
         keys,
         *_traced_args(method, temperature, n_zoom),
-        _batch(system, speeds.shape[0], batch_size),
+        batch,
         n_candidates,
+        solver,
+        singular_tol,
     )
-    _raise_if_bad((value, g_sys, g_unb), "peak_radius_grad")
+    if throw:
+        _raise_if_bad(code, speeds, "peak_radius_grad", singular_tol)
     if single:
-        value, speed = value[0], speed[0]
+        value, speed, code = value[0], speed[0], code[0]
         g_sys, g_unb = jax.tree_util.tree_map(lambda x: x[0], (g_sys, g_unb))
-    return PeakGradient(value, speed, g_sys, g_unb)
+    return PeakGradient(value, speed, g_sys, g_unb, code)

@@ -106,14 +106,14 @@ def _family(name: str) -> tuple[str, str]:
     return head, field
 
 
-def _glob(pattern: str) -> re.Pattern:
+def glob_pattern(pattern: str) -> re.Pattern:
     """Glob with ``*`` and ``?`` only: brackets are literal (``bearings[*].kxx``)."""
     out = "".join(".*" if c == "*" else "." if c == "?" else re.escape(c) for c in pattern)
     return re.compile(out + r"\Z")
 
 
 def _matches(patterns, name: str) -> bool:
-    return any(_glob(p).match(name) for p in patterns)
+    return any(glob_pattern(p).match(name) for p in patterns)
 
 
 def parameters(
@@ -143,7 +143,7 @@ def parameters(
     for full, li, idx, v in raw:
         head = full.split(".")[0]
         where = _component(system, unbalances, head)
-        user = [s for p, s in refs.items() if _glob(p).match(full)]
+        user = [s for p, s in refs.items() if glob_pattern(p).match(full)]
         if re.sub(r"\[\d+\]$", "", full).endswith("angle"):
             kind, scale = "angle", 1.0
         elif user:

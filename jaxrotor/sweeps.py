@@ -40,7 +40,6 @@ arrays that ``sharded_unbalance_response`` returns.
 
 from __future__ import annotations
 
-import functools
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -52,11 +51,12 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
-from . import blocktri, harmonic, orbits
+from . import harmonic, orbits, solve
 from ._pytree import pytree_dataclass
-from ._validate import any_traced, is_traced, speed_values
-from .assembly import check_speed_range
-from .harmonic import Response, Unbalance
+from ._validate import any_traced, is_traced
+from .harmonic import Response, Unbalance, check_unbalances, raise_if_singular, uncoupled
+from .solve import SpeedSolution
+from .solve import status as st
 from .system import System
 
 #: Name of the mesh axis that speed grids and Monte Carlo samples are split over.
@@ -93,14 +93,25 @@ def _mesh_size(mesh: Mesh | None, owner: str) -> int:
 
 
 def _sharded_sweep(
-    system: System, unbalances, speeds, batch_size: int, mesh: Mesh, solver: str, fallback: bool
+    system: System,
+    unbalances,
+    speeds,
+    batch_size: int,
+    mesh: Mesh,
+    solver: str,
+    fallback: bool,
+    singular_tol=1e-6,
 ):
-    """``harmonic._sweep`` on each device's part of ``speeds`` (system and forces replicated)."""
-    body = functools.partial(
-        harmonic._sweep, batch_size=batch_size, solver=solver, fallback=fallback
-    )
-    return jax.shard_map(body, mesh=mesh, in_specs=(P(), P(), P(AXIS)), out_specs=P(AXIS))(
-        system, unbalances, speeds
+    """``harmonic.response_sweep`` on each device's part of ``speeds`` (system and forces
+    replicated)."""
+
+    def body(system, unbalances, speeds, tol):
+        return harmonic.response_sweep_unjitted(
+            system, unbalances, speeds, batch_size, solver, fallback, tol
+        )
+
+    return jax.shard_map(body, mesh=mesh, in_specs=(P(), P(), P(AXIS), P()), out_specs=P(AXIS))(
+        system, unbalances, speeds, singular_tol
     )
 
 
@@ -117,34 +128,31 @@ def _run_sweep(
     mesh: Mesh | None,
     solver: str = "dense",
     fallback: bool = False,
-):
-    """(Z, residual, pivot ratio, error estimate) of ``speeds``, on one device or over a mesh.
+    singular_tol: float = 1e-6,
+) -> SpeedSolution:
+    """The ``SpeedSolution`` of ``speeds``, on one device or over a mesh.
 
     ``solver``: ``"block"`` or ``"dense"``; ``fallback``: redo failed block solves densely in
-    the compiled code (``harmonic._sweep``).
+    the compiled code (``jaxrotor.solve.speed.solve_batch``).
     """
     kw = dict(batch_size=batch_size, solver=solver, fallback=fallback and solver == "block")
+    tol = jnp.asarray(singular_tol, jnp.float64)
     if mesh is None:
-        return harmonic._sweep_jit(system, unbalances, jnp.asarray(speeds), **kw)
+        return harmonic.response_sweep(
+            system, unbalances, jnp.asarray(speeds), **kw, singular_tol=tol
+        )
     speeds = jax.device_put(speeds, NamedSharding(mesh, P(AXIS)))
-    return _sharded_sweep_jit(system, unbalances, speeds, mesh=mesh, **kw)
+    return SpeedSolution(
+        *_sharded_sweep_jit(system, unbalances, speeds, mesh=mesh, **kw, singular_tol=tol)
+    )
 
 
 # ============================================================================= shared checks
 def _prepare(system: System, unbalances, speeds, coupled: bool, owner: str):
     if not coupled:
-        system = harmonic.uncoupled(system)
-    unbalances = harmonic._check_unbalances(system, unbalances)
-    if is_traced(speeds):
-        raise ValueError(
-            f"{owner}: speeds must be concrete (the grid is split on the host); "
-            f"inside jit use jaxrotor.unbalance_response."
-        )
-    sp = np.atleast_1d(speed_values(speeds, owner))
-    if sp.ndim != 1 or sp.size == 0:
-        raise ValueError(f"{owner}: speeds: give a non-empty 1-D array of driving speeds (rad/s).")
-    check_speed_range(system, sp)
-    return system, unbalances, sp
+        system = uncoupled(system)
+    unbalances = check_unbalances(system, unbalances)
+    return system, unbalances, solve.check_grid(system, speeds, owner, traced_ok=False)
 
 
 def _positive_int(x, field: str, owner: str) -> int:
@@ -186,21 +194,12 @@ def _layout(
         )
         cpu_devices = len(here) > 1 and all(d.platform == "cpu" for d in here)
         n_h = len(system.shafts)
-        layout = blocktri.block_layout(system) if solver == "block" else None
+        layout = solve.blocktri.block_layout(system) if solver == "block" else None
         batch_size = (
-            1 if cpu_devices else harmonic.default_batch_size(system.n_dof, n_h, layout=layout)
+            1 if cpu_devices else solve.default_batch_size(system.n_dof, n_h, layout=layout)
         )
-    batch = harmonic.equal_batches(local, _positive_int(batch_size, "batch_size", owner))
+    batch = solve.equal_batches(local, _positive_int(batch_size, "batch_size", owner))
     return -(-local // batch) * batch * n_dev, batch
-
-
-def _padded(x: np.ndarray, lo: int, size: int) -> np.ndarray:
-    """``x[lo:lo + size]`` along axis 0, padded with copies of its last row to length ``size``."""
-    part = x[lo : lo + size]
-    if part.shape[0] == size:
-        return part
-    pad = np.repeat(part[-1:], size - part.shape[0], axis=0)
-    return np.concatenate([part, pad])
 
 
 def _host(x) -> np.ndarray:
@@ -223,9 +222,10 @@ def chunked_unbalance_response(
     progress: ProgressCallback | None = None,
     coupled: bool = True,
     batch_size: int | None = None,
-    check: bool = True,
+    throw: bool = True,
     singular_tol: float = 1e-6,
     solver: str = "auto",
+    check: bool | None = None,
 ) -> Response:
     """``jaxrotor.unbalance_response`` over ``speeds`` (rad/s), ``chunk`` speeds per compiled call.
 
@@ -235,7 +235,7 @@ def chunked_unbalance_response(
     device, one chunk's results and one batch's working set (see the module docstring).
 
     Args:
-      system, unbalances, coupled, check, singular_tol, solver: as ``unbalance_response``
+      system, unbalances, coupled, throw, singular_tol, solver: as ``unbalance_response``
         (block solves that fail their check are redone densely on the host, or in the
         compiled code when the system or the unbalances are traced).
       speeds: (n,) concrete driving speeds (rad/s, >= 0).
@@ -266,14 +266,15 @@ def chunked_unbalance_response(
       True
     """
     owner = "chunked_unbalance_response"
+    throw = throw if check is None else check
     system, unbalances, sp = _prepare(system, unbalances, speeds, coupled, owner)
     solver = harmonic.choose_solver(system, solver)
     n = sp.size
     size, batch = _layout(system, chunk, n, batch_size, mesh, owner, solver)
     traced = any_traced((system, unbalances))
     n_h, n_dof = len(system.shafts), system.n_dof
-    shapes = ((n, n_h, n_dof), (n, n_h), (n, n_h), (n, n_h))
-    dtypes = (np.complex128, np.float64, np.float64, np.float64)
+    shapes = ((n, n_h, n_dof), (n, n_h), (n, n_h), (n, n_h), (n, n_h))
+    dtypes = (np.complex128, np.float64, np.float64, np.float64, np.int32)
     host = None if traced else [np.empty(s, d) for s, d in zip(shapes, dtypes, strict=True)]
     parts: list[tuple] = []
 
@@ -294,20 +295,28 @@ def chunked_unbalance_response(
         collect(
             lo,
             _run_sweep(
-                system, unbalances, _padded(sp, lo, size), batch, mesh, solver, fallback=traced
+                system,
+                unbalances,
+                solve.grid.window(sp, lo, size),
+                batch,
+                mesh,
+                solver,
+                fallback=traced,
+                singular_tol=singular_tol,
             ),
         )
 
     if traced:
-        out = tuple(jnp.concatenate(xs) for xs in zip(*parts, strict=True))
-        resp = Response.from_sweep(system, jnp.asarray(sp), out, solver)
+        out = SpeedSolution(*(jnp.concatenate(xs) for xs in zip(*parts, strict=True)))
+        resp = Response.from_solution(system, jnp.asarray(sp), out, solver)
     else:
-        label = solver
+        label, host = solver, SpeedSolution(*host)
         if solver == "block":
-            host, label = harmonic._redo_dense(system, unbalances, sp, host, batch)
-        resp = Response.from_sweep(system, sp, host, label)
-    if check and not traced:
-        harmonic._raise_if_singular(resp, singular_tol)
+            forces = harmonic.force_vectors(system, unbalances)
+            host, label = solve.redo_dense(system, forces, sp, host, batch, singular_tol)
+        resp = Response.from_solution(system, sp, host, label)
+    if throw and not traced:
+        raise_if_singular(resp, singular_tol, owner)
     return resp
 
 
@@ -319,9 +328,10 @@ def sharded_unbalance_response(
     mesh: Mesh | None = None,
     coupled: bool = True,
     batch_size: int | None = None,
-    check: bool = True,
+    throw: bool = True,
     singular_tol: float = 1e-6,
     solver: str = "auto",
+    check: bool | None = None,
 ) -> Response:
     """``jaxrotor.unbalance_response`` with the speed grid split over the devices of ``mesh``.
 
@@ -343,18 +353,28 @@ def sharded_unbalance_response(
       was needed (otherwise dropping the padding gathers them onto every device).
     """
     owner = "sharded_unbalance_response"
+    throw = throw if check is None else check
     system, unbalances, sp = _prepare(system, unbalances, speeds, coupled, owner)
     solver = harmonic.choose_solver(system, solver)
     mesh = speed_mesh() if mesh is None else mesh
     n = sp.size
     size, batch = _layout(system, n, n, batch_size, mesh, owner, solver)
-    out = _run_sweep(system, unbalances, _padded(sp, 0, size), batch, mesh, solver, fallback=True)
+    out = _run_sweep(
+        system,
+        unbalances,
+        solve.grid.window(sp, 0, size),
+        batch,
+        mesh,
+        solver,
+        fallback=True,
+        singular_tol=singular_tol,
+    )
     if size != n:
-        out = tuple(x[:n] for x in out)
-    resp = Response.from_sweep(system, jnp.asarray(sp), out, solver)
-    if check and not any_traced((system, unbalances)):
-        host = tuple(_host(x) for x in out)
-        harmonic._raise_if_singular(Response.from_sweep(system, sp, host, solver), singular_tol)
+        out = SpeedSolution(*(x[:n] for x in out))
+    resp = Response.from_solution(system, jnp.asarray(sp), out, solver)
+    if throw and not any_traced((system, unbalances)):
+        host = SpeedSolution(*(_host(x) for x in out))
+        raise_if_singular(Response.from_solution(system, sp, host, solver), singular_tol, owner)
     return resp
 
 
@@ -400,6 +420,8 @@ class MonteCarloResponse:
       error_estimate: (n_speeds, n_h) the largest estimated relative error of the unit-unbalance
         solves (``Response.error_estimate``); a sample's error is at most this times
         ``sum_j |c_j| |Z_j| / |sum_j c_j Z_j|`` (its cancellation factor).
+      status: int32 (n_speeds,) status code of the unit solves per speed
+        (``jaxrotor.solve.status``), the or over harmonics and locations.
     """
 
     system: System
@@ -408,6 +430,7 @@ class MonteCarloResponse:
     nodes: tuple[tuple[str, int], ...]
     amplitudes: Any
     error_estimate: Any
+    status: Any = None
 
     def _node(self, shaft: str, node: int) -> int:
         try:
@@ -438,24 +461,24 @@ class MonteCarloResponse:
         return 2.0 * self.max_radius(shaft, node)
 
 
-def _unit_solve(system: System, unit_forces, owner, dofs: np.ndarray, speed, solver: str):
+def _unit_solve(system: System, unit_forces, owner, dofs: np.ndarray, speed, solver: str, tol):
     """Unit-unbalance amplitudes at ``dofs`` (n_unb, n_out) and diagnostics (n_h,) at a speed.
 
-    ``vmap`` over the unbalance locations of the solver's ``_solve_one``: only the right-hand
-    sides are batched, so the matrices and their factors are computed once per harmonic.
+    ``vmap`` over the unbalance locations of ``solve.solve_at_speed``: only the right-hand sides
+    are batched, so the matrices and their factors are computed once per harmonic.
     """
-    if solver == "block":
-        layout = blocktri.block_layout(system)
-        z, resid, piv, err = jax.vmap(harmonic._solve_one_block, in_axes=(None, None, 0, None))(
-            system, layout, unit_forces, speed
-        )
-    else:
-        z, resid, piv, err = jax.vmap(harmonic._solve_one, in_axes=(None, 0, None))(
-            system, unit_forces, speed
-        )
-    finite = jnp.all(jnp.isfinite(z), axis=(0, 2))
-    zsel = z[np.arange(owner.size), owner][:, dofs]
-    return zsel, jnp.max(resid, axis=0), piv[0], jnp.max(err, axis=0), finite
+    obj = solve.solver_object(system, solver)
+    sol = jax.vmap(solve.solve_at_speed, in_axes=(None, 0, None, None, None, None))(
+        system, unit_forces, speed, obj, None, tol
+    )
+    zsel = sol.amplitudes[np.arange(owner.size), owner][:, dofs]
+    return (
+        zsel,
+        jnp.max(sol.residual, axis=0),
+        sol.pivot_ratio[0],
+        jnp.max(sol.error_estimate, axis=0),
+        st.reduce(sol.status, axis=0),
+    )
 
 
 def _unit_sweep(
@@ -465,24 +488,29 @@ def _unit_sweep(
     dofs: tuple[int, ...],
     batch_size: int,
     solver: str = "dense",
+    singular_tol=1e-6,
 ):
     owner = np.array([system.shaft_index(u.shaft) for u in unbalances])
     unit = jnp.stack(
         [harmonic.force_vectors(system, [Unbalance(u.shaft, u.node, 1.0, 0.0)]) for u in unbalances]
     )
     idx = np.asarray(dofs)
-    return jax.lax.map(
-        lambda s: _unit_solve(system, unit, owner, idx, s, solver), speeds, batch_size=batch_size
+    return solve.grid.batched_map(
+        lambda s: _unit_solve(system, unit, owner, idx, s, solver, singular_tol), speeds, batch_size
     )
 
 
 _unit_sweep_jit = jax.jit(_unit_sweep, static_argnames=("dofs", "batch_size", "solver"))
 
 
-def _sharded_unit_sweep(system, unbalances, speeds, dofs, batch_size, mesh, solver="dense"):
-    body = functools.partial(_unit_sweep, dofs=dofs, batch_size=batch_size, solver=solver)
-    return jax.shard_map(body, mesh=mesh, in_specs=(P(), P(), P(AXIS)), out_specs=P(AXIS))(
-        system, unbalances, speeds
+def _sharded_unit_sweep(
+    system, unbalances, speeds, dofs, batch_size, mesh, solver="dense", singular_tol=1e-6
+):
+    def body(system, unbalances, speeds, tol):
+        return _unit_sweep(system, unbalances, speeds, dofs, batch_size, solver, tol)
+
+    return jax.shard_map(body, mesh=mesh, in_specs=(P(), P(), P(AXIS), P()), out_specs=P(AXIS))(
+        system, unbalances, speeds, singular_tol
     )
 
 
@@ -531,9 +559,10 @@ def monte_carlo_unbalance_response(
     progress: ProgressCallback | None = None,
     coupled: bool = True,
     batch_size: int | None = None,
-    check: bool = True,
+    throw: bool = True,
     singular_tol: float = 1e-6,
     solver: str = "auto",
+    check: bool | None = None,
 ) -> MonteCarloResponse:
     """Unbalance responses of ``n_samples`` unbalance sets at fixed locations, at ``nodes``.
 
@@ -544,7 +573,8 @@ def monte_carlo_unbalance_response(
     responses: equal to ``unbalance_response`` of that set to rounding (tested to 1e-12).
 
     Args:
-      system, coupled, batch_size, check, singular_tol: as ``unbalance_response``.
+      system, coupled, batch_size, throw, singular_tol: as ``unbalance_response``
+        (``check``: the former name of ``throw``).
       solver: as ``unbalance_response``; a speed chunk in which a block solve fails its
         check is redone with the dense LU.
       unbalances: ``Unbalance`` objects giving the locations (shaft, node).
@@ -565,6 +595,7 @@ def monte_carlo_unbalance_response(
       n_nodes, 2), i.e. ``n_samples x n_speeds x n_h x n_nodes x 32`` bytes.
     """
     owner = "monte_carlo_unbalance_response"
+    throw = throw if check is None else check
     system, unbalances, sp = _prepare(system, unbalances, speeds, coupled, owner)
     if any_traced((system, unbalances)):
         raise ValueError(
@@ -604,10 +635,11 @@ def monte_carlo_unbalance_response(
     err = np.empty((n, n_h))
     piv = np.empty((n, n_h))
     resid = np.empty((n, n_h))
-    finite = np.empty((n, n_h), dtype=bool)
+    code = np.empty((n, n_h), dtype=np.int32)
+    tol = jnp.asarray(singular_tol, jnp.float64)
     for lo in range(0, n, size):
         m = min(size, n - lo)
-        chunk_speeds = _padded(sp, lo, size)
+        chunk_speeds = solve.grid.window(sp, lo, size)
 
         def unit_sweep(which, chunk_speeds=chunk_speeds):
             if mesh is None:
@@ -618,20 +650,31 @@ def monte_carlo_unbalance_response(
                     dofs=dofs,
                     batch_size=batch,
                     solver=which,
+                    singular_tol=tol,
                 )
             placed = jax.device_put(chunk_speeds, NamedSharding(mesh, P(AXIS)))
             unit, *diag = _sharded_unit_sweep_jit(
-                system, unbalances, placed, dofs=dofs, batch_size=batch, mesh=mesh, solver=which
+                system,
+                unbalances,
+                placed,
+                dofs=dofs,
+                batch_size=batch,
+                mesh=mesh,
+                solver=which,
+                singular_tol=tol,
             )
             return jax.device_put(unit, NamedSharding(mesh, P())), *diag  # replicated
 
         unit, *diag = unit_sweep(solver)
-        if solver == "block" and not np.all(_host(diag[0]) <= harmonic.BLOCK_BACKWARD_TOL):
+        redone = solver == "block" and np.any((_host(diag[3]) & st.BLOCK_UNCHECKED) != 0)
+        if redone:
             unit, *diag = unit_sweep("dense")  # a block solve failed its check: redo the chunk
-        for dst, x in zip((resid, piv, err, finite), diag, strict=True):
+        for dst, x in zip((resid, piv, err, code), diag, strict=True):
             dst[lo : lo + m] = _host(x)[:m]
+        if redone:
+            code[lo : lo + m] |= st.REFINED_DENSE
         for s0 in range(0, n_s, s_size):
-            c = _padded(coef, s0, s_size)
+            c = solve.grid.window(coef, s0, s_size)
             c = jnp.asarray(c) if mesh is None else jax.device_put(c, NamedSharding(mesh, P(AXIS)))
             z = _host(_combine(c, onehot, unit))  # (s_size, size, n_h, 2 n_nodes)
             ms = min(s_size, n_s - s0)
@@ -639,17 +682,17 @@ def monte_carlo_unbalance_response(
         if progress is not None:
             progress(lo + m, n)
 
-    if check:
-        flags = Response(
-            system=system,
-            speeds=sp,
-            ratios=system.speed_ratios(),
-            amplitudes=np.where(finite, 0.0, np.nan)[:, :, None],
-            residual=resid,
-            pivot_ratio=piv,
+    if throw:
+        ratios = np.abs(np.asarray(system.speed_ratios()))
+        st.raise_if_failed(
+            owner,
+            code,
+            sp,
+            tol=singular_tol,
+            harmonics=tuple((s.name, float(r)) for s, r in zip(system.shafts, ratios, strict=True)),
             error_estimate=err,
+            pivot_ratio=piv,
         )
-        harmonic._raise_if_singular(flags, singular_tol)
     return MonteCarloResponse(
         system=system,
         speeds=sp,
@@ -657,4 +700,5 @@ def monte_carlo_unbalance_response(
         nodes=nodes,
         amplitudes=out,
         error_estimate=err,
+        status=np.bitwise_or.reduce(code, axis=1),
     )

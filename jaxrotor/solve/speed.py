@@ -1,0 +1,225 @@
+"""The solves of one driving speed, of a batch of speeds, and of a whole grid.
+
+For each driving speed ``Omega`` and each harmonic k (shaft k, frequency ``w_k = |r_k| Omega``)::
+
+    D(Omega, w_k) Z_k = w_k^2 F_k,      D = K - w^2 M + i w (C + G)   (solve.stiffness)
+
+with ``F_k`` the force per unit ``w^2`` (``jaxrotor.harmonic.force_vectors``). One factorisation
+per (speed, harmonic), by the solver chosen (``choose_solver``), with the error estimate and
+status of ``jaxrotor.solve.solvers`` and the bearing-table check (``status.OUT_OF_TABLE``).
+A grid is ONE ``lax.map`` over batches (each batch vmapped; ``grid.map_batches``). Block solves
+that fail their backward-error check are redone with the dense LU: in the compiled code per
+batch (``fallback=True``; ``lax.cond``, the dense branch under ``jax.checkpoint`` so that a
+reverse pass stores no dense factors), or on the host (``redo_dense``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import lax
+
+from ..system import DOFS_PER_NODE
+from . import blocktri
+from . import status as st
+from .grid import map_batches
+from .solvers import Auto, BlockTridiagonal, Dense, linear_solve
+from .stiffness import dynamic_stiffness, stiffness_bound
+
+#: Solver names of the public entry points: see ``choose_solver``.
+SOLVERS = ("auto", "block", "dense")
+
+
+def choose_solver(system, solver: str = "auto") -> str:
+    """``"block"`` or ``"dense"``: the solver the response entry points use for ``system``.
+
+    * ``"dense"``: one LU with partial pivoting of the full ``n x n`` dynamic stiffness per
+      (speed, harmonic), O(n^3) (``solve.Dense``).
+    * ``"block"``: the block-tridiagonal LU of ``jaxrotor.solve.blocktri`` on the node ordering
+      that makes the matrices block-tridiagonal (gear meshes and inter-shaft bearings included),
+      O(n b^2) with blocks of ``b`` DOFs; refined once and checked (``BLOCK_BACKWARD_TOL``);
+      any solve that fails the check is redone with the dense LU (``solve.BlockTridiagonal``).
+    * ``"auto"`` (default): ``solve.Auto``: ``"block"`` when its estimated cost is at most a
+      third of the dense one, else ``"dense"``.
+    """
+    if solver not in SOLVERS:
+        raise ValueError(f"solver: must be one of {SOLVERS}, got {solver!r}.")
+    if solver != "auto":
+        return solver
+    return "block" if isinstance(Auto().select(system), BlockTridiagonal) else "dense"
+
+
+def solver_object(system, name: str) -> Dense | BlockTridiagonal:
+    """The solver object of a solver name (``choose_solver``)."""
+    name = choose_solver(system, name)
+    return BlockTridiagonal(blocktri.block_layout(system)) if name == "block" else Dense()
+
+
+class SpeedSolution(NamedTuple):
+    """Amplitudes and diagnostics of the solves: leading axes (speeds, harmonics).
+
+    ``amplitudes`` complex (..., n_h, n_dof); ``residual`` (backward error), ``pivot_ratio``,
+    ``error_estimate`` and ``status`` (int32 codes, ``jaxrotor.solve.status``) (..., n_h).
+    """
+
+    amplitudes: Any
+    residual: Any
+    pivot_ratio: Any
+    error_estimate: Any
+    status: Any
+
+
+def working_bytes_per_speed(n_dof: int, n_harmonics: int, layout=None) -> int:
+    """Bytes of working matrices one speed of a batch needs (the budget ``default_batch_size``
+    divides).
+
+    Dense: a complex ``D`` and its LU factors per harmonic (2 x 16 n^2 bytes each) and eight
+    real n x n matrices (``M, K, C, G``, ``C + G`` and the magnitudes of the error estimate).
+    Block (``layout`` given): the same count of block-storage arrays (``n_blocks x 3 x b^2``
+    numbers each) plus the factors (2 complex ``n_blocks x b^2`` per harmonic).
+    """
+    if layout is None:
+        return (2 * 16 * n_harmonics + 8 * 8) * n_dof**2
+    nb, b = layout.n_blocks, layout.block
+    return (2 * 16 * n_harmonics + 8 * 8) * 3 * nb * b**2 + 2 * 16 * n_harmonics * nb * b**2
+
+
+def default_batch_size(
+    n_dof: int, n_harmonics: int, budget_bytes: float = 64e6, layout=None
+) -> int:
+    """Speeds per vmapped batch so that the working matrices of a batch stay within a budget
+    (``working_bytes_per_speed``; at most 256 speeds)."""
+    per_speed = working_bytes_per_speed(n_dof, n_harmonics, layout)
+    return int(max(1, min(256, budget_bytes // per_speed)))
+
+
+def lateral_mask(n_dof: int, layout=None) -> np.ndarray:
+    """Boolean mask of the u, v DOFs (what the error estimate measures) in a solver's storage."""
+    lat = np.zeros(DOFS_PER_NODE, dtype=bool)
+    lat[:2] = True  # the node layout [u, v, thX, thY, thZ] (jaxrotor.system)
+    glob = np.tile(lat, n_dof // DOFS_PER_NODE)
+    if layout is None:
+        return glob
+    out = np.zeros(layout.size, dtype=bool)
+    out[layout.position] = glob
+    return out.reshape(layout.n_blocks, layout.block)
+
+
+def solve_at_speed(system, forces, speed, solver, const=None, tol=1e-6) -> SpeedSolution:
+    """Amplitudes ``Z`` (n_h, n_dof) and diagnostics (n_h,) of every harmonic at one speed.
+
+    ``forces`` (n_h, n_dof): force amplitudes per unit ``w^2``. ``solver``: ``Dense()`` or
+    ``BlockTridiagonal(layout)``; ``const``: ``assembly.constant_matrices`` of its storage, if
+    computed already (a sweep does it once, outside its loop). ``tol``: the largest acceptable
+    estimated relative error (``status.NEAR_SINGULAR`` above).
+    """
+    from ..assembly import bearing_matrices, combine, constant_matrices
+
+    layout = getattr(solver, "layout", None)
+    speed = jnp.asarray(speed, dtype=jnp.float64)
+    if const is None:
+        const = constant_matrices(system, layout)
+    bearings = bearing_matrices(system, speed, layout)
+    mats = combine(const, bearings, speed)
+    # out-of-table bearing coefficients are NaN in traced code (jaxrotor.elements.bearing)
+    finite = jnp.all(jnp.isfinite(bearings[0])) & jnp.all(jnp.isfinite(bearings[1]))
+    table = st.flag(~finite, st.OUT_OF_TABLE)
+    w = jnp.abs(system.speed_ratios()) * speed
+    if layout is None:
+        pad, to_storage, from_storage = None, (lambda f: f), (lambda x: x)
+    else:
+        pad = jnp.asarray(layout.padding_identity())
+        to_storage, from_storage = layout.to_blocks, layout.from_blocks
+    lateral = lateral_mask(system.n_dof, layout)
+
+    def one(wk, fk):
+        d = dynamic_stiffness(mats, wk, pad=pad, at_rest=True)
+        bound = stiffness_bound(mats, wk, at_rest=True)
+        if pad is not None:
+            bound = jnp.where(wk == 0, bound + pad, bound)
+        sol = linear_solve(solver, d, to_storage(wk**2 * fk)[..., None], bound, lateral, tol)
+        z = from_storage(sol.value[..., 0])
+        return z, sol.backward_error[0], sol.pivot_ratio[0], sol.error_estimate[0], sol.status[0]
+
+    if w.shape[0] == 1:  # one harmonic: no vmap (less to trace and lower)
+        out = tuple(x[None] for x in one(w[0], forces[0]))
+    else:
+        out = jax.vmap(one)(w, forces)
+    return SpeedSolution(*out[:4], out[4] | table)
+
+
+def solve_batch(system, forces, speeds, solver: str, *, fallback=False, tol=1e-6, const=None):
+    """``solve_at_speed`` vmapped over a batch of ``speeds`` (leading axis).
+
+    ``solver``: ``"dense"`` or ``"block"``. ``fallback`` (block only): if any solve of the batch
+    fails its backward-error check, the batch is solved again with the dense LU (``lax.cond``;
+    its status gets ``status.REFINED_DENSE``; under an outer ``vmap`` both branches run).
+    ``const``: ``(block, dense)`` constant matrices (either may be ``None``).
+    """
+    c_block, c_dense = (None, None) if const is None else const
+    dense_solver = Dense()
+
+    def dense(sb, c):
+        return jax.vmap(lambda s: solve_at_speed(system, forces, s, dense_solver, c, tol))(sb)
+
+    if solver == "dense":
+        return dense(speeds, c_dense)
+    block_solver = BlockTridiagonal(blocktri.block_layout(system))
+    out = jax.vmap(lambda s: solve_at_speed(system, forces, s, block_solver, c_block, tol))(speeds)
+    if not fallback:
+        return out
+
+    def redo(sb, c):
+        z = dense(sb, c)
+        return z._replace(status=z.status | st.REFINED_DENSE)
+
+    bad = jnp.any((out.status & st.BLOCK_UNCHECKED) != 0)
+    return lax.cond(bad, jax.checkpoint(redo), lambda sb, c: out, speeds, c_dense)
+
+
+def sweep(system, forces, speeds, batch_size: int, solver: str = "dense", fallback=False, tol=1e-6):
+    """``solve_batch`` over a grid in batches of ``batch_size`` (``grid.map_batches``): one
+    ``lax.map``; the speed-independent matrices are assembled once, outside it."""
+    from ..assembly import constant_matrices
+
+    layout = blocktri.block_layout(system) if solver == "block" else None
+    c_block = constant_matrices(system, layout) if layout is not None else None
+    c_dense = constant_matrices(system) if solver == "dense" or fallback else None
+    return map_batches(
+        lambda sb: solve_batch(
+            system, forces, sb, solver, fallback=fallback, tol=tol, const=(c_block, c_dense)
+        ),
+        speeds,
+        batch_size,
+    )
+
+
+sweep_jit = jax.jit(sweep, static_argnames=("batch_size", "solver", "fallback"))
+
+
+def redo_dense(system, forces, speeds: np.ndarray, out: SpeedSolution, batch_size: int, tol=1e-6):
+    """Host side: re-solve with the dense LU the speeds where a block solve failed its check.
+
+    ``out``: the block sweep's ``SpeedSolution``. Returns the solution (unchanged if nothing
+    failed, else numpy arrays with the failed speeds replaced, their status with
+    ``status.REFINED_DENSE``) and the ``Response.solver`` label (``"block"`` or
+    ``"block+dense:N"``). The redone speeds are padded to a power of two so that only a few
+    sizes are ever compiled.
+    """
+    bad = np.flatnonzero(np.any((np.asarray(out.status) & st.BLOCK_UNCHECKED) != 0, axis=1))
+    if bad.size == 0:
+        return out, "block"
+    m = 1 << int(np.ceil(np.log2(bad.size)))
+    sp = np.concatenate([speeds[bad], np.repeat(speeds[bad[-1:]], m - bad.size)])
+    batch = 1 << int(np.log2(min(batch_size, m)))  # a power of two, so it divides m
+    redo = sweep_jit(system, forces, jnp.asarray(sp), batch_size=batch, solver="dense", tol=tol)
+    redo = redo._replace(status=np.asarray(redo.status) | st.REFINED_DENSE)
+    fixed = []
+    for x, y in zip(out, redo, strict=True):
+        x = np.array(x)
+        x[bad] = np.asarray(y)[: bad.size]
+        fixed.append(x)
+    return SpeedSolution(*fixed), f"block+dense:{bad.size}"
