@@ -17,6 +17,12 @@ separately):
 
 Usage: ``python benchmarks/bench_gradient.py [--n-speeds 200] [--repeats 5] [--fd-params 24]``.
 Prints a table; nothing is written.
+
+``--model compressor``: the peak gradient on ROSS's ``compressor_example`` (280 DOF, speed
+tables; imported with ``jaxrotor.io.ross.from_ross`` as in ``bench_ross.py``): first call and
+median of ``peak_radius_grad`` for ``pnorm``, ``grid`` and ``refine`` at the unbalance node,
+printed as one JSON line (``--json``) so that two jaxrotor checkouts can be compared in one
+run: ``PYTHONPATH=<checkout> python benchmarks/bench_gradient.py --model compressor --json``.
 """
 
 from __future__ import annotations
@@ -62,7 +68,11 @@ def main(argv=None) -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--fd-params", default="24", help="parameters timed for FD, or 'all'")
     ap.add_argument("--probe", default="impeller")
+    ap.add_argument("--model", choices=["turbo_chiller", "compressor"], default="turbo_chiller")
+    ap.add_argument("--json", action="store_true", help="compressor: print one JSON line")
     args = ap.parse_args(argv)
+    if args.model == "compressor":
+        return compressor(args)
 
     model = turbo_chiller.build()
     system, unbalances = model.system, model.unbalances
@@ -146,6 +156,47 @@ def main(argv=None) -> None:
     for name, first, med, _ in rows:
         first_s = f"{first:14.2f}" if np.isfinite(first) else f"{'-':>14}"
         print(f"| {name:40} | {first_s} | {med:10.4f} | {med / sweep:8.2f} | {med / grad:18.2f} |")
+
+
+def compressor(args) -> None:
+    """Peak gradient on ROSS's compressor_example (see the module docstring)."""
+    import json
+    import pickle
+    import tempfile
+
+    import bench_ross
+
+    import jaxrotor as jr
+
+    cache = Path(tempfile.gettempdir()) / "bench_gradient_compressor.pkl"
+    if cache.exists():
+        system = pickle.loads(cache.read_bytes())
+    else:
+        rs = bench_ross._quiet_ross()
+        from jaxrotor.io.ross import from_ross
+
+        factory, opts, *_ = bench_ross.CASES["compressor_example"]
+        system = from_ross(getattr(rs, factory)(), **opts).system
+        cache.write_bytes(pickle.dumps(system))
+    _, _, node, mag, phase, span, _ = bench_ross.CASES["compressor_example"]
+    unbalances = [jr.Unbalance("rotor", node, mag, phase)]
+    speeds = np.linspace(*span, args.n_speeds)
+    probe = ("rotor", node)
+    out = {"n_dof": system.n_dof, "n_speeds": args.n_speeds, "jaxrotor": jr.__file__}
+    for method in ("pnorm", "grid", "refine"):
+        first, med = timed(
+            lambda m=method: ob.peak_radius_grad(system, unbalances, speeds, probe, method=m),
+            args.repeats,
+        )
+        g = ob.peak_radius_grad(system, unbalances, speeds, probe, method=method)
+        out[method] = {"first": first, "median": med, "value": float(g.value)}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"{C.machine_line(C.machine())} load {C.load_average()}; {C.now()}")
+        for method in ("pnorm", "grid", "refine"):
+            r = out[method]
+            print(f"{method:7} first {r['first']:8.2f} s  median {r['median']:8.4f} s")
 
 
 if __name__ == "__main__":

@@ -137,14 +137,16 @@ def probe_solutions(
     """``select(SpeedSolution of a batch)`` over ``speeds`` in batches, with the status of each
     speed: ``(selected (n_speeds, ...), status (n_speeds,))``; pure and traceable.
 
-    The solves of ``jaxrotor.solve.solve_batch`` with the dense redo of failed block solves in
-    the compiled code; ``select`` keeps what the caller needs of each batch (default: the
-    amplitudes), so the full amplitudes of a long grid are never stored.
+    The solves of ``jaxrotor.solve.solve_batch``; ``select`` keeps what the caller needs of each
+    batch (default: the amplitudes), so the full amplitudes of a long grid are never stored. A
+    block solve that fails its backward-error check sets ``status.BLOCK_UNCHECKED``; the public
+    entry points then solve again with the dense LU on the host (``_with_dense_retry``), which
+    keeps the compiled program free of a second (dense) copy of the solve and its gradient.
     """
     select = (lambda sol: sol.amplitudes) if select is None else select
 
     def batch(sb):
-        sol = solve.solve_batch(system, forces, sb, solver, fallback=solver == "block", tol=tol)
+        sol = solve.solve_batch(system, forces, sb, solver, tol=tol)
         return select(sol), st.reduce(sol.status, axis=1)
 
     return solve.map_batches(batch, speeds, batch_size)
@@ -502,6 +504,18 @@ def _check_search(n_candidates, n_zoom) -> None:
         raise ValueError(f"n_zoom: must be an int >= 0, got {n_zoom!r}.")
 
 
+def _with_dense_retry(run, solver: str, code_of):
+    """``run(solver)``, and for concrete results whose block solves failed their check
+    (``status.BLOCK_UNCHECKED``) ``run("dense")`` with ``status.REFINED_DENSE`` set."""
+    out = run(solver)
+    code = code_of(out)
+    if solver == "block" and _concrete(code):
+        if np.any((np.asarray(code) & st.BLOCK_UNCHECKED) != 0):
+            out = run("dense")
+            return out, code_of(out) | st.REFINED_DENSE
+    return out, code
+
+
 def _prepared(system, unbalances, speeds, probes, batch_size, solver):
     keys, single = probe_keys(system, probes)
     unbalances = check_unbalances(system, unbalances)
@@ -535,8 +549,18 @@ def probe_radii(
     keys, single, unbalances, speeds, batch, solver = _prepared(
         system, unbalances, speeds, probes, batch_size, solver
     )
-    out, code = _radii_jit(
-        system, unbalances, speeds, probes=keys, batch_size=batch, solver=solver, tol=singular_tol
+    (out, _), code = _with_dense_retry(
+        lambda which: _radii_jit(
+            system,
+            unbalances,
+            speeds,
+            probes=keys,
+            batch_size=batch,
+            solver=which,
+            tol=singular_tol,
+        ),
+        solver,
+        lambda r: r[1],
     )
     code = code | st.flag(~jnp.all(jnp.isfinite(out), axis=0), st.NON_FINITE)
     if throw:
@@ -590,16 +614,20 @@ def peak_radius(
     keys, single, unbalances, speeds, batch, solver = _prepared(
         system, unbalances, speeds, probes, batch_size, solver
     )
-    value, speed, code = _peak_jit(
-        system,
-        unbalances,
-        speeds,
-        keys,
-        *_traced_args(method, temperature, n_zoom),
-        batch,
-        n_candidates,
+    (value, speed, _), code = _with_dense_retry(
+        lambda which: _peak_jit(
+            system,
+            unbalances,
+            speeds,
+            keys,
+            *_traced_args(method, temperature, n_zoom),
+            batch,
+            n_candidates,
+            which,
+            singular_tol,
+        ),
         solver,
-        singular_tol,
+        lambda r: r[2],
     )
     if throw:
         _raise_if_bad(code, speeds, "peak_radius", singular_tol)
@@ -654,16 +682,20 @@ def peak_radius_grad(
     keys, single, unbalances, speeds, batch, solver = _prepared(
         system, unbalances, speeds, probes, batch_size, solver
     )
-    value, speed, code, (g_sys, g_unb) = _peak_grad_jit(
-        system,
-        unbalances,
-        speeds,
-        keys,
-        *_traced_args(method, temperature, n_zoom),
-        batch,
-        n_candidates,
+    (value, speed, _, (g_sys, g_unb)), code = _with_dense_retry(
+        lambda which: _peak_grad_jit(
+            system,
+            unbalances,
+            speeds,
+            keys,
+            *_traced_args(method, temperature, n_zoom),
+            batch,
+            n_candidates,
+            which,
+            singular_tol,
+        ),
         solver,
-        singular_tol,
+        lambda r: r[2],
     )
     if throw:
         _raise_if_bad(code, speeds, "peak_radius_grad", singular_tol)
