@@ -68,10 +68,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import orbits, standards, units
+from . import orbits, solve, standards, units
 from ._pytree import pytree_dataclass
 from ._validate import is_traced
-from .harmonic import Unbalance, default_batch_size, unbalance_response
+from .harmonic import Unbalance, unbalance_response
 from .model import Model, Probe
 from .system import System
 
@@ -94,6 +94,7 @@ class Influence:
       speeds: (n_s,) driving speeds (rad/s).
       coefficients: (n_s, n_probes, n_planes, 2, 2) orbit matrices ``M = [Re Z, -Im Z]`` (rows u,
         v) of the probe node per unit unbalance (1 kg m) at angle 0, in m / (kg m).
+      status: (n_s,) int32 status of the solves per speed (``jaxrotor.solve.status``).
     """
 
     planes: tuple[Plane, ...]
@@ -102,6 +103,7 @@ class Influence:
     spins: tuple[int, ...]
     speeds: Any
     coefficients: Any
+    status: Any = None
 
     def complex_amplitudes(self):
         """(n_s, n_probes, n_planes, 2) complex ``Z = a - i b`` per unit unbalance."""
@@ -156,7 +158,8 @@ def influence_coefficients(
     *,
     coupled: bool = True,
     batch_size: int | None = None,
-    check: bool = True,
+    throw: bool = True,
+    check: bool | None = None,
 ) -> Influence:
     """Orbit coefficients of every probe per unit unbalance in every plane, over ``speeds``.
 
@@ -165,38 +168,29 @@ def influence_coefficients(
     on the same shaft need one solve each, so the sweep runs ``max planes per shaft`` times, every
     time with all planes present (zero magnitude for the others), which compiles once.
 
-    The speed grid is padded (with its last speed) to a multiple of the batch size and the padding
-    dropped afterwards: with a remainder batch, ``lax.map`` runs two batched LU factorisations
-    concurrently, and jaxlib 0.10's LAPACK kernels can then deadlock the 2-thread CPU pool of a
-    2-core machine (both threads wait in ``ParallelBatchMap``).
+    The grid is checked, padded and batched by ``unbalance_response`` (``jaxrotor.solve.grid``).
+    ``throw``: as ``unbalance_response`` (``check``: its former name); the status of the solves
+    per speed (the or over the plane groups) is ``Influence.status``.
     """
     planes = _check_planes(system, planes)
     probes = _check_probes(system, probes)
     harmonics = tuple(system.shaft_index(p.shaft) for p in planes)
     spins = tuple(int(system.topology.spin[k]) for k in harmonics)
     rank = [harmonics[:j].count(harmonics[j]) for j in range(len(planes))]
-    n = int(np.shape(speeds)[0]) if np.ndim(speeds) == 1 else 0
-    if n == 0:
-        raise ValueError("speeds: give a non-empty 1-D array of driving speeds (rad/s).")
-    if batch_size is None:
-        batch_size = default_batch_size(system.n_dof, len(system.shafts))
-    batch_size = int(min(batch_size, n))
-    pad = -n % batch_size
-    if is_traced(speeds):
-        grid = jnp.concatenate([speeds, jnp.repeat(speeds[-1:], pad)])
-    else:
-        grid = np.asarray(speeds, dtype=np.float64)
-        grid = np.concatenate([grid, np.repeat(grid[-1:], pad)])
+    grid = solve.check_grid(system, speeds, "influence_coefficients")
+    throw = throw if check is None else check
     columns: list[Any] = [None] * len(planes)
+    code = jnp.zeros(grid.shape, dtype=jnp.int32)
     for g in range(max(rank) + 1):
         ub = [
             Unbalance(p.shaft, p.node, 1.0 if rank[j] == g else 0.0, 0.0)
             for j, p in enumerate(planes)
         ]
         resp = unbalance_response(
-            system, ub, grid, coupled=coupled, batch_size=batch_size, check=check
+            system, ub, grid, coupled=coupled, batch_size=batch_size, throw=throw
         )
-        per_probe = [resp.coefficients(p.shaft, p.node)[:n] for p in probes]  # (n, n_h, 2, 2)
+        code = code | resp.status
+        per_probe = [resp.coefficients(p.shaft, p.node) for p in probes]  # (n, n_h, 2, 2)
         for j in range(len(planes)):
             if rank[j] == g:
                 columns[j] = jnp.stack([c[:, harmonics[j]] for c in per_probe], axis=1)
@@ -205,8 +199,9 @@ def influence_coefficients(
         probes=probes,
         harmonics=harmonics,
         spins=spins,
-        speeds=jnp.asarray(grid[:n]),
+        speeds=jnp.asarray(grid),
         coefficients=jnp.stack(columns, axis=2),
+        status=code,
     )
 
 
