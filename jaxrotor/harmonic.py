@@ -413,7 +413,7 @@ def unbalance_response(
     if solver == "block" and concrete:
         forces = force_vectors(system, unbalances)
         out, label = solve.redo_dense(
-            system, forces, np.asarray(speeds), out, batch_size, singular_tol
+            system, forces, np.asarray(speeds), out, batch_size, singular_tol, BLOCK_BACKWARD_TOL
         )
         out = SpeedSolution(*(jnp.asarray(x) for x in out))
     resp = Response.from_solution(system, speeds, out, label)

@@ -313,7 +313,9 @@ def chunked_unbalance_response(
         label, host = solver, SpeedSolution(*host)
         if solver == "block":
             forces = harmonic.force_vectors(system, unbalances)
-            host, label = solve.redo_dense(system, forces, sp, host, batch, singular_tol)
+            host, label = solve.redo_dense(
+                system, forces, sp, host, batch, singular_tol, harmonic.BLOCK_BACKWARD_TOL
+            )
         resp = Response.from_solution(system, sp, host, label)
     if throw and not traced:
         raise_if_singular(resp, singular_tol, owner)
@@ -666,7 +668,10 @@ def monte_carlo_unbalance_response(
             return jax.device_put(unit, NamedSharding(mesh, P())), *diag  # replicated
 
         unit, *diag = unit_sweep(solver)
-        redone = solver == "block" and np.any((_host(diag[3]) & st.BLOCK_UNCHECKED) != 0)
+        redone = solver == "block" and (
+            np.any((_host(diag[3]) & st.BLOCK_UNCHECKED) != 0)
+            or not np.all(_host(diag[0]) <= harmonic.BLOCK_BACKWARD_TOL)
+        )
         if redone:
             unit, *diag = unit_sweep("dense")  # a block solve failed its check: redo the chunk
         for dst, x in zip((resid, piv, err, code), diag, strict=True):

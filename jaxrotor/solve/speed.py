@@ -200,7 +200,15 @@ def sweep(system, forces, speeds, batch_size: int, solver: str = "dense", fallba
 sweep_jit = jax.jit(sweep, static_argnames=("batch_size", "solver", "fallback"))
 
 
-def redo_dense(system, forces, speeds: np.ndarray, out: SpeedSolution, batch_size: int, tol=1e-6):
+def redo_dense(
+    system,
+    forces,
+    speeds: np.ndarray,
+    out: SpeedSolution,
+    batch_size: int,
+    tol=1e-6,
+    backward_tol: float | None = None,
+):
     """Host side: re-solve with the dense LU the speeds where a block solve failed its check.
 
     ``out``: the block sweep's ``SpeedSolution``. Returns the solution (unchanged if nothing
@@ -209,7 +217,10 @@ def redo_dense(system, forces, speeds: np.ndarray, out: SpeedSolution, batch_siz
     ``"block+dense:N"``). The redone speeds are padded to a power of two so that only a few
     sizes are ever compiled.
     """
-    bad = np.flatnonzero(np.any((np.asarray(out.status) & st.BLOCK_UNCHECKED) != 0, axis=1))
+    failed = (np.asarray(out.status) & st.BLOCK_UNCHECKED) != 0
+    if backward_tol is not None:  # the host's own check (read at call time)
+        failed = failed | ~(np.asarray(out.residual) <= backward_tol)
+    bad = np.flatnonzero(np.any(failed, axis=1))
     if bad.size == 0:
         return out, "block"
     m = 1 << int(np.ceil(np.log2(bad.size)))
