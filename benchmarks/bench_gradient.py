@@ -40,9 +40,9 @@ import jax  # noqa: E402
 import numpy as np  # noqa: E402
 
 import jaxrotor  # noqa: E402, F401  (enables float64)
-from jaxrotor import objectives as ob  # noqa: E402
+from jaxrotor.design import objectives as ob  # noqa: E402
+from jaxrotor.design.sensitivity import parameters  # noqa: E402
 from jaxrotor.examples import turbo_chiller  # noqa: E402
-from jaxrotor.sensitivity import parameters  # noqa: E402
 
 
 def _block(x):

@@ -215,7 +215,8 @@ def worker_raw(args) -> None:
     import scipy.linalg
 
     import jaxrotor as jr
-    from jaxrotor import blocktri, harmonic
+    from jaxrotor import blocktri
+    from jaxrotor.analysis import harmonic
 
     if args.case == "turbo_chiller":
         from jaxrotor.examples import turbo_chiller

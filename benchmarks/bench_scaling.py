@@ -17,7 +17,7 @@ compressor).
 
 Two series: DOFs 50..2000 (fewer speeds for the large models: a dense complex LU of 2000 DOFs
 is ~2e10 flops per speed), and speeds 100..100000 at 50 DOFs, the largest also through
-``jaxrotor.sweeps.chunked_unbalance_response``. Medians of repeated warm calls. Writes the
+``jaxrotor.analysis.sweeps.chunked_unbalance_response``. Medians of repeated warm calls. Writes the
 section "## Scaling with DOFs and speeds" of benchmarks/RESULTS.md (unless ``--no-write`` or
 ``--quick``). Runtime about 5 min (``--quick``: up to 500 DOFs and 10000 speeds, about 1 min).
 
@@ -73,7 +73,8 @@ def build(n_elements: int):
 
 def worker(args) -> None:
     import jaxrotor as jr
-    from jaxrotor import blocktri, harmonic, sweeps
+    from jaxrotor import blocktri
+    from jaxrotor.analysis import harmonic, sweeps
 
     system, unb = build(args.n_elements)
     speeds = np.linspace(10.0, 2000.0, args.n_speeds)

@@ -43,7 +43,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from _common import RESULTS, timed, write_section  # noqa: E402
 
 import jaxrotor as jr
-from jaxrotor import harmonic
+from jaxrotor.analysis import harmonic
 from jaxrotor.examples import turbo_chiller
 
 try:  # optional: limits numpy's BLAS threads for the single-thread row

@@ -22,35 +22,62 @@ from . import _cache  # noqa: E402
 # (``jaxrotor._cache``: JAXROTOR_CACHE=off, JAXROTOR_CACHE_DIR, JAXROTOR_CACHE_MAX_MB).
 _cache.configure()
 
-from . import standards as standards  # noqa: E402
-from . import tolerance as tolerance  # noqa: E402
+from . import _compat  # noqa: E402
 from . import units as units  # noqa: E402
 from ._version import __version__ as __version__  # noqa: E402
+from .analysis.harmonic import Response as Response  # noqa: E402
+from .analysis.harmonic import SingularResponseError as SingularResponseError  # noqa: E402
+from .analysis.harmonic import unbalance_response as unbalance_response  # noqa: E402
+from .analysis.harmonic import uncoupled as uncoupled  # noqa: E402
+from .analysis.modal import Campbell as Campbell  # noqa: E402
+from .analysis.modal import CriticalSpeed as CriticalSpeed  # noqa: E402
+from .analysis.modal import Modes as Modes  # noqa: E402
+from .analysis.modal import campbell as campbell  # noqa: E402
+from .analysis.modal import critical_speeds as critical_speeds  # noqa: E402
+from .analysis.modal import modal as modal  # noqa: E402
+from .analysis.modal import torsional_frequencies as torsional_frequencies  # noqa: E402
 from .assembly import Matrices as Matrices  # noqa: E402
 from .assembly import assemble as assemble  # noqa: E402
 from .assembly import dynamic_stiffness as dynamic_stiffness  # noqa: E402
-from .components import STEEL as STEEL  # noqa: E402
-from .components import Bearing as Bearing  # noqa: E402
-from .components import Disk as Disk  # noqa: E402
-from .components import GearMesh as GearMesh  # noqa: E402
-from .components import InterShaftBearing as InterShaftBearing  # noqa: E402
-from .components import Material as Material  # noqa: E402
-from .components import Shaft as Shaft  # noqa: E402
-from .components import Unbalance as Unbalance  # noqa: E402
-from .harmonic import Response as Response  # noqa: E402
-from .harmonic import SingularResponseError as SingularResponseError  # noqa: E402
-from .harmonic import unbalance_response as unbalance_response  # noqa: E402
-from .harmonic import uncoupled as uncoupled  # noqa: E402
+from .design import standards as standards  # noqa: E402
+from .design import tolerance as tolerance  # noqa: E402
 from .io.toml import load as load  # noqa: E402
 from .io.toml import save as save  # noqa: E402
-from .modal import Campbell as Campbell  # noqa: E402
-from .modal import CriticalSpeed as CriticalSpeed  # noqa: E402
-from .modal import Modes as Modes  # noqa: E402
-from .modal import campbell as campbell  # noqa: E402
-from .modal import critical_speeds as critical_speeds  # noqa: E402
-from .modal import modal as modal  # noqa: E402
-from .modal import torsional_frequencies as torsional_frequencies  # noqa: E402
-from .model import Model as Model  # noqa: E402
-from .model import Probe as Probe  # noqa: E402
-from .system import DOF_NAMES as DOF_NAMES  # noqa: E402
-from .system import System as System  # noqa: E402
+from .model.case import Model as Model  # noqa: E402
+from .model.case import Probe as Probe  # noqa: E402
+from .model.components import STEEL as STEEL  # noqa: E402
+from .model.components import Bearing as Bearing  # noqa: E402
+from .model.components import Disk as Disk  # noqa: E402
+from .model.components import GearMesh as GearMesh  # noqa: E402
+from .model.components import InterShaftBearing as InterShaftBearing  # noqa: E402
+from .model.components import Material as Material  # noqa: E402
+from .model.components import Shaft as Shaft  # noqa: E402
+from .model.components import Unbalance as Unbalance  # noqa: E402
+from .model.system import DOF_NAMES as DOF_NAMES  # noqa: E402
+from .model.system import System as System  # noqa: E402
+
+# Old module paths (before the layered packages), importable with a DeprecationWarning.
+_compat.install(
+    {
+        "jaxrotor.harmonic": "jaxrotor.analysis.harmonic",
+        "jaxrotor.modal": "jaxrotor.analysis.modal",
+        "jaxrotor.orbits": "jaxrotor.analysis.orbits",
+        "jaxrotor.sweeps": "jaxrotor.analysis.sweeps",
+        "jaxrotor.objectives": "jaxrotor.design.objectives",
+        "jaxrotor.sensitivity": "jaxrotor.design.sensitivity",
+        "jaxrotor.fit": "jaxrotor.design.fit",
+        "jaxrotor.tolerance": "jaxrotor.design.tolerance",
+        "jaxrotor.standards": "jaxrotor.design.standards",
+        "jaxrotor.components": "jaxrotor.model.components",
+        "jaxrotor.system": "jaxrotor.model.system",
+    }
+)
+
+
+def __getattr__(name: str):
+    # ``jaxrotor.harmonic`` etc. without an import of their own (they used to be imported here).
+    if f"jaxrotor.{name}" in _compat.MOVED:
+        import importlib
+
+        return importlib.import_module(f"jaxrotor.{name}")
+    raise AttributeError(f"module 'jaxrotor' has no attribute {name!r}")

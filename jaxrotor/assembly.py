@@ -32,7 +32,7 @@ from . import dofs
 from ._validate import is_traced, speed_values
 from .elements import ElementKind
 from .elements.shaft import shaft_elements
-from .system import System
+from .model.system import System
 
 
 class Matrices(NamedTuple):

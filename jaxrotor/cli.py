@@ -120,7 +120,7 @@ def _sensitivity(args) -> int:
     import json
 
     from ._atomic import write_text
-    from .sensitivity import format_report, sensitivity_report
+    from .design.sensitivity import format_report, sensitivity_report
 
     n_speeds = _grid_size(args.n_speeds, "--n-speeds", MAX_SPEEDS)
     model = _load(args.model)

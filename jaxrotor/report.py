@@ -32,11 +32,12 @@ from typing import Any
 
 import numpy as np
 
-from . import _atomic, dofs, orbits, units
+from . import _atomic, dofs, units
 from ._background import Job
-from .harmonic import Unbalance, unbalance_response
-from .modal import campbell, critical_speeds, modal, torsional_pair
-from .model import Model
+from .analysis import orbits
+from .analysis.harmonic import Unbalance, unbalance_response
+from .analysis.modal import campbell, critical_speeds, modal, torsional_pair
+from .model.case import Model
 
 SAMPLES_PER_REV = (10, 100, 1000)
 
@@ -537,7 +538,7 @@ def _markdown(res: Results, summary: dict[str, Any], figs: list[str]) -> str:
     lines.append(
         f"- speed range {rpm(res.speeds[0]):.0f}-{rpm(res.speeds[-1]):.0f} rpm "
         f"(driver), {res.speeds.size} speeds; rated {summary['rated_driver_rpm']:.0f} rpm; "
-        f"solver {res.solver} (`jaxrotor.harmonic.choose_solver`)"
+        f"solver {res.solver} (`jaxrotor.analysis.harmonic.choose_solver`)"
     )
     lines.append(
         "- unbalances: "

@@ -428,7 +428,8 @@ def componentwise_error_bound(D, D_abs, z, rhs, n_terms: int | None = None) -> n
 
 def shift_invert_eig_error(w, s: float, n: int) -> np.ndarray:
     """First-order error of a frequency ``w`` (rad/s) from an eigen-solve shift-inverted about
-    the reference frequency ``s`` (jaxrotor.modal): the computed ``nu = 1/(lambda - s)`` errs by
+    the reference frequency ``s`` (jaxrotor.analysis.modal): the computed ``nu = 1/(lambda - s)``
+    errs by
     ``n EPS max|nu| ~ n EPS / s``, so ``lambda`` by ``n EPS |lambda - s|^2 / s <= n EPS (w^2 +
     s^2) / s``; a pair ``+-i w`` with ``w << s`` is determined through ``w^2`` (error ``n EPS
     s^2``), so ``w`` errs by ``n EPS s^2 / (2 w)`` there: the larger of the two."""

@@ -40,7 +40,8 @@ from helpers import (
 )
 
 import jaxrotor as jr
-from jaxrotor import assembly, blocktri, harmonic
+from jaxrotor import assembly, blocktri
+from jaxrotor.analysis import harmonic
 from jaxrotor.examples import dual_spool, jeffcott, turbo_chiller
 from jaxrotor.io.ross import load_ross_toml
 
@@ -242,7 +243,7 @@ def test_block_equals_dense_at_every_speed(name):
 
 
 def test_block_default_for_large_models_and_chunked():
-    from jaxrotor import sweeps
+    from jaxrotor.analysis import sweeps
 
     system, unb, speeds = CASES["turbo_chiller"]
     auto = jr.unbalance_response(system, unb, speeds)
@@ -388,7 +389,7 @@ def test_check_catches_a_singular_schur_complement_and_dense_redo_fixes_it():
 
 
 def test_monte_carlo_block_equals_dense_per_sample():
-    from jaxrotor import sweeps
+    from jaxrotor.analysis import sweeps
 
     system, unb, speeds = CASES["turbo_chiller"]
     speeds = speeds[:9]
@@ -408,7 +409,7 @@ def test_monte_carlo_block_equals_dense_per_sample():
 
 def test_host_redo_paths_when_every_block_solve_fails(monkeypatch):
     """With a check nothing passes, every host-side path redoes the solves densely."""
-    from jaxrotor import sweeps
+    from jaxrotor.analysis import sweeps
 
     system, unb, speeds = CASES["geared_rig"]
     speeds = speeds[:5]

@@ -18,7 +18,7 @@ from helpers import small_geared_system
 import jaxrotor as jr
 from jaxrotor import cli, units
 from jaxrotor.io import toml as model_toml
-from jaxrotor.model import Model
+from jaxrotor.model.case import Model
 
 
 def _model() -> Model:

@@ -229,7 +229,7 @@ def test_uncoupled_keeps_and_drops_by_kind():
 
 
 def test_static_load_goes_through_pedestals():
-    from jaxrotor import tolerance
+    from jaxrotor.design import tolerance
 
     loads = tolerance.journal_loads(_rotor(), "rotor")
     total = float(np.pi * D**2 / 4 * L * RHO) + DISK["mass"]

@@ -1,4 +1,4 @@
-"""Tests for jaxrotor.fit: recovery of mesh and bearing stiffnesses from noisy synthetic
+"""Tests for jaxrotor.design.fit: recovery of mesh and bearing stiffnesses from noisy synthetic
 complex amplitudes (Levenberg-Marquardt and optax Adam, one compiled step), the Gauss-Newton
 uncertainty, and clear failures when the data cannot determine a parameter.
 
@@ -25,7 +25,7 @@ import pytest
 from helpers import assert_no_recompile, compile_log
 from test_objectives import dense_coefficients, geared_model
 
-from jaxrotor import fit as F
+from jaxrotor.design import fit as F
 
 PROBES = (("driver", 0), ("driver", 6), ("pinion", 0), ("pinion", 4))  # at the bearings
 SPEEDS = np.linspace(60.0, 440.0, 40)

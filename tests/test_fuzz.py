@@ -25,10 +25,10 @@ import pytest
 
 import jaxrotor as jr
 from jaxrotor import io
+from jaxrotor.analysis.harmonic import Unbalance
 from jaxrotor.examples import dual_spool, jeffcott
-from jaxrotor.harmonic import Unbalance
 from jaxrotor.io import ModelFileError
-from jaxrotor.model import Model
+from jaxrotor.model.case import Model
 
 SHIPPED = Path(jr.__file__).parent / "examples" / "turbo_chiller.toml"
 N_FILE_MUTANTS = 1500

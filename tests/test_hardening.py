@@ -26,7 +26,7 @@ import jaxrotor as jr
 from jaxrotor import _atomic, cli, io, report, units
 from jaxrotor.examples import jeffcott
 from jaxrotor.io import ModelFileError
-from jaxrotor.model import Model
+from jaxrotor.model.case import Model
 
 ROOT = Path(jr.__file__).resolve().parents[1]
 SHIPPED = ROOT / "jaxrotor" / "examples" / "turbo_chiller.toml"

@@ -1,6 +1,7 @@
-"""Tests for jaxrotor.harmonic: the multi-frequency unbalance response over a speed grid.
+"""Tests for jaxrotor.analysis.harmonic: the multi-frequency unbalance response over a speed grid.
 
-References are independent of ``jaxrotor.harmonic``: closed forms (Jeffcott rotors, physics notes
+References are independent of ``jaxrotor.analysis.harmonic``: closed forms (Jeffcott rotors,
+physics notes
 5.1-5.2), dense numpy solves with forces projected from the physical time-domain force, and
 separate single-shaft systems. The time-domain check is in ``test_time_domain.py``.
 
@@ -38,7 +39,7 @@ from helpers import (
 )
 
 import jaxrotor as jr
-from jaxrotor import harmonic, orbits
+from jaxrotor.analysis import harmonic, orbits
 from jaxrotor.examples import dual_spool, jeffcott
 
 UM = 1e-6

@@ -20,7 +20,7 @@ import jaxrotor as jr
 from jaxrotor import io, units
 from jaxrotor.examples import turbo_chiller as tc
 from jaxrotor.io import ModelFileError
-from jaxrotor.model import Model, Probe
+from jaxrotor.model.case import Model, Probe
 
 mm, rpm, deg, gmm = units.mm_to_m, units.rpm_to_rad_s, units.deg_to_rad, units.gmm_to_kgm
 

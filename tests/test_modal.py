@@ -1,11 +1,12 @@
-"""Tests for jaxrotor.modal against closed forms (physics notes 5.1, 5.4-5.6) and independent
+"""Tests for jaxrotor.analysis.modal against closed forms (physics notes 5.1, 5.4-5.6) and
+independent
 dense scipy eigen-solves of the assembled matrices.
 
 Cost control: each system is built once (module fixtures) and each compiled function is traced
 once per system structure; parameter variants (damping, mesh stiffness, bearing stiffness) keep
 the structure, so they reuse the compiled code (``test_no_recompile_on_new_values`` checks it).
 
-Tolerances (tests/helpers.py, "tolerances"; jaxrotor.modal docstring): the shift-invert
+Tolerances (tests/helpers.py, "tolerances"; jaxrotor.analysis.modal docstring): the shift-invert
 eigen-solve errs by ~n EPS s in lambda (s the model's reference frequency, n the pencil size),
 so comparisons of two solves of the same pencil use that absolute bound; scipy references of
 closed-form systems use 1e-10..1e-9 relative (their condition numbers are O(1) in the scaled
@@ -30,7 +31,7 @@ from scipy.interpolate import CubicSpline  # noqa: E402
 
 import jaxrotor as jr  # noqa: E402
 
-modal_mod = importlib.import_module("jaxrotor.modal")
+modal_mod = importlib.import_module("jaxrotor.analysis.modal")
 HZ = 2 * np.pi
 
 
@@ -380,7 +381,8 @@ def test_campbell_arrays_padding_and_tracking(rotor):
     assert plain.mac is None and tracked.mac.shape == (37, 40)
 
     # the same modes, only reordered; and the frequency order matches modal() at one speed
-    # Error model (helpers.shift_invert_eig_error, jaxrotor.modal docstring): the eigen-solve
+    # Error model (helpers.shift_invert_eig_error, jaxrotor.analysis.modal docstring): the
+    # eigen-solve
     # shift-inverted about the reference frequency s errs by ~n EPS (w^2 + s^2) / s in lambda
     # (n = 2 n_dof, the pencil's size), so two programs (tracked / plain Campbell, modal at one
     # speed) may differ by twice that.
@@ -472,7 +474,8 @@ def test_lateral_torsional_energy_shares(geared):
     m_loose = jr.modal(loose, 500.0, damped=False)
     assert np.all((m_loose.torsional_share < 1e-9) | (m_loose.torsional_share > 1 - 1e-9))
     # (the first: the two rigid shafts turning against the 1e-3 N/m mesh, 0.035 rad/s).
-    # Error model (helpers.shift_invert_eig_error, jaxrotor.modal docstrings): both solves are
+    # Error model (helpers.shift_invert_eig_error, jaxrotor.analysis.modal docstrings): both solves
+    # are
     # shift-inverted, the torsion-only one about s_t = sqrt(sigma_t) (n_t torsional DOFs), the
     # state-space one about s (pencil size n = 2 n_dof); the 0.035 rad/s pair is set through
     # w^2, so its w errs by ~n EPS s^2 / (2 w) ~ 1e-6 rad/s. rtol 1e-9: the physical

@@ -1,4 +1,4 @@
-"""Tests for jaxrotor.objectives: peak-response objectives and their gradients.
+"""Tests for jaxrotor.design.objectives: peak-response objectives and their gradients.
 
 Every parameter family (mesh stiffness and damping, gear geometry, constant and tabulated
 bearing coefficients, the table speeds, disk masses and inertias, shaft diameters and lengths,
@@ -25,13 +25,13 @@ import pytest
 from helpers import EPS, central_difference, estimate_bound
 
 import jaxrotor as jr
-from jaxrotor import objectives as ob
-from jaxrotor.sensitivity import parameters
+from jaxrotor.design import objectives as ob
+from jaxrotor.design.sensitivity import parameters
 
 SPEEDS = np.linspace(220.0, 300.0, 41)  # rad/s: two driven-harmonic modes, one range end
 PROBES = (("driver", 3), ("pinion", 4), ("pinion", 0))
 TEMPERATURE = {"grid": 0.01, "refine": 0.01, "pnorm": 0.01, "lse": 1e-8}  # lse: metres
-#: Parameter families: regular expressions matching the start of jaxrotor.sensitivity names.
+#: Parameter families: regular expressions matching the start of jaxrotor.design.sensitivity names.
 FAMILIES = {
     "mesh_stiffness": r"gears\[0\]\.stiffness",
     "mesh_damping": r"gears\[0\]\.damping",
@@ -291,7 +291,7 @@ def test_single_probe_gradient_shapes():
 
 # ----------------------------------------------------------------------------- amplitudes
 def _brute_force_radius(coeffs: np.ndarray, n: int = 1441) -> float:
-    """max over a torus grid of |A p(t1) + B p(t2)| (independent of jaxrotor.orbits)."""
+    """max over a torus grid of |A p(t1) + B p(t2)| (independent of jaxrotor.analysis.orbits)."""
     t = np.linspace(0.0, 2 * np.pi, n)
     p = np.stack([np.cos(t), np.sin(t)])  # (2, n)
     a, b = coeffs[0] @ p, coeffs[1] @ p  # (2, n) each
@@ -302,7 +302,7 @@ def _brute_force_radius(coeffs: np.ndarray, n: int = 1441) -> float:
 
 def dense_coefficients(system, unbalances, speed: float, shaft: str, node: int) -> np.ndarray:
     """Orbit coefficients (n_h, 2, 2) of a node from a dense numpy solve of the assembled
-    matrices (independent of the solve in jaxrotor.objectives)."""
+    matrices (independent of the solve in jaxrotor.design.objectives)."""
     forces = np.asarray(jr.harmonic.force_vectors(system, unbalances))
     ratios = np.abs(np.asarray(system.speed_ratios()))
     M, K, C, G = (np.asarray(x) for x in jr.assemble(system, speed))

@@ -1,4 +1,5 @@
-"""Tests for jaxrotor.orbits: exact radii vs a torus-grid + optimiser oracle, Eq. (26), sampling,
+"""Tests for jaxrotor.analysis.orbits: exact radii vs a torus-grid + optimiser oracle, Eq. (26),
+sampling,
 ellipse axes (anisotropic Jeffcott, physics notes 5.2), gradients vs finite differences, jit/vmap.
 
 Random cases are batched, and most tests use batches of NB = 24 cases, so that each compiled
@@ -34,7 +35,7 @@ from helpers import EPS, assert_matches_central_difference, assert_no_recompile 
 from scipy.ndimage import maximum_filter, minimum_filter  # noqa: E402
 from scipy.optimize import minimize  # noqa: E402
 
-from jaxrotor import orbits  # noqa: E402
+from jaxrotor.analysis import orbits  # noqa: E402
 
 EPS_FAMILIES = (1.0, 0.3, 0.1, 0.01)
 N_PER_FAMILY = 50

@@ -1,4 +1,5 @@
-"""Tests for jaxrotor.sensitivity: names, classification of zero-valued parameters and angles,
+"""Tests for jaxrotor.design.sensitivity: names, classification of zero-valued parameters and
+angles,
 normalised sensitivities vs finite differences of ln(peak), ranking, the report and the plot.
 
 Uses the model, grid and probes of test_objectives, so the compiled gradient is shared.
@@ -12,7 +13,7 @@ p (1 + t). Near a resonance the peak changes on the relative scale L = 0.02 of a
 1e-12 (its solves' error estimates, ~1e-13, and the refinement's stopping rule); the error
 bound of the optimal step, in units of |peak| / L, divided by the peak, is the tolerance, plus
 the refine gradient's own error: it is evaluated at the peak speed found to ~sqrt(eps) of the
-peak width, not at the exact maximiser (jaxrotor.objectives), so it is allowed 1e-5 relative
+peak width, not at the exact maximiser (jaxrotor.design.objectives), so it is allowed 1e-5 relative
 (the step-independent difference is 4e-6 relative for disks[0].mass: more than the ~1e-7 the
 objectives docstring states).
 """
@@ -38,8 +39,8 @@ from test_objectives import (  # noqa: E402
     value,
 )
 
-from jaxrotor import sensitivity as se  # noqa: E402
-from jaxrotor.model import Model, Probe  # noqa: E402
+from jaxrotor.design import sensitivity as se  # noqa: E402
+from jaxrotor.model.case import Model, Probe  # noqa: E402
 
 LABELS = ("driver disk", "pinion tip", "pinion bearing")
 

@@ -18,7 +18,8 @@ from helpers import (
 )
 
 import jaxrotor as jr
-from jaxrotor import assembly, objectives, solve
+from jaxrotor import assembly, solve
+from jaxrotor.design import objectives
 from jaxrotor.examples import jeffcott
 from jaxrotor.solve import status as st
 

@@ -1,4 +1,4 @@
-"""Tests for jaxrotor.standards: API 617/684, ISO 21940-11, ISO 20816-3 / 7919-3 formulas.
+"""Tests for jaxrotor.design.standards: API 617/684, ISO 21940-11, ISO 20816-3 / 7919-3 formulas.
 
 Reference numbers are from the physics notes (sections 0, 4 and 5.1): the seed's test unbalances
 (2 x 6350 W/N), the chiller A1 limits, the G2.5 totals and the Jeffcott half-power AF.
@@ -21,8 +21,8 @@ import pytest
 from scipy.optimize import brentq
 
 import jaxrotor  # noqa: F401  (enables float64)
-from jaxrotor import standards as st
 from jaxrotor import units
+from jaxrotor.design import standards as st
 
 DRIVER_KG, DRIVER_RPM = 308.35, 3420.0
 DRIVEN_KG, DRIVEN_RPM = 18.37, 11845.0

@@ -1,4 +1,4 @@
-"""Large sweeps (``jaxrotor.sweeps``): chunked grids, Monte Carlo unbalance sets, sharding.
+"""Large sweeps (``jaxrotor.analysis.sweeps``): chunked grids, Monte Carlo unbalance sets, sharding.
 
 References: ``jr.unbalance_response`` on the same grid (chunking, sharding) and on each sample's
 unbalance set (Monte Carlo by superposition). Tolerances (helpers, "tolerances"): the chunked
@@ -37,7 +37,7 @@ from helpers import (
 )
 
 import jaxrotor as jr
-from jaxrotor import harmonic, sweeps
+from jaxrotor.analysis import harmonic, sweeps
 from jaxrotor.examples import jeffcott
 
 SPEEDS = np.linspace(50.0, 1500.0, 37)  # inside the rig's bearing tables (driven <= 6000)

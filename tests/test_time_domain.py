@@ -8,7 +8,7 @@ builds the unbalance forces from their physical definition only: an unbalance ``
 ``phi`` on a shaft spinning at the SIGNED speed ``Omega_s`` sits at ``phi + Omega_s t`` and pulls
 with ``m e Omega_s^2 (cos, sin)`` of that angle; the driven speed is ``-Omega r_b1 / r_b2`` from
 the gear geometry. The time-domain side takes only ``M, K, C, G`` from ``jr.assemble`` and
-nothing from ``jaxrotor.harmonic``, which is what it checks.
+nothing from ``jaxrotor.analysis.harmonic``, which is what it checks.
 
 The steady orbit must match ``unbalance_response`` (each shaft's unbalances exciting the whole
 train at that shaft's own frequency, in its own spin direction) at a node of each shaft. It must

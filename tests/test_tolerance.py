@@ -1,4 +1,5 @@
-"""Tests for jaxrotor.tolerance: the closed-form worst case over unbalance angles (vs Monte Carlo
+"""Tests for jaxrotor.design.tolerance: the closed-form worst case over unbalance angles (vs Monte
+Carlo
 and vs the rebuilt worst angles in a full solve), the proportional and LP allocations (vs
 closed forms and scipy.optimize.linprog), gradients, no recompilation, the standards comparison.
 
@@ -30,9 +31,11 @@ from helpers import EPS, assert_matches_central_difference, assert_no_recompile
 from scipy.optimize import linprog
 
 import jaxrotor as jr
-from jaxrotor import orbits, standards, units
-from jaxrotor import tolerance as tl
-from jaxrotor.model import Model, Probe
+from jaxrotor import units
+from jaxrotor.analysis import orbits
+from jaxrotor.design import standards
+from jaxrotor.design import tolerance as tl
+from jaxrotor.model.case import Model, Probe
 
 N_SPEEDS = 24
 PLANES = (

@@ -1,4 +1,4 @@
-"""Shipped example models. Each module has ``build(**options) -> jaxrotor.model.Model``.
+"""Shipped example models. Each module has ``build(**options) -> jaxrotor.model.case.Model``.
 
 ``load_example(name)`` builds one by name (``"turbo-chiller"``, ``"jeffcott"``, ``"dual-spool"``);
 modules are imported only when asked for.

@@ -47,9 +47,9 @@ Example::
 
 from __future__ import annotations
 
-from ..components import Bearing, Disk, InterShaftBearing, Material, Shaft, Unbalance
-from ..model import Model, Probe
-from ..system import System
+from ..model.case import Model, Probe
+from ..model.components import Bearing, Disk, InterShaftBearing, Material, Shaft, Unbalance
+from ..model.system import System
 
 #: Titanium-like spool material: rho (kg/m^3), E, G (Pa).
 MATERIAL = Material(rho=4430.0, E=114e9, G=44e9)

@@ -46,9 +46,9 @@ from __future__ import annotations
 
 import math
 
-from ..components import Bearing, Disk, Material, Shaft, Unbalance
-from ..model import Model, Probe
-from ..system import System
+from ..model.case import Model, Probe
+from ..model.components import Bearing, Disk, Material, Shaft, Unbalance
+from ..model.system import System
 
 #: Notes 5.1: disk mass (kg), stiffness (N/m), damping ratio, eccentricity (m).
 MASS = 10.0

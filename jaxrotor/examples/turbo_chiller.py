@@ -32,7 +32,8 @@ notes' torsion-only table: 164.9 Hz for the same node); the mesh spring (k_m r_b
 in series with the shafts) lowers it to 163.72 Hz. Letting the gear centres move laterally on
 the bearings and the overhung 70 mm stub softens the mesh path, to 157.31 Hz undamped (158.08 Hz
 even with a rigid mesh). The Table 2 bearing damping (~1e6 N s/m, i.e. c w ~ 1e9 N/m at 160 Hz)
-holds the gear centres almost still again, so the *damped* coupled mode (``jaxrotor.modal``,
+holds the gear centres almost still again, so the *damped* coupled mode
+(``jaxrotor.analysis.modal``,
 torsional share > 0.5) is at 163.94 Hz at 0 rpm and 163.56 Hz (zeta 2.1 %) at 3420 rpm: +2.0 %.
 That damped mode is what the unbalance response shows: the driven 1x line crosses it at a driver
 speed of 163.56 Hz x 60 / (142/41) = 2834 rpm, where the bull-gear-side bearing response peaks
@@ -60,9 +61,9 @@ from types import MappingProxyType
 from typing import NamedTuple
 
 from .. import units
-from ..components import STEEL, Bearing, Disk, GearMesh, Shaft, Unbalance
-from ..model import Model, Probe
-from ..system import System
+from ..model.case import Model, Probe
+from ..model.components import STEEL, Bearing, Disk, GearMesh, Shaft, Unbalance
+from ..model.system import System
 
 # ----------------------------------------------------------------------------- seed Table 1
 #: Driver shaft element lengths (mm), Table 1 (19 elements).

@@ -2,7 +2,8 @@
 
 ``from_ross(rotor)`` reads a ROSS 2.x ``Rotor`` object by duck typing (ROSS is never imported);
 ``load_ross_toml(path)`` parses ROSS's saved file with ``tomllib``, so it needs no ROSS install.
-Both give a ``jaxrotor.model.Model`` with one shaft (named ``name``), its disks and bearings, no
+Both give a ``jaxrotor.model.case.Model`` with one shaft (named ``name``), its disks and bearings,
+no
 unbalances and no probes. ROSS = ross-rotordynamics (Timbó et al., JOSS 5 (2020) 2120), 2.3.0.
 
 **DOFs and nodes.** ROSS 2.x has 6 DOFs per node ``[x, y, z, alpha, beta, theta]`` (alpha, beta:
@@ -89,10 +90,10 @@ from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
-from ..components import Bearing, Disk, Material, Shaft
 from ..elements.bearing import COEFFICIENTS
-from ..model import Model
-from ..system import System
+from ..model.case import Model
+from ..model.components import Bearing, Disk, Material, Shaft
+from ..model.system import System
 
 _MASSES = ("mxx", "mxy", "myx", "myy")
 _AXIAL = ("kzz", "czz", "mzz")

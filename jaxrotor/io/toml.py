@@ -1,4 +1,4 @@
-"""TOML model files: read and write a ``jaxrotor.model.Model`` (format: docs/model-format.md).
+"""TOML model files: read and write a ``jaxrotor.model.case.Model`` (format: docs/model-format.md).
 
 A model file holds engineering units (mm, rpm, deg, g mm; every key without a unit suffix is SI:
 kg, kg m^2, N/m, N s/m, Pa, kg/m^3) and 0-based node numbers, exactly as the Python API numbers
@@ -35,15 +35,10 @@ from typing import Any
 import numpy as np
 
 from .. import _atomic, units
-from ..components import (
-    STEEL,
-    Material,
-    Shaft,
-    Unbalance,
-)
 from ..elements import ElementKind, Field, kinds
-from ..model import Model, Probe
-from ..system import System
+from ..model.case import Model, Probe
+from ..model.components import STEEL, Material, Shaft, Unbalance
+from ..model.system import System
 
 #: Version of the file format written by ``dumps`` (``[model] format_version``).
 FORMAT_VERSION = 1
@@ -1167,7 +1162,7 @@ def save(model: Model, path: str | Path, *, strict: bool = False) -> None:
     temporary file beside ``path`` that then replaces it, so an existing file is either kept
     whole or replaced whole, never left half written."""
     if not isinstance(model, Model):
-        raise ValueError(f"save: expected a jaxrotor.model.Model, got {type(model).__name__}.")
+        raise ValueError(f"save: expected a jaxrotor.model.case.Model, got {type(model).__name__}.")
     _atomic.write_text(path, dumps(model, strict=strict))
 
 

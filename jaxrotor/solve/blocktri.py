@@ -46,7 +46,7 @@ import numpy as np
 from jax import lax
 
 from .. import dofs
-from ..system import System
+from ..model.system import System
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

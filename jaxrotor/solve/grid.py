@@ -120,7 +120,7 @@ ProbeKey = tuple[str, int]
 def probe_keys(system, probes, owner: str = "probes") -> tuple[tuple[ProbeKey, ...], bool]:
     """Normalise probes to ``((shaft, node), ...)`` and say whether a single probe was given.
 
-    Accepts a ``jaxrotor.model.Probe`` (or any object with ``shaft`` and ``node``), a
+    Accepts a ``jaxrotor.model.case.Probe`` (or any object with ``shaft`` and ``node``), a
     ``(shaft, node)`` pair, or a sequence of them; raises ``ValueError`` naming the probe.
     """
 
@@ -141,7 +141,7 @@ def probe_keys(system, probes, owner: str = "probes") -> tuple[tuple[ProbeKey, .
             key = (p[0], int(p[1]))
         else:
             raise ValueError(
-                f"{owner}: each probe must be a jaxrotor.model.Probe or a (shaft, node) pair, "
+                f"{owner}: each probe must be a jaxrotor.model.case.Probe or a (shaft, node) pair, "
                 f"got {p!r}."
             )
         system.dof(key[0], key[1], "u")  # raises ValueError naming shaft/node

@@ -4,7 +4,8 @@ For each driving speed ``Omega`` and each harmonic k (shaft k, frequency ``w_k =
 
     D(Omega, w_k) Z_k = w_k^2 F_k,      D = K - w^2 M + i w (C + G)   (solve.stiffness)
 
-with ``F_k`` the force per unit ``w^2`` (``jaxrotor.harmonic.force_vectors``). One factorisation
+with ``F_k`` the force per unit ``w^2`` (``jaxrotor.analysis.harmonic.force_vectors``). One
+factorisation
 per (speed, harmonic), by the solver chosen (``choose_solver``), with the error estimate and
 status of ``jaxrotor.solve.solvers`` and the bearing-table check (``status.OUT_OF_TABLE``).
 A grid is ONE ``lax.map`` over batches (each batch vmapped; ``grid.map_batches``). Block solves

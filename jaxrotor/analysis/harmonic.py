@@ -49,12 +49,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import dofs, orbits, solve
-from ._pytree import pytree_dataclass
-from ._validate import any_traced, is_traced, node_index
-from .components import Shaft, Unbalance
-from .solve import SpeedSolution, grid
-from .system import System
+from .. import dofs, solve
+from .._pytree import pytree_dataclass
+from .._validate import any_traced, is_traced, node_index
+from ..model.components import Shaft, Unbalance
+from ..model.system import System
+from ..solve import SpeedSolution, grid
+from . import orbits
 
 
 def check_unbalances(system: System, unbalances) -> tuple[Unbalance, ...]:
@@ -124,7 +125,7 @@ def _sweep(
 
 _sweep_jit = jax.jit(_sweep, static_argnames=("batch_size", "solver", "fallback"))
 #: The compiled sweep of ``unbalance_response`` (``_sweep`` under ``jax.jit``; static:
-#: ``batch_size``, ``solver``, ``fallback``), for the drivers in ``jaxrotor.sweeps``.
+#: ``batch_size``, ``solver``, ``fallback``), for the drivers in ``jaxrotor.analysis.sweeps``.
 response_sweep = _sweep_jit
 #: The uncompiled sweep, for use inside other traced code (``jax.shard_map`` bodies).
 response_sweep_unjitted = _sweep

@@ -60,12 +60,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import dofs
-from ._background import check_cancelled, shared_map
-from ._geev import geev
-from ._validate import float_array, speed_values
-from .assembly import assemble, assemble_unjitted, check_speed_range
-from .system import System
+from .. import dofs
+from .._background import check_cancelled, shared_map
+from .._geev import geev
+from .._validate import float_array, speed_values
+from ..assembly import assemble, assemble_unjitted, check_speed_range
+from ..model.system import System
 
 _RIGID_TOL = 1e-6  # default oscillation threshold, in units of the reference frequency s
 _CHUNK = 16  # Campbell speeds solved (possibly by two threads) before their shapes are dropped

@@ -32,8 +32,8 @@ from typing import Any, NamedTuple
 import jax.numpy as jnp
 import numpy as np
 
-from . import units
-from ._validate import is_traced
+from .. import units
+from .._validate import is_traced
 
 # ----------------------------------------------------------------------------- API 617 / 684
 #: API residual-unbalance constant (g mm rpm / kg): ``Ub [g mm] = 6350 W [kg] / N [rpm]``

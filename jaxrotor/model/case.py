@@ -11,7 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._validate import float_array, node_index, positive
+from .._validate import float_array, node_index, positive
 from .components import Unbalance
 from .system import System
 

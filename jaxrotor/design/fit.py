@@ -2,9 +2,10 @@ r"""Fitting model parameters (mesh stiffness, bearing coefficients, ...) to meas
 
 Data: complex amplitudes of the probes' lateral displacements, per shaft harmonic (order
 tracking at 1x of each shaft), over a speed range: ``Z_obs[s, k, p, d]`` for speed s, harmonic k
-(shaft k's 1x), probe p and direction d = u (X), v (Y), as ``jaxrotor.harmonic`` defines them
+(shaft k's 1x), probe p and direction d = u (X), v (Y), as ``jaxrotor.analysis.harmonic`` defines
+them
 (``q = Re(Z e^{i w_k t})``: amplitude and phase). Model: ``Z(theta)`` from the same solve
-(``jaxrotor.objectives.amplitudes_at``). Weighted residuals, real and imaginary parts::
+(``jaxrotor.design.objectives.amplitudes_at``). Weighted residuals, real and imaginary parts::
 
     r(theta) = [Re, Im] (Z(theta) - Z_obs) / sigma,        cost = |r|^2 / 2
 
@@ -16,7 +17,8 @@ Parameters are fitted in log space: a selected scalar ``p`` becomes ``p = p0 exp
 (``theta = 0`` is the starting model; the sign of ``p0`` is kept, ``p0 = 0`` cannot be fitted).
 Steps in ``theta`` are relative changes, so stiffnesses of 1e8 N/m and dampings of 1e3 N s/m are
 on one scale. Parameters are selected by name (glob patterns on the names of
-``jaxrotor.sensitivity.parameters``, e.g. ``["gears[0].stiffness", "bearings[*].kxx"]``) or by a
+``jaxrotor.design.sensitivity.parameters``, e.g. ``["gears[0].stiffness", "bearings[*].kxx"]``) or
+by a
 predicate on ``Parameter``.
 
 Methods (each iteration is ONE jit-compiled step, shared by both methods):
@@ -70,10 +72,10 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from ..analysis.harmonic import check_unbalances, force_vectors
+from ..model.system import System
 from . import objectives
-from .harmonic import check_unbalances, force_vectors
 from .sensitivity import Parameter, glob_pattern, parameters
-from .system import System
 
 
 class IdentifiabilityError(ValueError):
@@ -190,7 +192,7 @@ def select(system: System, unbalances, which) -> tuple[Parameter, ...]:
                 raise ValueError(
                     f"fit: the selection {pat!r} matches no parameter; names look like "
                     f"'gears[0].stiffness', 'bearings[2].kxx', 'shafts[0].outer_diameters[3]' "
-                    f"(jaxrotor.sensitivity.parameters lists them all)."
+                    f"(jaxrotor.design.sensitivity.parameters lists them all)."
                 )
             chosen += [p for p in hit if p not in chosen]
     if not chosen:
@@ -461,7 +463,7 @@ class FitResult(NamedTuple):
 
 def _problem(system, unbalances, measurement: Measurement, which, batch_size):
     if not isinstance(measurement, Measurement):
-        raise ValueError("measurement: give a jaxrotor.fit.Measurement.")
+        raise ValueError("measurement: give a jaxrotor.design.fit.Measurement.")
     unbalances = check_unbalances(system, unbalances)
     keys, _ = objectives.probe_keys(system, measurement.probes)
     speeds = objectives.check_speeds(system, measurement.speeds)
@@ -629,7 +631,7 @@ def fit(
       system, unbalances: the starting model (``theta = 0``); unselected leaves stay fixed.
       measurement: ``Measurement`` (e.g. from :func:`synthetic_measurement`).
       which: glob patterns on parameter names (``"gears[0].stiffness"``, ``"bearings[*].kxx"``
-        ...) or a predicate on ``jaxrotor.sensitivity.Parameter``.
+        ...) or a predicate on ``jaxrotor.design.sensitivity.Parameter``.
       method: ``"lm"`` (Levenberg-Marquardt, default) or ``"adam"`` (optax).
       robust: Cauchy scale (in units of sigma) of a first, robust stage; ``None`` skips it. A
         lightly damped resonance that the starting model puts at the wrong speed gives a few

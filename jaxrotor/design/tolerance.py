@@ -4,7 +4,8 @@ unbalance angles, every probe stays within its vibration limit over the whole sp
 **Worst case over the angles, in closed form.** Plane j (on shaft s_j, spin sign sigma_j) carries
 an unbalance of magnitude U_j >= 0 at an unknown angle alpha_j. The response is linear in the
 unbalances and a plane only excites the harmonic of its own shaft, w_j = |r_{s_j}| Omega
-(:mod:`jaxrotor.harmonic`). With ``Z_j`` (complex 2-vector, m per kg m) the response of a probe
+(:mod:`jaxrotor.analysis.harmonic`). With ``Z_j`` (complex 2-vector, m per kg m) the response of a
+probe
 node to plane j at unit magnitude and angle 0, an angle alpha_j multiplies it by
 ``e^{i sigma_j alpha_j}``, so the node moves as::
 
@@ -23,7 +24,8 @@ needed). Since ``|q| = max_u u.q``, swapping the suprema gives the worst-case ma
 
     R*(U) = sup_{alpha, t} |q(t)| = max_{phi in [0, pi)} sum_j U_j h_j(phi)
 
-(pi-periodic because ``h_j(phi + pi) = h_j(phi)``). It is :func:`jaxrotor.orbits.max_radius_multi`
+(pi-periodic because ``h_j(phi + pi) = h_j(phi)``). It is
+:func:`jaxrotor.analysis.orbits.max_radius_multi`
 of the stacked matrices ``U_j M_j`` (exact, 1-D). A radial probe at a fixed angle phi_p reads at
 most ``sum_j U_j h_j(phi_p)`` and at least its negative, so its worst-case peak-to-peak is
 ``2 sum_j U_j h_j(phi_p)``: exact when the planes share one frequency, and the supremum over
@@ -54,7 +56,7 @@ The speed range is sampled: resolve the resonance peaks with the grid (the worst
 grid speeds is not checked).
 
 References: physics notes sections 3.1 and 4; API 617 / 684 (A1 limit, 4W/N) and ISO 21940-11
-through :mod:`jaxrotor.standards`.
+through :mod:`jaxrotor.design.standards`.
 """
 
 from __future__ import annotations
@@ -68,12 +70,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import orbits, solve, standards, units
-from ._pytree import pytree_dataclass
-from ._validate import is_traced
-from .harmonic import Unbalance, unbalance_response
-from .model import Model, Probe
-from .system import System
+from .. import solve, units
+from .._pytree import pytree_dataclass
+from .._validate import is_traced
+from ..analysis import orbits
+from ..analysis.harmonic import Unbalance, unbalance_response
+from ..model.case import Model, Probe
+from ..model.system import System
+from . import standards
 
 
 class Plane(NamedTuple):
@@ -211,7 +215,8 @@ def superpose(influence: Influence, magnitudes, angles):
 
     By linearity ``Z_k = sum_{j on shaft k} U_j e^{i sigma_j alpha_j} Z_j``; returns
     ``[Re Z_k, -Im Z_k]`` of shape (n_s, n_probes, n_harmonics, 2, 2) (harmonic k = shaft k), e.g.
-    for :func:`jaxrotor.orbits.max_radius_multi` (the orbit's maximum radius at these angles).
+    for :func:`jaxrotor.analysis.orbits.max_radius_multi` (the orbit's maximum radius at these
+    angles).
     """
     u = _as_magnitudes(influence, magnitudes)
     a = jnp.asarray(angles, dtype=jnp.float64)
@@ -640,7 +645,7 @@ def model_tolerance(
     cap=None,
     **kwargs,
 ) -> Tolerance:
-    """:func:`permissible_unbalance` for a :class:`~jaxrotor.model.Model`, with its defaults.
+    """:func:`permissible_unbalance` for a :class:`~jaxrotor.model.case.Model`, with its defaults.
 
     Planes: the model's unbalance locations (:func:`model_planes`); probes: the model's probes;
     speeds: ``n_speeds`` evenly over ``model.speed_range``; ``mcs``: maximum continuous driving

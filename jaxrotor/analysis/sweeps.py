@@ -15,7 +15,7 @@ devices should share the work:
 * ``monte_carlo_unbalance_response``: many unbalance sets (magnitudes and angles) at fixed
   locations. The response is linear in each unbalance's complex coefficient
   ``c_j = m_j e^{i sigma_j phi_j}`` (``sigma_j``: spin sign of its shaft; see
-  ``jaxrotor.harmonic``), so for sample ``s`` and harmonic ``k``::
+  ``jaxrotor.analysis.harmonic``), so for sample ``s`` and harmonic ``k``::
 
       Z_k(Omega; s) = sum_{j on shaft k} c_sj Z_j(Omega),
 
@@ -51,13 +51,14 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
-from . import harmonic, orbits, solve
-from ._pytree import pytree_dataclass
-from ._validate import any_traced, is_traced
+from .. import solve
+from .._pytree import pytree_dataclass
+from .._validate import any_traced, is_traced
+from ..model.system import System
+from ..solve import SpeedSolution
+from ..solve import status as st
+from . import harmonic, orbits
 from .harmonic import Response, Unbalance, check_unbalances, raise_if_singular, uncoupled
-from .solve import SpeedSolution
-from .solve import status as st
-from .system import System
 
 #: Name of the mesh axis that speed grids and Monte Carlo samples are split over.
 AXIS = "speeds"
@@ -87,7 +88,7 @@ def _mesh_size(mesh: Mesh | None, owner: str) -> int:
     if not isinstance(mesh, Mesh) or tuple(mesh.axis_names) != (AXIS,):
         raise ValueError(
             f"{owner}: mesh must be a 1-D jax.sharding.Mesh with the axis "
-            f"{AXIS!r} (build it with jaxrotor.sweeps.speed_mesh()); got {mesh!r}."
+            f"{AXIS!r} (build it with jaxrotor.analysis.sweeps.speed_mesh()); got {mesh!r}."
         )
     return int(mesh.devices.size)
 
@@ -257,7 +258,7 @@ def chunked_unbalance_response(
 
       >>> import numpy as np, jaxrotor as jr
       >>> from jaxrotor.examples import jeffcott
-      >>> from jaxrotor.sweeps import chunked_unbalance_response
+      >>> from jaxrotor.analysis.sweeps import chunked_unbalance_response
       >>> m = jeffcott.build()
       >>> grid = np.linspace(0.0, 1000.0, 10)
       >>> resp = chunked_unbalance_response(m.system, m.unbalances, grid, chunk=4)

@@ -25,11 +25,11 @@ from typing import Any
 import jax.numpy as jnp
 import numpy as np
 
-from . import dofs
-from ._pytree import pytree_dataclass
-from ._validate import is_traced, node_index
+from .. import dofs
+from .._pytree import pytree_dataclass
+from .._validate import is_traced, node_index
+from ..elements import ElementKind, kind_of, kinds
 from .components import Bearing, Disk, GearMesh, InterShaftBearing, Shaft
-from .elements import ElementKind, kind_of, kinds
 
 DOF_NAMES = dofs.NAMES
 DOFS_PER_NODE = dofs.PER_NODE

@@ -1,12 +1,14 @@
 r"""Differentiable peak-response objectives: "the largest orbit at a probe over a speed range".
 
 For a probe (a node's lateral DOFs ``u, v``) and driving speeds ``Omega_j`` the orbit radius is
-the exact torus maximum over the harmonics of every shaft (``jaxrotor.orbits.max_radius_multi``,
+the exact torus maximum over the harmonics of every shaft
+(``jaxrotor.analysis.orbits.max_radius_multi``,
 physics notes 3.1)::
 
     r(p, Omega) = max_phi sum_k |Z_k(p, Omega)^T u(phi)|,   D(p, Omega, w_k) Z_k = F_k(p, w_k)
 
-with ``Z_k`` the coefficient matrices of harmonic k (``jaxrotor.harmonic``). The objectives are
+with ``Z_k`` the coefficient matrices of harmonic k (``jaxrotor.analysis.harmonic``). The
+objectives are
 functions of the whole model pytree ``p = (system, unbalances)`` — mesh stiffness and damping,
 bearing coefficients (constants or speed tables), disk masses and inertias, shaft lengths and
 diameters, material constants, gear geometry, unbalance magnitudes and angles — and
@@ -63,13 +65,14 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from . import orbits, solve
-from ._validate import is_traced
-from .harmonic import SingularResponseError, check_unbalances, force_vectors
-from .solve import status as st
-from .solve.grid import ProbeKey
-from .solve.grid import probe_keys as probe_keys
-from .system import System
+from .. import solve
+from .._validate import is_traced
+from ..analysis import orbits
+from ..analysis.harmonic import SingularResponseError, check_unbalances, force_vectors
+from ..model.system import System
+from ..solve import status as st
+from ..solve.grid import ProbeKey
+from ..solve.grid import probe_keys as probe_keys
 
 METHODS = ("grid", "refine", "pnorm", "lse")
 

@@ -21,12 +21,12 @@ from typing import Any
 
 import numpy as np
 
-from ._pytree import pytree_dataclass
-from ._validate import float_array, is_traced, positive
-from .elements.bearing import Bearing as Bearing
-from .elements.disk import Disk as Disk
-from .elements.gear import GearMesh as GearMesh
-from .elements.inter_shaft_bearing import InterShaftBearing as InterShaftBearing
+from .._pytree import pytree_dataclass
+from .._validate import float_array, is_traced, positive
+from ..elements.bearing import Bearing as Bearing
+from ..elements.disk import Disk as Disk
+from ..elements.gear import GearMesh as GearMesh
+from ..elements.inter_shaft_bearing import InterShaftBearing as InterShaftBearing
 
 
 @pytree_dataclass()

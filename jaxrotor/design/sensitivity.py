@@ -1,6 +1,6 @@
 r"""Normalised sensitivities of peak responses to every model parameter, ranked and named.
 
-For each probe's peak orbit radius ``P`` (``jaxrotor.objectives``) and every scalar parameter
+For each probe's peak orbit radius ``P`` (``jaxrotor.design.objectives``) and every scalar parameter
 ``p`` of the model — each leaf of ``(system, unbalances)``, array leaves element by element —
 the normalised (logarithmic) sensitivity is
 
@@ -8,7 +8,7 @@ the normalised (logarithmic) sensitivity is
 
 the % change of the peak per % change of the parameter. All of them come from
 ``jax.jacrev`` over the probes: one reverse pass per probe, every parameter at once
-(:func:`jaxrotor.objectives.peak_radius_grad`).
+(:func:`jaxrotor.design.objectives.peak_radius_grad`).
 
 Parameters are named by their pytree key paths, with the system prefix dropped and the element
 index of array leaves appended: ``"bearings[2].kxx"``, ``"gears[0].stiffness"``,
@@ -45,8 +45,8 @@ from typing import Any, NamedTuple
 import jax
 import numpy as np
 
+from ..model.system import System
 from . import objectives
-from .system import System
 
 KINDS = ("log", "angle", "reference", "skipped")
 
@@ -178,7 +178,7 @@ class Sensitivity(NamedTuple):
       parameters: the ``Parameter`` of each column.
       derivatives: ``dP/dp`` (SI).
       normalised: ``S`` (see the module docstring; NaN for "skipped").
-      method: the peak definition (``jaxrotor.objectives.METHODS``).
+      method: the peak definition (``jaxrotor.design.objectives.METHODS``).
     """
 
     probes: tuple[str, ...]
@@ -256,7 +256,8 @@ def sensitivities(
 
     Args:
       system, unbalances, speeds, probes, method, temperature, batch_size: as in
-        :func:`jaxrotor.objectives.peak_radius`. The default ``"refine"`` is the continuous peak,
+        :func:`jaxrotor.design.objectives.peak_radius`. The default ``"refine"`` is the continuous
+        peak,
         whose sensitivities do not depend on where the grid points fall.
       labels: probe names (default ``"shaft:node"``).
       reference_scales: ``{glob: p_ref}`` for zero-valued parameters (see :func:`parameters`).
@@ -332,7 +333,7 @@ def sensitivity_report(
     reference_scales: Mapping[str, float] | None = None,
     include=None,
 ) -> dict[str, Any]:
-    """Ranked peak sensitivities of a ``jaxrotor.model.Model``, as plain (JSON-ready) data.
+    """Ranked peak sensitivities of a ``jaxrotor.model.case.Model``, as plain (JSON-ready) data.
 
     Args:
       model: the model; its ``probes`` (or the named subset ``probes``) are analysed over

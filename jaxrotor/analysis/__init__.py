@@ -1,0 +1,8 @@
+"""The analyses: what an engineer asks of a model, each built on ``jaxrotor.assembly`` and
+``jaxrotor.solve``.
+
+* ``harmonic``: the multi-frequency unbalance response over a speed grid (``Response``);
+* ``orbits``: exact orbit radii of multi-harmonic responses;
+* ``modal``: damped modes, Campbell diagram, critical speeds, torsional frequencies;
+* ``sweeps``: chunked, sharded and Monte Carlo sweeps over large grids and unbalance sets.
+"""

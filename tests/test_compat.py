@@ -1,0 +1,54 @@
+"""Old module paths (before the layered packages) still import, with a DeprecationWarning that
+names the new module, and give the same objects; the public names of ``jaxrotor`` are unchanged.
+"""
+
+import importlib
+import subprocess
+import sys
+
+import pytest
+
+import jaxrotor as jr
+from jaxrotor import _compat
+
+PUBLIC = (
+    "Model Probe load save System Shaft Disk Bearing InterShaftBearing GearMesh Material STEEL "
+    "Unbalance Response SingularResponseError unbalance_response uncoupled modal campbell "
+    "critical_speeds torsional_frequencies Modes Campbell CriticalSpeed assemble "
+    "dynamic_stiffness Matrices DOF_NAMES tolerance standards units"
+).split()
+
+
+def test_public_names_are_exported():
+    missing = [n for n in PUBLIC if not hasattr(jr, n)]
+    assert missing == []
+
+
+@pytest.mark.parametrize("old", sorted(_compat.MOVED))
+def test_old_module_path_warns_and_forwards(old):
+    new = importlib.import_module(_compat.MOVED[old])
+    # in a fresh interpreter, so that the warning is raised on first import
+    code = (
+        "import warnings, importlib\n"
+        "warnings.simplefilter('error', DeprecationWarning)\n"
+        "import jaxrotor\n"
+        "try:\n"
+        f"    importlib.import_module({old!r})\n"
+        "except DeprecationWarning as w:\n"
+        "    print(w)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert f"{old} has moved to {_compat.MOVED[old]}" in out.stdout
+    view = importlib.import_module(old)
+    public = [n for n in dir(new) if not n.startswith("_")]
+    assert public and all(getattr(view, n) is getattr(new, n) for n in public)
+
+
+def test_old_modal_path_keeps_the_modal_function_callable():
+    import jaxrotor.modal  # noqa: F401  (rebinds jaxrotor.modal to the module's view)
+
+    from jaxrotor.examples import jeffcott
+
+    system = jeffcott.build().system
+    assert jr.modal(system, 0.0).frequencies.shape[0] > 0
+    assert jr.modal.campbell is jr.campbell
