@@ -46,7 +46,6 @@ def test_old_module_path_warns_and_forwards(old):
 
 def test_old_modal_path_keeps_the_modal_function_callable():
     import jaxrotor.modal  # noqa: F401  (rebinds jaxrotor.modal to the module's view)
-
     from jaxrotor.examples import jeffcott
 
     system = jeffcott.build().system
