@@ -70,14 +70,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import solve, units
-from .._pytree import pytree_dataclass
-from .._validate import is_traced
-from ..analysis import orbits
-from ..analysis.harmonic import Unbalance, unbalance_response
-from ..model.case import Model, Probe
-from ..model.system import System
-from . import standards
+from ... import solve, units
+from ..._pytree import pytree_dataclass
+from ..._validate import is_traced
+from ...analysis import orbits
+from ...analysis.harmonic import Unbalance, unbalance_response
+from ...model.case import Model, Probe
+from ...model.system import System
+from .. import standards
 
 
 class Plane(NamedTuple):

@@ -72,10 +72,10 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
-from ..analysis.harmonic import check_unbalances, force_vectors
-from ..model.system import System
-from . import objectives
-from .sensitivity import Parameter, glob_pattern, parameters
+from ...analysis.harmonic import check_unbalances, force_vectors
+from ...model.system import System
+from .. import objectives
+from ..sensitivity import Parameter, glob_pattern, parameters
 
 
 class IdentifiabilityError(ValueError):
