@@ -35,6 +35,7 @@ from jaxrotor import units
 from jaxrotor.analysis import orbits
 from jaxrotor.design import standards
 from jaxrotor.design import tolerance as tl
+from jaxrotor.design.tolerance import simplex
 from jaxrotor.model.case import Model, Probe
 
 N_SPEEDS = 24
@@ -336,14 +337,14 @@ def test_lp_solver_matches_linprog(seed):
     a[0] = rng.uniform(0.1, 1, n)  # bounded
     b = rng.uniform(0.5, 1.5, m)
     c = rng.uniform(0.1, 2, n)
-    y = tl._lp_max(c, a, b)
+    y = simplex.lp_max(c, a, b)
     ref = linprog(-c, A_ub=a, b_ub=b, bounds=[(0, None)] * n, method="highs")
     np.testing.assert_allclose(c @ y, -ref.fun, rtol=1e-10)
     assert np.all(a @ y <= b * (1 + 1e-12)) and np.all(y >= 0)
     # degenerate: duplicated rows and rows through the same vertex
     a2 = np.vstack([a, a[:3], 0.5 * a[:2]])
     b2 = np.concatenate([b, b[:3], 0.5 * b[:2]])
-    np.testing.assert_allclose(c @ tl._lp_max(c, a2, b2), -ref.fun, rtol=1e-10)
+    np.testing.assert_allclose(c @ simplex.lp_max(c, a2, b2), -ref.fun, rtol=1e-10)
 
 
 # ----------------------------------------------------------------------------- standards
