@@ -26,6 +26,7 @@ from helpers import assert_no_recompile, compile_log
 from test_objectives import dense_coefficients, geared_model
 
 from jaxrotor.design import fit as F
+from jaxrotor.design.fit.identify import analyse
 
 PROBES = (("driver", 0), ("driver", 6), ("pinion", 0), ("pinion", 4))  # at the bearings
 SPEEDS = np.linspace(60.0, 440.0, 40)
@@ -104,7 +105,7 @@ def test_adam_shares_the_compiled_step_and_descends():
     res, truth = lm_result()
     (system, unbalances), _ = scaled(WHICH, np.exp(0.5 * np.log(START)))  # halfway start
     with (
-        assert_no_recompile("_step"),
+        assert_no_recompile("fit_step"),
         pytest.warns(RuntimeWarning, match="did not converge"),  # 120 steps: on the way
     ):
         adam = F.fit(
@@ -144,7 +145,7 @@ def test_unidentifiable_parameters_fail_clearly():
         flagged = F.fit(system, unbalances, meas, which, max_iter=5, on_unidentifiable="flag")
     assert "bearings[2].cxx[0]" in flagged.message
     compiles.close()
-    assert log.of("_step") == 1  # one compiled step per problem shape: both fits share it
+    assert log.of("fit_step") == 1  # one compiled step per problem shape: both fits share it
 
 
 def test_fit_validation():
@@ -171,16 +172,16 @@ def test_analysis_of_a_jacobian():
     params = F.select(system, unbalances, ["bearings[0].kxx", "bearings[0].kyy"])
     names = [p.name for p in params]
     J = np.array([[2.0, 0.0], [0.0, 0.5], [0.0, 0.0]])
-    ok = F._analyse(J, names, params, scale=1.0, max_log_std=0.5, rcond=1e-10)
+    ok = analyse(J, names, params, scale=1.0, max_log_std=0.5, rcond=1e-10)
     np.testing.assert_allclose(ok.log_std, [0.5, 2.0])
     np.testing.assert_allclose(ok.correlation, np.eye(2), atol=1e-15)
     assert ok.condition_number == pytest.approx(16.0)
     assert list(ok.identifiable) == [True, False] and "bearings[0].kyy" in ok.message
-    same = F._analyse(
+    same = analyse(
         np.array([[1.0, 1.0], [2.0, 2.0]]), names, params, scale=1.0, max_log_std=0.5, rcond=1e-10
     )
     assert not same.identifiable.any() and "combination" in same.message
-    edge = F._analyse(
+    edge = analyse(
         4.0 * np.eye(2),
         names,
         params,
