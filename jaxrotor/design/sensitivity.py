@@ -40,13 +40,19 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import jax
 import numpy as np
+from jax.typing import ArrayLike
 
+from ..model.case import Model, Probe
+from ..model.components import Unbalance
 from ..model.system import System
 from . import objectives
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 KINDS = ("log", "angle", "reference", "skipped")
 
@@ -117,7 +123,10 @@ def _matches(patterns, name: str) -> bool:
 
 
 def parameters(
-    system: System, unbalances, *, reference_scales: Mapping[str, float] | None = None
+    system: System,
+    unbalances: Sequence[Unbalance],
+    *,
+    reference_scales: Mapping[str, float] | None = None,
 ) -> tuple[Parameter, ...]:
     """Every scalar parameter of ``(system, unbalances)``, in leaf order, named and classified.
 
@@ -158,7 +167,7 @@ def parameters(
     return tuple(out)
 
 
-def flatten(tree, params: Sequence[Parameter], *, batch_dims: int = 0) -> np.ndarray:
+def flatten(tree: Any, params: Sequence[Parameter], *, batch_dims: int = 0) -> np.ndarray:
     """Entries of a gradient pytree (shaped like ``(system, unbalances)``, with ``batch_dims``
     leading axes on every leaf) in the order of ``params``: shape (*batch, len(params))."""
     leaves = [np.asarray(x) for x in jax.tree_util.tree_leaves(tree)]
@@ -241,15 +250,15 @@ class Sensitivity(NamedTuple):
 
 def sensitivities(
     system: System,
-    unbalances,
-    speeds,
-    probes,
+    unbalances: Sequence[Unbalance],
+    speeds: ArrayLike,
+    probes: Probe | tuple[str, int] | Sequence[Probe | tuple[str, int]],
     *,
     method: str = "refine",
     labels: Sequence[str] | None = None,
     reference_scales: Mapping[str, float] | None = None,
-    include: Sequence[str] | Callable[[Parameter], bool] | None = None,
-    temperature=0.01,
+    include: Sequence[str] | str | Callable[[Parameter], bool] | None = None,
+    temperature: float = 0.01,
     batch_size: int | None = None,
 ) -> Sensitivity:
     """Normalised sensitivities of each probe's peak w.r.t. all parameters (one ``jacrev``).
@@ -323,7 +332,7 @@ def _selector(include) -> Callable[[Parameter], bool]:
 
 # ----------------------------------------------------------------------------- report
 def sensitivity_report(
-    model,
+    model: Model,
     *,
     probes: Sequence[str] | None = None,
     n_speeds: int = 200,
@@ -331,7 +340,7 @@ def sensitivity_report(
     method: str = "refine",
     top: int = 10,
     reference_scales: Mapping[str, float] | None = None,
-    include=None,
+    include: Sequence[str] | str | Callable[[Parameter], bool] | None = None,
 ) -> dict[str, Any]:
     """Ranked peak sensitivities of a ``jaxrotor.model.case.Model``, as plain (JSON-ready) data.
 
@@ -417,7 +426,9 @@ def format_report(report: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def plot_sensitivities(sens: Sensitivity, probe: int | str = 0, *, top: int = 15, ax=None):
+def plot_sensitivities(
+    sens: Sensitivity, probe: int | str = 0, *, top: int = 15, ax: Axes | None = None
+) -> Axes:
     """Horizontal bar chart of the ``top`` sensitivities of one probe (matplotlib, lazy import).
 
     Returns the axes. Bars: ``S`` (per cent of peak per per cent of parameter; per radian for

@@ -29,8 +29,10 @@ import math
 from types import MappingProxyType
 from typing import Any, NamedTuple
 
+import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from .. import units
 from .._validate import is_traced
@@ -63,7 +65,13 @@ def _check_positive(x: Any, name: str, owner: str) -> None:
         raise ValueError(f"{owner}: '{name}' must be finite and > 0 (SI units), got {x!r}.")
 
 
-def api_unbalance(mass, speed, *, multiplier: float = 1.0, speed_cap=None):
+def api_unbalance(
+    mass: ArrayLike,
+    speed: ArrayLike,
+    *,
+    multiplier: float = 1.0,
+    speed_cap: ArrayLike | None = None,
+) -> jax.Array:
     r"""API residual / test unbalance ``U = multiplier x 6350 W/N`` g mm, in SI (kg m).
 
     ``U = multiplier x API_UNBALANCE_VELOCITY x W / Omega`` with ``W`` (kg) the journal static
@@ -99,7 +107,7 @@ def api_unbalance(mass, speed, *, multiplier: float = 1.0, speed_cap=None):
     return multiplier * API_UNBALANCE_VELOCITY * jnp.asarray(mass, dtype=jnp.float64) / omega
 
 
-def api_vibration_limit(speed, *, cap=None):
+def api_vibration_limit(speed: ArrayLike, *, cap: ArrayLike | None = None) -> jax.Array:
     r"""API 617 / 684 unfiltered vibration limit ``A1 = 25.4 um sqrt(12000 / N)`` p-p, in m.
 
     ``N`` is the maximum continuous speed of the shaft the probe is on (here ``speed`` in rad/s:
@@ -134,7 +142,11 @@ class HalfPower(NamedTuple):
 
 
 def amplification_factor(
-    speeds, amplitudes, *, window=None, level: float = 1.0 / math.sqrt(2.0)
+    speeds: ArrayLike,
+    amplitudes: ArrayLike,
+    *,
+    window: tuple[float, float] | None = None,
+    level: float = 1.0 / math.sqrt(2.0),
 ) -> HalfPower:
     r"""Half-power amplification factor ``AF = N_c / (N2 - N1)`` of a sampled response curve.
 
@@ -205,7 +217,7 @@ def amplification_factor(
     return HalfPower(float(n_c / (n2 - n1)), float(n_c), float(peak), float(n1), float(n2))
 
 
-def required_separation_margin(af, side: str) -> float:
+def required_separation_margin(af: float, side: str) -> float:
     r"""API 617 / 684 required separation margin (a fraction, 0.16 = 16 %) for a critical speed.
 
     AF < 2.5: critically damped, no margin required (0). Otherwise **[std]**:
@@ -241,7 +253,9 @@ class SeparationMargin(NamedTuple):
     passes: bool  #: actual >= required
 
 
-def separation_margin(critical_speed, af, min_speed, max_speed) -> SeparationMargin:
+def separation_margin(
+    critical_speed: float, af: float, min_speed: float, max_speed: float
+) -> SeparationMargin:
     r"""Check a critical speed ``N_c`` with amplification factor ``af`` against [MOS, MCS].
 
     Actual margins as in ROSS ``api_report.py`` (API 684 SP6.8.2.10): ``(MOS - Nc)/Nc`` for a
@@ -307,7 +321,7 @@ ISO_GRADE_EXAMPLES = MappingProxyType(
 )
 
 
-def iso_grade(grade) -> float:
+def iso_grade(grade: str | float) -> float:
     """Balance quality ``G`` (m/s) of a grade name (``"G2.5"``) or a number already in m/s."""
     if isinstance(grade, str):
         key = grade.strip().upper()
@@ -322,7 +336,7 @@ def iso_grade(grade) -> float:
     return grade
 
 
-def iso_permissible_unbalance(grade, mass, speed):
+def iso_permissible_unbalance(grade: str | float, mass: ArrayLike, speed: ArrayLike) -> jax.Array:
     r"""ISO 21940-11 permissible residual unbalance ``U_per = G m / Omega`` (kg m) of a rigid rotor.
 
     ``G`` (m/s) is the balance quality (:func:`iso_grade`: ``"G2.5"`` -> 2.5e-3 m/s), ``m`` (kg)
@@ -340,13 +354,13 @@ def iso_permissible_unbalance(grade, mass, speed):
     return g * jnp.asarray(mass, jnp.float64) / jnp.asarray(speed, jnp.float64)
 
 
-def iso_permissible_eccentricity(grade, speed):
+def iso_permissible_eccentricity(grade: str | float, speed: ArrayLike) -> jax.Array:
     """ISO 21940-11 permissible specific unbalance ``e_per = G / Omega`` (m)."""
     _check_positive(speed, "speed", "iso_permissible_eccentricity")
     return iso_grade(grade) / jnp.asarray(speed, jnp.float64)
 
 
-def allocate(total, shares):
+def allocate(total: ArrayLike, shares: ArrayLike) -> jax.Array:
     """Split ``total`` over correction planes in proportion to ``shares`` (>= 0, not all 0)."""
     w = np.asarray(shares, dtype=np.float64)
     if w.ndim != 1 or w.size == 0 or np.any(w < 0) or not np.any(w > 0):
@@ -357,7 +371,13 @@ def allocate(total, shares):
     return jnp.asarray(total, jnp.float64) * jnp.asarray(w / w.sum())
 
 
-def iso_bearing_allocation(total, distance_a, distance_b, *, limits=(0.3, 0.7)):
+def iso_bearing_allocation(
+    total: ArrayLike,
+    distance_a: float,
+    distance_b: float,
+    *,
+    limits: tuple[float, float] | None = (0.3, 0.7),
+) -> tuple[jax.Array, jax.Array]:
     r"""ISO 21940-11 allocation of ``U_per`` to two planes at (or near) bearings A and B.
 
     ``U_A = U_per L_B / L``, ``U_B = U_per L_A / L`` with ``L_A``, ``L_B`` the axial distances of
@@ -407,7 +427,7 @@ def _zone(value, boundaries) -> str:
     return "D"
 
 
-def iso20816_3_zone(velocity_rms, group: int = 1, support: str = "rigid") -> str:
+def iso20816_3_zone(velocity_rms: float, group: int = 1, support: str = "rigid") -> str:
     """ISO 20816-3 evaluation zone 'A'..'D' of a casing velocity (m/s r.m.s.) **[std]**.
 
     Zone A: newly commissioned; B: unrestricted long-term operation; C: restricted; D: damage.
@@ -422,7 +442,7 @@ def iso20816_3_zone(velocity_rms, group: int = 1, support: str = "rigid") -> str
     return _zone(velocity_rms, ISO20816_3_VELOCITY_BOUNDARIES[key])
 
 
-def iso7919_3_boundaries(speed):
+def iso7919_3_boundaries(speed: ArrayLike) -> tuple[jax.Array, jax.Array, jax.Array]:
     """ISO 7919-3 shaft displacement zone boundaries (A/B, B/C, C/D) in m p-p at ``speed`` (rad/s).
 
     ``S_p-p = (4800, 9000, 13200) / sqrt(n) um``, n in rpm **[std]**. Pinion at 11845 rpm:
@@ -433,31 +453,39 @@ def iso7919_3_boundaries(speed):
     return tuple(c * units.UM / jnp.sqrt(n) for c in ISO7919_3_CONSTANTS_UM)
 
 
-def iso7919_3_zone(displacement_pp, speed) -> str:
+def iso7919_3_zone(displacement_pp: float, speed: ArrayLike) -> str:
     """ISO 7919-3 zone 'A'..'D' of a shaft relative displacement (m p-p) at ``speed`` (rad/s)."""
     return _zone(displacement_pp, [float(b) for b in iso7919_3_boundaries(speed)])
 
 
 # ----------------------------------------------------------------------------- engineering units
-def api_unbalance_gmm(mass_kg, speed_rpm, *, multiplier: float = 1.0, speed_cap_rpm=None):
+def api_unbalance_gmm(
+    mass_kg: ArrayLike,
+    speed_rpm: ArrayLike,
+    *,
+    multiplier: float = 1.0,
+    speed_cap_rpm: ArrayLike | None = None,
+) -> jax.Array:
     """:func:`api_unbalance` in g mm from kg and rpm: ``multiplier x 6350 W / N``."""
     cap = None if speed_cap_rpm is None else units.rpm_to_rad_s(speed_cap_rpm)
     u = api_unbalance(mass_kg, units.rpm_to_rad_s(speed_rpm), multiplier=multiplier, speed_cap=cap)
     return units.kgm_to_gmm(u)
 
 
-def api_vibration_limit_um(speed_rpm, *, cap_um=None):
+def api_vibration_limit_um(speed_rpm: ArrayLike, *, cap_um: ArrayLike | None = None) -> jax.Array:
     """:func:`api_vibration_limit` in um p-p from rpm: ``25.4 sqrt(12000 / N)``."""
     cap = None if cap_um is None else units.um_to_m(cap_um)
     return units.m_to_um(api_vibration_limit(units.rpm_to_rad_s(speed_rpm), cap=cap))
 
 
-def iso_permissible_unbalance_gmm(grade, mass_kg, speed_rpm):
+def iso_permissible_unbalance_gmm(
+    grade: str | float, mass_kg: ArrayLike, speed_rpm: ArrayLike
+) -> jax.Array:
     """:func:`iso_permissible_unbalance` in g mm; ``grade`` a name ("G2.5") or G in mm/s (2.5)."""
     g = iso_grade(grade) if isinstance(grade, str) else float(grade) * units.MM
     return units.kgm_to_gmm(iso_permissible_unbalance(g, mass_kg, units.rpm_to_rad_s(speed_rpm)))
 
 
-def iso7919_3_boundaries_um(speed_rpm):
+def iso7919_3_boundaries_um(speed_rpm: ArrayLike) -> tuple[jax.Array, jax.Array, jax.Array]:
     """:func:`iso7919_3_boundaries` in um p-p from rpm."""
     return tuple(units.m_to_um(b) for b in iso7919_3_boundaries(units.rpm_to_rad_s(speed_rpm)))
