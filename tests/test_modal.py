@@ -31,7 +31,11 @@ from scipy.interpolate import CubicSpline  # noqa: E402
 
 import jaxrotor as jr  # noqa: E402
 
-modal_mod = importlib.import_module("jaxrotor.analysis.modal")
+modal_eigen = importlib.import_module("jaxrotor.analysis.modal.eigen")
+modal_one_speed = importlib.import_module("jaxrotor.analysis.modal.one_speed")
+modal_modes = importlib.import_module("jaxrotor.analysis.modal.modes")
+modal_campbell = importlib.import_module("jaxrotor.analysis.modal.campbell_diagram")
+modal_critical = importlib.import_module("jaxrotor.analysis.modal.critical")
 HZ = 2 * np.pi
 
 
@@ -534,13 +538,13 @@ def test_host_solve_agrees_with_the_traced_kernel(geared):
     the bull gear's isotropic bearings make its x/y pairs double) and forward shares only where
     the mode has lateral motion (a pure torsional mode's forward share is 0/0, ``whirl`` 0)."""
     n = 2 * geared.n_dof
-    host = modal_mod._Host(geared)
+    host = modal_one_speed.Host(geared)
     for speed, damped in ((0.0, True), (500.0, False), (1500.0, True)):
-        h = modal_mod._solve_host(host, speed, -1.0, damped, None)
-        t = modal_mod._modes_jit(geared, speed, -1.0, float(damped))
+        h = modal_one_speed.solve_host(host, speed, -1.0, damped, None)
+        t = modal_one_speed._modes_jit(geared, speed, -1.0, float(damped))
         t = {k: np.asarray(v) for k, v in t.items()}
-        mh = modal_mod._modes_from(h, None, "test", speed)
-        mt = modal_mod._modes_from(t, None, "test", speed)
+        mh = modal_modes.modes_from(h, None, "test", speed)
+        mt = modal_modes.modes_from(t, None, "test", speed)
         assert mh.eigenvalues.size == mt.eigenvalues.size >= 20
         err = shift_invert_eig_error(np.abs(mh.eigenvalues), h["s"], n)
         within(np.abs(mh.eigenvalues - mt.eigenvalues), 2 * err, "host vs traced roots")
@@ -587,12 +591,12 @@ def test_illinois_converges_and_warns_when_capped():
         return np.tanh(5 * (x - roots[live])) + 0.1 * (x - roots[live]) ** 3
 
     a, b = np.array([0.0, 1.0, 2.4]), np.array([1.0, 3.0, 2.6])
-    x, conv = modal_mod._illinois(
+    x, conv = modal_critical._illinois(
         g, a.copy(), b.copy(), g(a, np.arange(3)), g(b, np.arange(3)), 1e-13, 60
     )
     assert np.all(conv)
     np.testing.assert_allclose(x, roots, rtol=1e-12)
-    _, conv = modal_mod._illinois(
+    _, conv = modal_critical._illinois(
         g, a.copy(), b.copy(), g(a, np.arange(3)), g(b, np.arange(3)), 1e-13, 2
     )
     assert not np.all(conv)
@@ -604,12 +608,12 @@ def test_rigid_shift_only_for_null_vectors():
     M = np.diag([2.0, 3.0])
     r = np.array([[1.0], [1.0]])
     free = np.array([[5.0, -5.0], [-5.0, 5.0]])
-    k2, ok = modal_mod._shift_rigid(M, free, np.zeros((2, 2)), r, -7.0)
+    k2, ok = modal_eigen.shift_rigid(M, free, np.zeros((2, 2)), r, -7.0)
     assert bool(ok[0])
     w2 = sla.eigvals(np.asarray(k2), M).real
     np.testing.assert_allclose(np.sort(w2), np.sort([-7.0, 5.0 / 2 + 5.0 / 3]), rtol=1e-12)
     grounded = free + np.diag([1.0, 0.0])
-    k3, ok = modal_mod._shift_rigid(M, grounded, np.zeros((2, 2)), r, -7.0)
+    k3, ok = modal_eigen.shift_rigid(M, grounded, np.zeros((2, 2)), r, -7.0)
     assert not bool(ok[0])
     np.testing.assert_array_equal(np.asarray(k3), grounded)
 
@@ -620,7 +624,7 @@ def test_track_greedy_assignment():
     mac[1] = [[0.1, 0.95, 0.0], [0.9, 0.05, 0.0], [0.0, 0.0, 1.0]]
     mac[2] = [[0.98, 0.02, -1], [0.01, 0.97, -1], [-1, -1, -1]]
     valid = np.array([[1, 1, 1], [1, 1, 1], [1, 1, 0]], bool)
-    order, score = modal_mod._track(mac, valid)
+    order, score = modal_campbell._track(mac, valid)
     np.testing.assert_array_equal(order, [[0, 1, 2], [1, 0, 2], [1, 0, 2]])
     assert np.isnan(score[0]).all() and score[1, 0] == 0.95 and np.isnan(score[2, 2])
 
