@@ -43,11 +43,13 @@ cover the speed, or the result is not finite), or with ``throw=False`` returns t
 from __future__ import annotations
 
 import copy
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from .. import dofs, solve
 from .._pytree import pytree_dataclass
@@ -58,7 +60,7 @@ from ..solve import SpeedSolution, grid
 from . import orbits
 
 
-def check_unbalances(system: System, unbalances) -> tuple[Unbalance, ...]:
+def check_unbalances(system: System, unbalances: Iterable[Unbalance]) -> tuple[Unbalance, ...]:
     """The unbalances as a tuple, validated against ``system`` (``ValueError`` naming the
     unbalance and the fix)."""
     unbalances = tuple(unbalances)
@@ -88,7 +90,7 @@ working_bytes_per_speed = solve.working_bytes_per_speed
 default_batch_size = solve.default_batch_size
 
 
-def force_vectors(system: System, unbalances) -> jax.Array:
+def force_vectors(system: System, unbalances: Sequence[Unbalance]) -> jax.Array:
     """Complex force amplitudes per unit ``w^2``: (n_shafts, n_dof), row k = harmonic of shaft k."""
     n_h = len(system.shafts)
     f = jnp.zeros((n_h, system.n_dof), dtype=jnp.complex128)
@@ -107,12 +109,12 @@ def force_vectors(system: System, unbalances) -> jax.Array:
 
 def _sweep(
     system: System,
-    unbalances,
-    speeds,
+    unbalances: Sequence[Unbalance],
+    speeds: ArrayLike,
     batch_size: int,
     solver: str = "dense",
     fallback: bool = False,
-    singular_tol=1e-6,
+    singular_tol: float = 1e-6,
 ) -> SpeedSolution:
     """The unbalances' solves over the grid (``jaxrotor.solve.speed.sweep``): ONE ``lax.map``
     over batches of ``batch_size`` speeds, each batch vmapped, the grid padded to whole batches
@@ -166,7 +168,7 @@ class Response:
 
     @classmethod
     def from_solution(
-        cls, system: System, speeds, sol: SpeedSolution, solver: str = "dense"
+        cls, system: System, speeds: ArrayLike, sol: SpeedSolution, solver: str = "dense"
     ) -> Response:
         """The response of a sweep's ``jaxrotor.solve.SpeedSolution`` (speeds, harmonics)."""
         code = sol.status
@@ -188,24 +190,24 @@ class Response:
         )
 
     @property
-    def ok(self):
+    def ok(self) -> jax.Array | np.ndarray:
         """(n_speeds,) True where the status has no error bit (``jaxrotor.solve.status``)."""
         return ~solve.status.failed(self.status)
 
     @property
-    def frequencies(self):
+    def frequencies(self) -> jax.Array:
         """(n_speeds, n_h) excitation frequency of each harmonic (rad/s)."""
         return jnp.abs(self.ratios)[None, :] * self.speeds[:, None]
 
-    def dof_amplitudes(self, shaft: str, node: int, dof: str | int):
+    def dof_amplitudes(self, shaft: str, node: int, dof: str | int) -> jax.Array:
         """Complex amplitude of one DOF, (n_speeds, n_h)."""
         return self.amplitudes[:, :, self.system.dof(shaft, node, dof)]
 
-    def complex_amplitudes(self, shaft: str, node: int):
+    def complex_amplitudes(self, shaft: str, node: int) -> jax.Array:
         """Complex ``[U, V]`` of a node per harmonic: (n_speeds, n_h, 2)."""
         return self.amplitudes[:, :, dofs.translational(self.system.dof(shaft, node, 0))]
 
-    def coefficients(self, shaft: str, node: int):
+    def coefficients(self, shaft: str, node: int) -> jax.Array:
         """Orbit coefficient matrices ``[[a1, b1], [a2, b2]]`` per harmonic: (n_speeds, n_h, 2, 2).
 
         Row 0 horizontal (u), row 1 vertical (v); column 0 the cos coefficient ``Re Z``, column 1
@@ -234,7 +236,7 @@ class Response:
             "d2": c[:, 1, 1, 1],
         }
 
-    def max_radius(self, shaft: str, node: int):
+    def max_radius(self, shaft: str, node: int) -> jax.Array:
         """Exact maximum orbit radius (m) over independent harmonic phases, (n_speeds,).
 
         ``max |sum_k M_k p(th_k)|`` over independent ``th_k`` (``orbits.max_radius_multi``): the
@@ -246,7 +248,7 @@ class Response:
         """
         return orbits.max_radius_multi(self.coefficients(shaft, node))
 
-    def min_radius(self, shaft: str, node: int):
+    def min_radius(self, shaft: str, node: int) -> jax.Array:
         """Exact minimum orbit radius (m), two harmonics (n_speeds,)."""
         c = self.coefficients(shaft, node)
         if c.shape[1] == 1:
@@ -255,11 +257,11 @@ class Response:
             raise ValueError("min_radius: defined for one or two harmonics.")
         return orbits.min_radius(c[:, 0], c[:, 1])
 
-    def peak_to_peak(self, shaft: str, node: int):
+    def peak_to_peak(self, shaft: str, node: int) -> jax.Array:
         """Peak-to-peak orbit size ``2 r_max`` (m), as engineers report it, (n_speeds,)."""
         return 2.0 * self.max_radius(shaft, node)
 
-    def time_history(self, shaft: str, node: int, t, speed_index: int):
+    def time_history(self, shaft: str, node: int, t: ArrayLike, speed_index: int) -> jax.Array:
         """``q1(t), q2(t)`` (m) at one grid speed: array (len(t), 2)."""
         t = jnp.asarray(t, dtype=jnp.float64)
         z = self.complex_amplitudes(shaft, node)[speed_index]  # (n_h, 2)
@@ -305,8 +307,8 @@ def uncoupled(system: System) -> System:
 
 def unbalance_response(
     system: System,
-    unbalances,
-    speeds,
+    unbalances: Iterable[Unbalance],
+    speeds: ArrayLike,
     *,
     coupled: bool = True,
     batch_size: int | None = None,

@@ -39,12 +39,14 @@ Rao, Rotor Dynamics (major/minor axes of a one-frequency orbit).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from functools import partial
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 from jax import lax
+from jax.typing import ArrayLike
 
 Array = jax.Array
 
@@ -225,7 +227,7 @@ def _radius(parts, mode: str, n_grid: int = 64, n_iter: int = 40) -> tuple[Array
 
 
 # ----------------------------------------------------------------------------- exact radii
-def max_radius_multi(Ms, *, n_grid: int = 64, n_iter: int = 40) -> Array:
+def max_radius_multi(Ms: Sequence[ArrayLike], *, n_grid: int = 64, n_iter: int = 40) -> Array:
     r"""Exact max over independent phases of ``|sum_k M_k p(th_k)|``: ``max_phi sum_k h_Mk(phi)``.
 
     Args:
@@ -244,7 +246,7 @@ def max_radius_multi(Ms, *, n_grid: int = 64, n_iter: int = 40) -> Array:
     return _radius((Ms,), "max", n_grid, n_iter)[0]
 
 
-def max_radius(A, B) -> Array:
+def max_radius(A: ArrayLike, B: ArrayLike) -> Array:
     r"""Exact maximum orbit radius ``max_{th1, th2} |A p(th1) + B p(th2)|``, shape ``(...)``.
 
     ``= max_phi [h_A(phi) + h_B(phi)]``, ``h_M(phi) = |M^T u| = sqrt(p0 + p1 cos2phi + p2 sin2phi)``
@@ -256,7 +258,7 @@ def max_radius(A, B) -> Array:
     return _radius((_coeffs(A, "A"), _coeffs(B, "B")), "max")[0]
 
 
-def peak_to_peak(A, B) -> Array:
+def peak_to_peak(A: ArrayLike, B: ArrayLike) -> Array:
     """Engineers' peak-to-peak amplitude ``2 max_radius(A, B)`` (worst probe orientation)."""
     return _radius((_coeffs(A, "A"), _coeffs(B, "B")), "pp")[0]
 
@@ -269,7 +271,7 @@ def _phases(A: Array, B: Array, phi: Array) -> tuple[Array, Array]:
     return th[..., 0], th[..., 1]
 
 
-def max_radius_phases(A, B) -> OrbitExtremum:
+def max_radius_phases(A: ArrayLike, B: ArrayLike) -> OrbitExtremum:
     """:func:`max_radius` with the maximiser: ``q* = A p(theta1) + B p(theta2) = r (cos phi,
     sin phi)``, where ``p(theta_i) = M_i^T u*/|M_i^T u*|`` (theta_i = 0 where ``M_i^T u* = 0``)."""
     A, B = _coeffs(A, "A"), _coeffs(B, "B")
@@ -277,7 +279,7 @@ def max_radius_phases(A, B) -> OrbitExtremum:
     return OrbitExtremum(r, phi, *_phases(A, B, phi))
 
 
-def min_radius(A, B) -> Array:
+def min_radius(A: ArrayLike, B: ArrayLike) -> Array:
     r"""Exact minimum orbit radius ``min_{th1, th2} |A p(th1) + B p(th2)|``, shape ``(...)``.
 
     ``r_min = max(0, min_phi(h_A - h_B), min_phi(h_B - h_A))`` (notes 3.1, proof in the module
@@ -289,7 +291,7 @@ def min_radius(A, B) -> Array:
 
 
 @jax.jit
-def probe_peak_to_peak(A, B, probe_angle) -> Array:
+def probe_peak_to_peak(A: ArrayLike, B: ArrayLike, probe_angle: ArrayLike) -> Array:
     r"""Worst-case p-p read by a radial probe at ``probe_angle`` (rad from +X toward +Y).
 
     The probe reads ``x(t) = u.q(t)``; over the torus ``max x = h_A + h_B = -min x`` (the orbit
@@ -306,7 +308,7 @@ def probe_peak_to_peak(A, B, probe_angle) -> Array:
 
 # ----------------------------------------------------------------------------- Eq. (26)
 @jax.jit
-def closed_form_radii(A, B) -> ClosedFormRadii:
+def closed_form_radii(A: ArrayLike, B: ArrayLike) -> ClosedFormRadii:
     r"""The paper's Eq. (26) exactly as published (upper signs -> ``r_max``, lower -> ``r_min``).
 
     ``r^2 = 1/2 {S +- sqrt(P1^2 + 4Q1^2) +- sqrt(P2^2 + 4Q2^2) +- 2(ac)[al/N_ab + ga/N_gd]
@@ -357,7 +359,7 @@ def closed_form_radii(A, B) -> ClosedFormRadii:
 
 # ----------------------------------------------------------------------------- time sampling
 @jax.jit
-def orbit_displacement(A, B, theta1, theta2) -> Array:
+def orbit_displacement(A: ArrayLike, B: ArrayLike, theta1: ArrayLike, theta2: ArrayLike) -> Array:
     """``q = A p(theta1) + B p(theta2)`` (Eqs. 9-10), shape ``(..., 2)``; angles broadcast."""
     A, B = _coeffs(A, "A"), _coeffs(B, "B")
     p1 = jnp.stack([jnp.cos(theta1), jnp.sin(theta1)], axis=-1)
@@ -395,7 +397,12 @@ def _sampled(A, B, speed_ratio, phase, samples_per_rev: int, revolutions: int, r
 
 @partial(jax.jit, static_argnames=("samples_per_rev", "revolutions"))
 def sampled_max_radius(
-    A, B, speed_ratio, samples_per_rev: int, revolutions: int, phase=0.0
+    A: ArrayLike,
+    B: ArrayLike,
+    speed_ratio: ArrayLike,
+    samples_per_rev: int,
+    revolutions: int,
+    phase: ArrayLike = 0.0,
 ) -> Array:
     r"""The paper's "full numerical approach": max of r(t) sampled along the real trajectory.
 
@@ -417,7 +424,12 @@ def sampled_max_radius(
 
 @partial(jax.jit, static_argnames=("samples_per_rev", "revolutions"))
 def sampled_min_radius(
-    A, B, speed_ratio, samples_per_rev: int, revolutions: int, phase=0.0
+    A: ArrayLike,
+    B: ArrayLike,
+    speed_ratio: ArrayLike,
+    samples_per_rev: int,
+    revolutions: int,
+    phase: ArrayLike = 0.0,
 ) -> Array:
     """Min of r(t) sampled as in :func:`sampled_max_radius`; always >= :func:`min_radius`."""
     return _sampled(A, B, speed_ratio, phase, samples_per_rev, revolutions, False)
@@ -425,7 +437,7 @@ def sampled_min_radius(
 
 # ----------------------------------------------------------------------------- one frequency
 @partial(jax.jit, static_argnames=("line_rtol",))
-def ellipse_axes(A, *, line_rtol: float = 1e-10) -> EllipseAxes:
+def ellipse_axes(A: ArrayLike, *, line_rtol: float = 1e-10) -> EllipseAxes:
     r"""Semi-axes, major-axis angle and whirl sense of the one-frequency orbit ``q = A p(w t)``.
 
     Complex amplitudes (convention ``q = Re(z e^{i w t})``, i.e. ``a = Re z``, ``b = -Im z``):
