@@ -18,6 +18,17 @@ import numpy as np
 MAX_MAGNITUDE = 1e100
 
 
+class FieldError(ValueError):
+    """A ``ValueError`` about one field of a model object (a ``Shaft``, a ``Bearing``, the
+    ``System``, ...). The message names the object, the field and the fix; ``field`` is the
+    field's Python name, so that callers (the model-file reader) can point at the right key
+    without parsing the message."""
+
+    def __init__(self, message: str, *, field: str) -> None:
+        super().__init__(message)
+        self.field = field
+
+
 def is_traced(x: Any) -> bool:
     return isinstance(x, jax.core.Tracer)
 
@@ -51,23 +62,28 @@ def float_array(value: Any, field: str, owner: str, *, shape: tuple[int, ...] | 
         try:
             host = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError):
-            raise ValueError(
+            raise FieldError(
                 f"{owner}: field '{field}' must be a real number or array of numbers, got "
-                f"{_short(value)}."
+                f"{_short(value)}.",
+                field=field,
             ) from None
         arr = host
     if not np.all(np.isfinite(host)):
-        raise ValueError(
-            f"{owner}: field '{field}' contains non-finite values ({host}); give finite numbers."
+        raise FieldError(
+            f"{owner}: field '{field}' contains non-finite values ({host}); give finite numbers.",
+            field=field,
         )
     if host.size and np.max(np.abs(host)) > MAX_MAGNITUDE:
-        raise ValueError(
+        raise FieldError(
             f"{owner}: field '{field}' has a value of magnitude {np.max(np.abs(host)):.3g}, "
             f"above {MAX_MAGNITUDE:.0e}; no parameter of a rotor is that large in SI units "
-            f"(and its squares overflow float64). Check the value and its units."
+            f"(and its squares overflow float64). Check the value and its units.",
+            field=field,
         )
     if shape is not None and host.shape != shape:
-        raise ValueError(f"{owner}: field '{field}' must have shape {shape}, got {host.shape}.")
+        raise FieldError(
+            f"{owner}: field '{field}' must have shape {shape}, got {host.shape}.", field=field
+        )
     return arr
 
 
@@ -76,17 +92,19 @@ def _check_kind(dtype: Any, value: Any, field: str, owner: str) -> None:
     imaginary part is dropped), float32/float16 (digits already lost), booleans and strings."""
     dtype = np.dtype(dtype)
     if dtype.kind == "c":
-        raise ValueError(
+        raise FieldError(
             f"{owner}: field '{field}' is complex ({dtype}); it is a real parameter and the "
             f"imaginary part would be dropped. Give real float64 values (a loss factor is "
-            f"modelled as damping, e.g. a bearing's cxx = eta k / w)."
+            f"modelled as damping, e.g. a bearing's cxx = eta k / w).",
+            field=field,
         )
     if dtype.kind == "f" and dtype != np.float64:
         _bad_dtype(dtype, field, owner)
     if dtype.kind in "bUSV" or (dtype.kind == "O" and np.ndim(value) == 0):
-        raise ValueError(
+        raise FieldError(
             f"{owner}: field '{field}' must be a real number or array of numbers, got "
-            f"{_short(value)}."
+            f"{_short(value)}.",
+            field=field,
         )
 
 
@@ -108,17 +126,19 @@ def speed_values(value: Any, owner: str, field: str = "speeds") -> np.ndarray:
     try:
         return np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(
+        raise FieldError(
             f"{owner}: field '{field}' must be a real number or array of numbers (rad/s), got "
-            f"{_short(value)}."
+            f"{_short(value)}.",
+            field=field,
         ) from None
 
 
 def _bad_dtype(dtype: Any, field: str, owner: str) -> None:
-    raise ValueError(
+    raise FieldError(
         f"{owner}: field '{field}' is {dtype}; jaxrotor computes in float64. Pass float64 values "
         f"(e.g. numpy.asarray(x, dtype=numpy.float64)) — float32 gives wrong answers for "
-        f"stiffnesses of 1e9 N/m next to masses of 1 kg."
+        f"stiffnesses of 1e9 N/m next to masses of 1 kg.",
+        field=field,
     )
 
 
@@ -132,9 +152,10 @@ def positive(value: Any, field: str, owner: str, *, allow_zero: bool = False, un
     if np.any(bad):
         where = np.flatnonzero(np.atleast_1d(bad))
         rel = ">= 0" if allow_zero else "> 0"
-        raise ValueError(
+        raise FieldError(
             f"{owner}: field '{field}' must be {rel}{(' ' + unit) if unit else ''}; entries "
-            f"{where.tolist()} are {np.atleast_1d(host)[where].tolist()}. Give a {rel} value."
+            f"{where.tolist()} are {np.atleast_1d(host)[where].tolist()}. Give a {rel} value.",
+            field=field,
         )
     return arr
 
@@ -142,7 +163,9 @@ def positive(value: Any, field: str, owner: str, *, allow_zero: bool = False, un
 def node_index(node: Any, n_nodes: int, field: str, owner: str, shaft: str) -> int:
     """Check a node number against the nodes 0..n_nodes-1 of a shaft."""
     if isinstance(node, bool) or not isinstance(node, int | np.integer):
-        raise ValueError(f"{owner}: field '{field}' must be an integer node number, got {node!r}.")
+        raise FieldError(
+            f"{owner}: field '{field}' must be an integer node number, got {node!r}.", field=field
+        )
     if not 0 <= int(node) < n_nodes:
         raise ValueError(
             f"{owner}: {field}={node} is outside shaft '{shaft}' (nodes 0..{n_nodes - 1}). "

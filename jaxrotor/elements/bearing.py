@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import dofs
 from .._pytree import pytree_dataclass
-from .._validate import float_array, is_traced, positive
+from .._validate import FieldError, float_array, is_traced, positive
 from .protocol import ElementKind, Field, register
 
 COEFFICIENTS = ("kxx", "kxy", "kyx", "kyy", "cxx", "cxy", "cyx", "cyy")
@@ -77,34 +77,38 @@ def check_coefficient_table(obj: Any, owner: str) -> None:
     else:
         speeds = positive(speeds, "speeds", owner, allow_zero=True, unit="rad/s")
         if np.ndim(speeds) != 1 or np.shape(speeds)[0] < 2:
-            raise ValueError(
+            raise FieldError(
                 f"{owner}: field 'speeds' must be a 1-D table of at least two speeds (rad/s); "
-                f"for constant coefficients leave it None."
+                f"for constant coefficients leave it None.",
+                field="speeds",
             )
         if not is_traced(speeds) and np.any(np.diff(np.asarray(speeds)) <= 0):
-            raise ValueError(
+            raise FieldError(
                 f"{owner}: field 'speeds' must be strictly increasing, got "
-                f"{np.asarray(speeds).tolist()}; sort the table rows by speed and remove repeats."
+                f"{np.asarray(speeds).tolist()}; sort the table rows by speed and remove repeats.",
+                field="speeds",
             )
         n = np.shape(speeds)[0]
     for f in COEFFICIENTS:
         v = float_array(getattr(obj, f), f, owner)
         if n is None and np.shape(v) != ():
-            raise ValueError(
+            raise FieldError(
                 f"{owner}: field '{f}' has shape {np.shape(v)} but no 'speeds' table was given; "
-                f"give a scalar, or a 'speeds' table of the same length."
+                f"give a scalar, or a 'speeds' table of the same length.",
+                field=f,
             )
         if n is not None and np.shape(v) not in ((), (n,)):
-            raise ValueError(
+            raise FieldError(
                 f"{owner}: field '{f}' has shape {np.shape(v)}; with a speed table of {n} rows "
-                f"give a scalar or shape ({n},)."
+                f"give a scalar or shape ({n},).",
+                field=f,
             )
         if n is not None and np.shape(v) == ():
             v = np.full(n, float(v)) if not is_traced(v) else v
         object.__setattr__(obj, f, v)
     object.__setattr__(obj, "speeds", speeds)
     if not isinstance(obj.clamp, bool):
-        raise ValueError(f"{owner}: field 'clamp' must be True or False.")
+        raise FieldError(f"{owner}: field 'clamp' must be True or False.", field="clamp")
 
 
 @pytree_dataclass(meta=("shaft", "node", "clamp"))

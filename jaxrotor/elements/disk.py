@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import dofs
 from .._pytree import pytree_dataclass
-from .._validate import positive
+from .._validate import FieldError, positive
 from .protocol import ElementKind, Field, register
 
 _GYRO = np.zeros((dofs.PER_NODE, dofs.PER_NODE))
@@ -51,7 +51,7 @@ class Disk:
             object.__setattr__(self, f, v)
         for f in ("mass", "Ip", "It"):
             if np.shape(getattr(self, f)) != ():
-                raise ValueError(f"{owner}: field '{f}' must be a scalar.")
+                raise FieldError(f"{owner}: field '{f}' must be a scalar.", field=f)
 
 
 class DiskKind(ElementKind):

@@ -32,7 +32,7 @@ import numpy as np
 
 from .. import dofs, units
 from .._pytree import pytree_dataclass
-from .._validate import float_array, is_traced, positive
+from .._validate import FieldError, float_array, is_traced, positive
 from .protocol import ElementKind, Field, register
 
 
@@ -105,9 +105,10 @@ class GearMesh:
         )
         alpha = float_array(self.pressure_angle, "pressure_angle", owner, shape=())
         if not is_traced(alpha) and not 0.0 <= float(alpha) < np.pi / 2:
-            raise ValueError(
+            raise FieldError(
                 f"{owner}: field 'pressure_angle' = {float(alpha)} rad is outside [0, pi/2); "
-                f"angles are in radians (20 deg = {np.deg2rad(20):.6f} rad)."
+                f"angles are in radians (20 deg = {np.deg2rad(20):.6f} rad).",
+                field="pressure_angle",
             )
         object.__setattr__(self, "pressure_angle", alpha)
         object.__setattr__(
@@ -115,7 +116,7 @@ class GearMesh:
         )
         for f in ("driving_base_radius", "driven_base_radius", "stiffness", "damping"):
             if np.shape(getattr(self, f)) != ():
-                raise ValueError(f"{owner}: field '{f}' must be a scalar.")
+                raise FieldError(f"{owner}: field '{f}' must be a scalar.", field=f)
 
     @classmethod
     def from_pitch(

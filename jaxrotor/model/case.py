@@ -11,7 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validate import float_array, node_index, positive
+from .._validate import FieldError, float_array, node_index, positive
 from .components import Unbalance
 from .system import System
 
@@ -22,19 +22,22 @@ def _items(items, kinds: tuple[type, ...], field: str, what: str) -> tuple:
     if isinstance(items, Unbalance | Probe):
         return (items,)
     if isinstance(items, str | bytes | dict) or not hasattr(items, "__iter__"):
-        raise ValueError(
-            f"Model: field '{field}' must be a list of {what} objects, got {type(items).__name__}."
+        raise FieldError(
+            f"Model: field '{field}' must be a list of {what} objects, got {type(items).__name__}.",
+            field=field,
         )
     try:
         items = tuple(items)
     except TypeError:  # e.g. a 0-d numpy array
-        raise ValueError(
-            f"Model: field '{field}' must be a list of {what} objects, got {type(items).__name__}."
+        raise FieldError(
+            f"Model: field '{field}' must be a list of {what} objects, got {type(items).__name__}.",
+            field=field,
         ) from None
     for it in items:
         if not isinstance(it, kinds):
-            raise ValueError(
-                f"Model: field '{field}' must hold {what} objects, got {type(it).__name__}."
+            raise FieldError(
+                f"Model: field '{field}' must hold {what} objects, got {type(it).__name__}.",
+                field=field,
             )
     return items
 
@@ -75,15 +78,17 @@ class Model:
         # The one validation of a Model: the file reader (jaxrotor.io.toml) builds its Model
         # through here too, turning these errors into located ModelFileErrors.
         if not isinstance(self.name, str) or not self.name.strip():
-            raise ValueError(
+            raise FieldError(
                 f"Model: field 'name' must be a non-empty string (used to name the report "
-                f"folder), got {self.name!r}."
+                f"folder), got {self.name!r}.",
+                field="name",
             )
         owner = f"Model {self.name!r}"
         if not isinstance(self.system, System):
-            raise ValueError(
+            raise FieldError(
                 f"{owner}: field 'system' must be a jaxrotor.System, got "
-                f"{type(self.system).__name__}."
+                f"{type(self.system).__name__}.",
+                field="system",
             )
         object.__setattr__(
             self,
@@ -100,19 +105,22 @@ class Model:
             _items(self.probes, (tuple, list), "probes", "Probe(name, shaft, node)")
         ):
             if len(p) != 3:
-                raise ValueError(
-                    f"{owner}: field 'probes' entry {j} is {p!r}; give Probe(name, shaft, node)."
+                raise FieldError(
+                    f"{owner}: field 'probes' entry {j} is {p!r}; give Probe(name, shaft, node).",
+                    field="probes",
                 )
             p = Probe(*p)
             if not isinstance(p.name, str) or not p.name:
-                raise ValueError(
+                raise FieldError(
                     f"{owner}: field 'probes' entry {j} has name {p.name!r}; give a non-empty "
-                    f"string."
+                    f"string.",
+                    field="probes",
                 )
             if p.name in (q.name for q in probes):
-                raise ValueError(
+                raise FieldError(
                     f"{owner}: field 'probes' has the name {p.name!r} twice; probe names must "
-                    f"be unique."
+                    f"be unique.",
+                    field="probes",
                 )
             if not isinstance(p.shaft, str):
                 raise ValueError(
@@ -125,23 +133,31 @@ class Model:
         if self.speed_range is not None:
             rng = float_array(self.speed_range, "speed_range", owner)
             if np.shape(rng) != (2,) or not 0 <= float(rng[0]) < float(rng[1]):
-                raise ValueError(
+                raise FieldError(
                     f"{owner}: field 'speed_range' must be (lo, hi) rad/s with 0 <= lo < hi "
-                    f"(finite), got {self.speed_range}."
+                    f"(finite), got {self.speed_range}.",
+                    field="speed_range",
                 )
             object.__setattr__(self, "speed_range", (float(rng[0]), float(rng[1])))
         if self.rated_speed is not None:
             rated = positive(self.rated_speed, "rated_speed", owner, unit="rad/s")
             if np.shape(rated) != ():
-                raise ValueError(f"{owner}: field 'rated_speed' must be a scalar (rad/s).")
+                raise FieldError(
+                    f"{owner}: field 'rated_speed' must be a scalar (rad/s).", field="rated_speed"
+                )
             object.__setattr__(self, "rated_speed", float(rated))
         if not isinstance(self.description, str):
-            raise ValueError(f"{owner}: field 'description' must be a string.")
+            raise FieldError(f"{owner}: field 'description' must be a string.", field="description")
         if isinstance(self.assumptions, str):
-            raise ValueError(f"{owner}: field 'assumptions' must be a list of strings, not one.")
+            raise FieldError(
+                f"{owner}: field 'assumptions' must be a list of strings, not one.",
+                field="assumptions",
+            )
         object.__setattr__(self, "assumptions", tuple(self.assumptions))
         if not all(isinstance(a, str) for a in self.assumptions):
-            raise ValueError(f"{owner}: field 'assumptions' must hold strings only.")
+            raise FieldError(
+                f"{owner}: field 'assumptions' must hold strings only.", field="assumptions"
+            )
 
     def probe(self, name: str) -> Probe:
         for p in self.probes:

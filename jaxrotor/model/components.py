@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from .._pytree import pytree_dataclass
-from .._validate import float_array, is_traced, positive
+from .._validate import FieldError, float_array, is_traced, positive
 from ..elements.bearing import Bearing as Bearing
 from ..elements.disk import Disk as Disk
 from ..elements.gear import GearMesh as GearMesh
@@ -47,9 +47,10 @@ class Material:
         for f in ("rho", "E", "G"):
             v = positive(getattr(self, f), f, "Material")
             if np.ndim(v) > 1 or np.size(v) == 0:
-                raise ValueError(
+                raise FieldError(
                     f"Material: field '{f}' has shape {np.shape(v)}; give a number, or a 1-D "
-                    f"array with one value per shaft element."
+                    f"array with one value per shaft element.",
+                    field=f,
                 )
             object.__setattr__(self, f, v)
         if not is_traced(self.E) and not is_traced(self.G):
@@ -94,22 +95,28 @@ class Shaft:
     def __post_init__(self):
         owner = f"Shaft '{self.name}'"
         if not isinstance(self.name, str) or not self.name:
-            raise ValueError(f"Shaft: field 'name' must be a non-empty string, got {self.name!r}.")
+            raise FieldError(
+                f"Shaft: field 'name' must be a non-empty string, got {self.name!r}.", field="name"
+            )
         lengths = positive(self.lengths, "lengths", owner, unit="m")
         if np.ndim(lengths) != 1 or np.shape(lengths)[0] < 1:
-            raise ValueError(f"{owner}: field 'lengths' must be a 1-D array of element lengths.")
+            raise FieldError(
+                f"{owner}: field 'lengths' must be a 1-D array of element lengths.", field="lengths"
+            )
         n = np.shape(lengths)[0]
         d_o = positive(self.outer_diameters, "outer_diameters", owner, unit="m")
         if np.shape(d_o) != (n,):
-            raise ValueError(
+            raise FieldError(
                 f"{owner}: field 'outer_diameters' has shape {np.shape(d_o)}; it needs one "
-                f"diameter per element, shape ({n},) like 'lengths'."
+                f"diameter per element, shape ({n},) like 'lengths'.",
+                field="outer_diameters",
             )
         d_i = np.zeros(n) if self.inner_diameters is None else self.inner_diameters
         d_i = positive(d_i, "inner_diameters", owner, allow_zero=True, unit="m")
         if np.shape(d_i) != (n,):
-            raise ValueError(
-                f"{owner}: field 'inner_diameters' has shape {np.shape(d_i)}; give shape ({n},)."
+            raise FieldError(
+                f"{owner}: field 'inner_diameters' has shape {np.shape(d_i)}; give shape ({n},).",
+                field="inner_diameters",
             )
         if not (is_traced(d_i) or is_traced(d_o)) and np.any(np.asarray(d_i) >= np.asarray(d_o)):
             bad = np.flatnonzero(np.asarray(d_i) >= np.asarray(d_o)).tolist()
@@ -118,22 +125,27 @@ class Shaft:
                 f"be smaller than the outer diameter."
             )
         if not isinstance(self.material, Material):
-            raise ValueError(f"{owner}: field 'material' must be a jaxrotor.Material.")
+            raise FieldError(
+                f"{owner}: field 'material' must be a jaxrotor.Material.", field="material"
+            )
         for f in ("rho", "E", "G"):
             shape = np.shape(getattr(self.material, f))
             if shape not in ((), (n,)):
-                raise ValueError(
+                raise FieldError(
                     f"{owner}: field 'material' has {f} of shape {shape}; give one value for the "
-                    f"whole shaft or one per element, shape ({n},) like 'lengths'."
+                    f"whole shaft or one per element, shape ({n},) like 'lengths'.",
+                    field="material",
                 )
         ratio = self.speed_ratio
         if ratio is not None:
             ratio = float_array(ratio, "speed_ratio", owner, shape=())
             if not is_traced(ratio) and float(ratio) == 0.0:
-                raise ValueError(f"{owner}: field 'speed_ratio' must be non-zero.")
+                raise FieldError(
+                    f"{owner}: field 'speed_ratio' must be non-zero.", field="speed_ratio"
+                )
         for f in ("shear", "rotary_inertia"):
             if not isinstance(getattr(self, f), bool):
-                raise ValueError(f"{owner}: field '{f}' must be True or False.")
+                raise FieldError(f"{owner}: field '{f}' must be True or False.", field=f)
         object.__setattr__(self, "lengths", lengths)
         object.__setattr__(self, "outer_diameters", d_o)
         object.__setattr__(self, "inner_diameters", d_i)
@@ -171,7 +183,7 @@ class Unbalance:
         a = float_array(self.angle, "angle", owner)
         for f, v in (("magnitude", m), ("angle", a)):
             if np.shape(v) != ():
-                raise ValueError(f"{owner}: field '{f}' must be a scalar.")
+                raise FieldError(f"{owner}: field '{f}' must be a scalar.", field=f)
         object.__setattr__(self, "magnitude", m)
         object.__setattr__(self, "angle", a)
 

@@ -27,12 +27,23 @@ import numpy as np
 
 from .. import dofs
 from .._pytree import pytree_dataclass
-from .._validate import is_traced, node_index
+from .._validate import FieldError, is_traced, node_index
 from ..elements import ElementKind, kind_of, kinds
 from .components import Bearing, Disk, GearMesh, InterShaftBearing, Shaft
 
 DOF_NAMES = dofs.NAMES
 DOFS_PER_NODE = dofs.PER_NODE
+
+
+class SpeedPlanError(ValueError):
+    """The shaft speeds of a ``System`` cannot be set from its shafts' ``speed_ratio`` and its
+    gear meshes. ``shaft``: the name of the shaft at fault (a traced or conflicting
+    ``speed_ratio``, or the first shaft left without a speed), or None; ``gear``: the index of
+    the gear mesh at fault (in ``System.gears``), or None."""
+
+    def __init__(self, message: str, *, shaft: str | None = None, gear: int | None = None) -> None:
+        super().__init__(message)
+        self.shaft, self.gear = shaft, gear
 
 
 @pytree_dataclass(meta=("shaft_names", "n_nodes", "offsets", "spin", "plan"), eq=True)
@@ -67,21 +78,24 @@ def _as_tuple(items: Any, kind: type, field: str) -> tuple:
     if isinstance(items, kind):  # one component given on its own
         return (items,)
     if isinstance(items, str | bytes | dict) or not hasattr(items, "__iter__"):
-        raise ValueError(
+        raise FieldError(
             f"System: field '{field}' must be a list of jaxrotor.{kind.__name__} objects (or a "
-            f"single one), got {type(items).__name__}."
+            f"single one), got {type(items).__name__}.",
+            field=field,
         )
     try:
         items = tuple(items)
     except TypeError:  # e.g. a 0-d numpy array
-        raise ValueError(
-            f"System: field '{field}' must be a list of jaxrotor.{kind.__name__} objects."
+        raise FieldError(
+            f"System: field '{field}' must be a list of jaxrotor.{kind.__name__} objects.",
+            field=field,
         ) from None
     for it in items:
         if not isinstance(it, kind):
-            raise ValueError(
+            raise FieldError(
                 f"System: field '{field}' must hold jaxrotor.{kind.__name__} objects, got "
-                f"{type(it).__name__}."
+                f"{type(it).__name__}.",
+                field=field,
             )
     return items
 
@@ -91,17 +105,19 @@ def _as_elements(items: Any) -> tuple:
     if kind_of(items) is not None:
         return (items,)
     if isinstance(items, str | bytes | dict) or not hasattr(items, "__iter__"):
-        raise ValueError(
+        raise FieldError(
             f"System: field 'elements' must be a list of components of registered element "
-            f"kinds, got {type(items).__name__}."
+            f"kinds, got {type(items).__name__}.",
+            field="elements",
         )
     items = tuple(items)
     for it in items:
         if kind_of(it) is None:
-            raise ValueError(
+            raise FieldError(
                 f"System: field 'elements' holds a {type(it).__name__}, which is not the "
                 f"component of a registered element kind; register its kind with "
-                f"jaxrotor.elements.register, or pass it through its own keyword."
+                f"jaxrotor.elements.register, or pass it through its own keyword.",
+                field="elements",
             )
     return items
 
@@ -137,7 +153,9 @@ class System:
     def __post_init__(self):
         shafts = _as_tuple(self.shafts, Shaft, "shafts")
         if not shafts:
-            raise ValueError("System: field 'shafts' is empty; give at least one jaxrotor.Shaft.")
+            raise FieldError(
+                "System: field 'shafts' is empty; give at least one jaxrotor.Shaft.", field="shafts"
+            )
         names = tuple(s.name for s in shafts)
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
@@ -300,11 +318,12 @@ def _speed_plan(shafts, gears, topo: Topology):
     plan: list[tuple] = []
     for s in shafts:
         if is_traced(s.speed_ratio):
-            raise ValueError(
+            raise SpeedPlanError(
                 f"Shaft '{s.name}': field 'speed_ratio' is traced (the System is being built "
                 f"inside jit/grad/vmap); its sign sets the static spin direction, so it must be "
                 f"concrete when the System is built. Build the System outside the transformation "
-                f"and pass it in: its speed_ratio is then a differentiable leaf."
+                f"and pass it in: its speed_ratio is then a differentiable leaf.",
+                shaft=s.name,
             )
     r0 = shafts[0].speed_ratio
     spin[0] = 1 if r0 is None or float(r0) > 0 else -1
@@ -318,10 +337,11 @@ def _speed_plan(shafts, gears, topo: Topology):
         if shafts[i].speed_ratio is not None:
             geared = [k for a, b, k in edges if i in (a, b)]
             if geared:
-                raise ValueError(
+                raise SpeedPlanError(
                     f"Shaft '{shafts[i].name}': it has an explicit 'speed_ratio' and is also "
                     f"driven through gear mesh {geared[0]}; remove 'speed_ratio' (the gear "
-                    f"geometry sets it) or remove the mesh."
+                    f"geometry sets it) or remove the mesh.",
+                    shaft=shafts[i].name,
                 )
             spin[i] = 1 if float(shafts[i].speed_ratio) > 0 else -1
             plan.append(("explicit", i))
@@ -336,18 +356,20 @@ def _speed_plan(shafts, gears, topo: Topology):
             other = b if j == a else a
             used.add(k)
             if spin[other] is not None:
-                raise ValueError(
+                raise SpeedPlanError(
                     f"GearMesh {k} ({shafts[a].name!r} -> {shafts[b].name!r}) closes a loop of "
                     f"gears (or joins two shafts whose speeds are already set); gear loops are "
-                    f"not supported. Remove the mesh or the explicit speed_ratio."
+                    f"not supported. Remove the mesh or the explicit speed_ratio.",
+                    gear=k,
                 )
             spin[other] = -spin[j]
             plan.append(("gear", other, j, k))
             frontier.append(other)
     missing = [shafts[i].name for i in range(n) if spin[i] is None]
     if missing:
-        raise ValueError(
+        raise SpeedPlanError(
             f"Shafts {missing} have no speed: give each a signed 'speed_ratio' (relative to the "
-            f"driving shaft '{shafts[0].name}') or connect it to the train with a GearMesh."
+            f"driving shaft '{shafts[0].name}') or connect it to the train with a GearMesh.",
+            shaft=missing[0],
         )
     return tuple(plan), tuple(int(s) for s in spin)
