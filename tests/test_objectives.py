@@ -207,7 +207,7 @@ def test_grid_envelope_and_refined_peak():
     # the zoom points lo + (hi - lo) frac stay inside [lo, hi] (Sterbenz: hi - lo is exact)
     assert np.all((np.asarray(ref.speed) >= lo) & (np.asarray(ref.speed) <= hi))
     # an interior peak for two probes, the range end for the pinion's far end. The search
-    # (objectives._search_peaks) zooms until every bracket is narrower than rtol Omega (rtol =
+    # (objectives.peaks.search_peaks) zooms until every bracket is narrower than rtol Omega (rtol =
     # 1e-9); a converged bracket at the end keeps being zoomed while other brackets converge,
     # and there the radii differ by less than their rounding, so the returned speed is any
     # point of the last bracket: within 1e-9 x 300 rad/s of the end, never beyond it.
