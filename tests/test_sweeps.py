@@ -328,7 +328,7 @@ MULTI_PROCESS = textwrap.dedent(
     # sharded and chunked sweeps solve with the same code as the reference: its estimate)
     err = np.asarray(jr.unbalance_response(system, unb, speeds).error_estimate)
     lat = np.flatnonzero(np.tile([True, True, False, False, False], system.n_dof // 5))
-    for a in (sweeps._host(z), got):
+    for a in (sweeps.devices.to_host(z), got):
         diff = np.abs(a - ref)[..., lat].max(-1)
         assert np.all(diff <= (20 * err + 16 * 2.0**-52) * np.abs(ref[..., lat]).max(-1))
     print("OK")
