@@ -57,9 +57,9 @@ def _one_line(err: str) -> str:
 @pytest.mark.parametrize(
     "where, exc",
     [
-        ("_write_csv", OSError(28, "No space left on device")),
-        ("_markdown", RuntimeError("crash while writing")),
-        ("_html", KeyboardInterrupt()),
+        ("write._write_csv", OSError(28, "No space left on device")),
+        ("pages.markdown", RuntimeError("crash while writing")),
+        ("pages.html_page", KeyboardInterrupt()),
     ],
 )
 def test_failed_write_leaves_previous_report(tmp_path, results, monkeypatch, where, exc):
@@ -71,7 +71,7 @@ def test_failed_write_leaves_previous_report(tmp_path, results, monkeypatch, whe
     def fail(*args, **kwargs):
         raise exc
 
-    monkeypatch.setattr(report, where, fail)
+    monkeypatch.setattr(f"jaxrotor.report.{where}", fail)
     changed = dataclasses.replace(results, speeds=results.speeds * 1.01)  # a different report
     with pytest.raises(type(exc)):
         report.write_report(changed, out)
@@ -101,7 +101,7 @@ def test_report_never_replaces_a_folder_of_other_files(tmp_path, results):
 _SLOW_WRITE = textwrap.dedent(
     """
     import sys, time
-    import jaxrotor.report as r
+    import jaxrotor.report.write as r
     original = r._write_csv
     def slow(*args):
         original(*args)          # summary.json and response.csv are now in the temporary folder

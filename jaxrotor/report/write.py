@@ -1,0 +1,103 @@
+"""Writing a report folder atomically: the output folder's checks, ``summary.json``, the response
+CSV, the figures and the pages (``write_report``)."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import re
+from collections.abc import Callable
+
+import numpy as np
+
+from .. import _atomic, units
+from . import pages
+from .results import Results
+from .summary import check_finite_arrays, summary_dict
+
+_REPORT_FILES = {"summary.json", "response.csv", "report.md", "report.html"}
+_FIGURE = re.compile(r"[\w.\- ]+\.png")
+
+
+def safe_folder_name(name: str) -> str:
+    """A folder name made from a model name: safe on every file system, never a path.
+
+    Characters other than letters, digits, ``-``, ``_`` and ``.`` become ``_`` (so ``../x``,
+    ``/abs`` and NUL bytes cannot leave ``--out``), leading dots are dropped (no hidden or
+    ``..`` folder), and the result is at most 100 characters; an empty result is ``model``.
+    """
+    s = re.sub(r"[^A-Za-z0-9._-]", "_", str(name)).lstrip(".")[:100]
+    return s if s.strip("_") else "model"
+
+
+def check_out_dir(out_dir: str | pathlib.Path) -> pathlib.Path:
+    """Check that a report can be written to ``out_dir``, before the analysis: raise
+    ``ValueError`` naming the problem (a file in the way, no permission, a name too long, or a
+    folder that holds other files than a previous report: a report replaces the whole folder).
+    """
+    out = _atomic.check_writable_folder(out_dir)
+    if out.is_dir():
+        entries = sorted(p.name for p in out.iterdir())
+        other = [e for e in entries if e not in _REPORT_FILES and not _FIGURE.fullmatch(e)]
+        if entries and (other or "summary.json" not in entries):
+            example = other[0] if other else entries[0]
+            raise ValueError(
+                f"output folder {str(out)!r} holds files that are not a jaxrotor report (e.g. "
+                f"{example!r}); writing a report replaces the whole folder. Choose a new or "
+                f"empty folder (CLI: --out, or leave out --no-subfolder)."
+            )
+    return out
+
+
+def write_report(
+    res: Results, out_dir: str | pathlib.Path, progress: Callable[[str], None] | None = None
+) -> pathlib.Path:
+    """Write summary.json, response CSVs, PNG figures, report.md and report.html, atomically.
+
+    Everything is written into a temporary folder beside ``out_dir``, which then replaces
+    ``out_dir`` (``jaxrotor._atomic.folder``): an error or a kill during the write leaves the
+    previous report as it was. ``out_dir`` may be new, empty or hold a previous report
+    (``check_out_dir``). Raises ``NonFiniteResultError`` before writing anything if a reported
+    number is NaN or infinite.
+    """
+    from .. import plot  # matplotlib only here
+
+    say = progress or (lambda msg: None)
+    out = check_out_dir(out_dir)
+    summary = summary_dict(res)  # checks that every reported number is finite
+    check_finite_arrays(res)
+    say(f"[5/5] writing the report to {out}/")
+    with _atomic.folder(out) as tmp:
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+        _write_csv(res, tmp / "response.csv")
+        figs = plot.report_figures(res)
+        names = []
+        try:
+            for name, fig in figs.items():
+                # zlib level 3 instead of 6: half the encoding time, 4 % larger files
+                fig.savefig(tmp / f"{name}.png", dpi=110, pil_kwargs={"compress_level": 3})
+                names.append(name)
+        finally:
+            for fig in figs.values():
+                plot.close(fig)
+        md = pages.markdown(res, summary, names)
+        (tmp / "report.md").write_text(md, encoding="utf-8")
+        (tmp / "report.html").write_text(pages.html_page(md, tmp, names), encoding="utf-8")
+    return out
+
+
+def _write_csv(res: Results, path: pathlib.Path) -> None:
+    names = [p.name for p in res.model.probes]
+    n_h = len(res.ratios)
+    shafts = [s.name for s in res.model.system.shafts]
+    cols = ["driver_rpm"]
+    data = [units.rad_s_to_rpm(res.speeds)]
+    for n in names:
+        cols += [f"{n} p-p coupled [um]", f"{n} p-p uncoupled [um]"]
+        data += [units.m_to_um(res.pp[n]), units.m_to_um(res.pp_uncoupled[n])]
+        for k in range(n_h):
+            cols.append(f"{n} p-p {shafts[k]} harmonic [um]")
+            data.append(units.m_to_um(res.pp_harmonic[n][:, k]))
+    arr = np.column_stack(data)
+    header = ",".join(f'"{c}"' for c in cols)
+    np.savetxt(path, arr, delimiter=",", header=header, comments="", fmt="%.10g")
