@@ -22,17 +22,21 @@ topology (numpy), so assembly is one compiled kernel with no Python loop over el
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from . import dofs
 from ._validate import is_traced, speed_values
 from .elements import ElementKind
 from .elements.shaft import shaft_elements
 from .model.system import System
+
+if TYPE_CHECKING:
+    from .solve.blocktri import BlockLayout
 
 
 class Matrices(NamedTuple):
@@ -54,10 +58,10 @@ def _scatter(n: int, idx: np.ndarray, blocks: jax.Array) -> jax.Array:
 class _Dense:
     """Dense n x n storage (the default); ``jaxrotor.blocktri.BlockLayout`` is the other one."""
 
-    def __init__(self, n: int):
+    def __init__(self, n: int) -> None:
         self.n = n
 
-    def zeros(self, dtype=jnp.float64) -> jax.Array:
+    def zeros(self, dtype: jnp.dtype = jnp.float64) -> jax.Array:
         return jnp.zeros((self.n, self.n), dtype=dtype)
 
     def scatter(self, idx: np.ndarray, blocks: jax.Array) -> jax.Array:
@@ -139,7 +143,7 @@ def _accumulate(acc: dict, parts: dict) -> None:
         acc[key] = mat if acc.get(key) is None else acc[key] + mat
 
 
-def constant_matrices(system: System, layout=None) -> Matrices:
+def constant_matrices(system: System, layout: BlockLayout | None = None) -> Matrices:
     """The speed-independent parts: ``M``, ``K`` and ``C`` of shafts and of the speed-independent
     element kinds (disks, gear meshes, ...), and
     ``G`` per unit driving speed (each shaft's ``G_s`` times its signed ratio).
@@ -158,7 +162,9 @@ def constant_matrices(system: System, layout=None) -> Matrices:
     return Matrices(**acc)
 
 
-def bearing_matrices(system: System, speed, layout=None):
+def bearing_matrices(
+    system: System, speed: ArrayLike, layout: BlockLayout | None = None
+) -> tuple[jax.Array, jax.Array]:
     """``(K, C)`` of the speed-dependent element kinds (bearings, inter-shaft bearings, ...) at
     driving speed ``speed``."""
     speed = jnp.asarray(speed, dtype=jnp.float64)
@@ -177,13 +183,18 @@ def bearing_matrices(system: System, speed, layout=None):
     return tuple(out.zeros() if acc[k] is None else acc[k] for k in ("K", "C"))
 
 
-def combine(const: Matrices, bearings, speed) -> Matrices:
+def combine(const: Matrices, bearings: tuple[jax.Array, jax.Array], speed: ArrayLike) -> Matrices:
     """The matrices at ``speed`` from ``constant_matrices`` and ``bearing_matrices``."""
     k_b, c_b = bearings
     return Matrices(M=const.M, K=const.K + k_b, C=const.C + c_b, G=speed * const.G)
 
 
-def assemble_unjitted(system: System, speed, layout=None, const: Matrices | None = None):
+def assemble_unjitted(
+    system: System,
+    speed: ArrayLike,
+    layout: BlockLayout | None = None,
+    const: Matrices | None = None,
+) -> Matrices:
     """``assemble`` without the jit boundary, for use inside other traced functions.
 
     ``layout``: ``None`` for dense n x n matrices, or a ``jaxrotor.blocktri.BlockLayout`` for
@@ -200,7 +211,7 @@ def assemble_unjitted(system: System, speed, layout=None, const: Matrices | None
 _assemble_jit = jax.jit(assemble_unjitted)
 
 
-def assemble(system: System, speed) -> Matrices:
+def assemble(system: System, speed: ArrayLike) -> Matrices:
     """Global ``M, K, C, G`` of ``system`` at driving speed ``speed`` (rad/s).
 
     ``G`` already includes each shaft's signed speed (``G = sum_s Omega_s G_s``). Compiled once per
@@ -218,7 +229,7 @@ def assemble(system: System, speed) -> Matrices:
     return _assemble_jit(system, speed)
 
 
-def dynamic_stiffness_unjitted(system: System, speed, frequency) -> jax.Array:
+def dynamic_stiffness_unjitted(system: System, speed: ArrayLike, frequency: ArrayLike) -> jax.Array:
     from .solve.stiffness import dynamic_stiffness as form  # the one place D is formed
 
     return form(assemble_unjitted(system, speed), jnp.asarray(frequency, dtype=jnp.float64))
@@ -227,14 +238,14 @@ def dynamic_stiffness_unjitted(system: System, speed, frequency) -> jax.Array:
 _dynamic_stiffness_jit = jax.jit(dynamic_stiffness_unjitted)
 
 
-def dynamic_stiffness(system: System, speed, frequency) -> jax.Array:
+def dynamic_stiffness(system: System, speed: ArrayLike, frequency: ArrayLike) -> jax.Array:
     """Complex dynamic stiffness ``D = K - w^2 M + i w (C + G)`` at driving speed ``speed`` and
     excitation frequency ``frequency`` = w (both rad/s)."""
     check_speed_range(system, speed)
     return _dynamic_stiffness_jit(system, speed, frequency)
 
 
-def check_speed_range(system: System, speeds) -> None:
+def check_speed_range(system: System, speeds: ArrayLike) -> None:
     """Raise ``ValueError`` if a concrete driving speed is negative or outside a bearing table.
 
     Traced speeds are not checked here; there, out-of-table coefficients are NaN (see

@@ -31,7 +31,7 @@ MAX_CAMPBELL = 2_000
 class _Fail(Exception):
     """A CLI failure: the message (one line) and the exit status."""
 
-    def __init__(self, message: str, status: int = 2):
+    def __init__(self, message: str, status: int = 2) -> None:
         super().__init__(message)
         self.status = status
 

@@ -6,11 +6,19 @@ in cpm. Each function returns a ``matplotlib.figure.Figure``.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import units
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from matplotlib.figure import Figure
+
+    from .analysis.modal import Campbell, CriticalSpeed
+    from .report import Results
 
 
 def _plt():
@@ -26,7 +34,8 @@ def _plt():
     return plt
 
 
-def close(fig) -> None:
+def close(fig: Figure) -> None:
+    """Release a figure made here (``matplotlib.pyplot.close``)."""
     _plt().close(fig)
 
 
@@ -52,7 +61,7 @@ def _yscale(ax) -> str:
     return "log" if any(np.any(y > 0) for y in ys) else "linear"
 
 
-def response_curves(res, shaft: str):
+def response_curves(res: Results, shaft: str) -> Figure:
     """p-p response against driver speed at the probes of one shaft, coupled vs uncoupled."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 4.5))
@@ -80,7 +89,7 @@ def response_curves(res, shaft: str):
     return fig
 
 
-def cross_response(res):
+def cross_response(res: Results) -> Figure:
     """Each probe's response to the unbalances of the OTHER shafts alone, with the torsional
     resonances marked where the other shaft's running frequency meets them (seed Fig. 8)."""
     plt = _plt()
@@ -124,7 +133,9 @@ def cross_response(res):
     return fig
 
 
-def orbit_grid(res, n_revolutions: int | None = None, samples_per_rev: int = 200):
+def orbit_grid(
+    res: Results, n_revolutions: int | None = None, samples_per_rev: int = 200
+) -> Figure:
     """Orbits at the rated speed with the exact r_max circle and the Eq. (26) circle."""
     plt = _plt()
     probes = res.model.probes
@@ -164,7 +175,9 @@ def orbit_grid(res, n_revolutions: int | None = None, samples_per_rev: int = 200
     return fig
 
 
-def campbell_diagram(camp, shaft_names, criticals=()):
+def campbell_diagram(
+    camp: Campbell, shaft_names: Sequence[str], criticals: Sequence[CriticalSpeed] = ()
+) -> Figure:
     """Damped natural frequencies (cpm) against driver speed, whirl and torsion marked, with the
     1x running-speed line of every shaft."""
     plt = _plt()
@@ -208,7 +221,7 @@ def campbell_diagram(camp, shaft_names, criticals=()):
     return fig
 
 
-def eq26_vs_exact(res):
+def eq26_vs_exact(res: Results) -> Figure:
     """Eq. (26) p-p over the exact p-p against speed at each probe (1 = exact; always >= 1)."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 4))
@@ -231,7 +244,10 @@ def eq26_vs_exact(res):
     return fig
 
 
-def report_figures(res) -> dict[str, Any]:
+def report_figures(res: Results) -> dict[str, Figure]:
+    """The figures of a report by file name (without ``.png``): the response curves of every
+    shaft with probes, the cross response (several shafts), the orbits at the rated speed, the
+    Campbell diagram and Eq. (26) against the exact maximum (two-harmonic models)."""
     shafts = [s.name for s in res.model.system.shafts]
     figs = {}
     for s in shafts:
