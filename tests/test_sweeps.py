@@ -213,7 +213,7 @@ def test_bad_input_raises():
 def test_docstring_examples_run():  # also the default batch size on the default device
     import doctest
 
-    result = doctest.testmod(sweeps)
+    result = doctest.testmod(sweeps.chunked)
     assert result.attempted > 0 and result.failed == 0
 
 
