@@ -16,7 +16,7 @@ import pytest
 from helpers import small_geared_system
 
 import jaxrotor as jr
-from jaxrotor import cli, units
+from jaxrotor import cli, solve, units
 from jaxrotor.io import toml as model_toml
 from jaxrotor.model.case import Model
 
@@ -104,7 +104,7 @@ def test_summary_numbers_are_computed(report):
     m = _model()
     speeds = np.linspace(*m.speed_range, 16)
     resp = jr.unbalance_response(m.system, m.unbalances, speeds)
-    assert s["solver"] == resp.solver == jr.harmonic.choose_solver(m.system)
+    assert s["solver"] == resp.solver == solve.choose_solver(m.system)
     pp = np.asarray(resp.peak_to_peak("pinion", 5))
     got = s["probes"]["pinion end"]
     np.testing.assert_allclose(got["max_peak_to_peak_um"], units.m_to_um(pp.max()), rtol=1e-12)

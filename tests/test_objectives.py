@@ -25,6 +25,7 @@ import pytest
 from helpers import EPS, central_difference, estimate_bound
 
 import jaxrotor as jr
+from jaxrotor.analysis import harmonic, orbits
 from jaxrotor.design import objectives as ob
 from jaxrotor.design.sensitivity import parameters
 
@@ -303,7 +304,7 @@ def _brute_force_radius(coeffs: np.ndarray, n: int = 1441) -> float:
 def dense_coefficients(system, unbalances, speed: float, shaft: str, node: int) -> np.ndarray:
     """Orbit coefficients (n_h, 2, 2) of a node from a dense numpy solve of the assembled
     matrices (independent of the solve in jaxrotor.design.objectives)."""
-    forces = np.asarray(jr.harmonic.force_vectors(system, unbalances))
+    forces = np.asarray(harmonic.force_vectors(system, unbalances))
     ratios = np.abs(np.asarray(system.speed_ratios()))
     M, K, C, G = (np.asarray(x) for x in jr.assemble(system, speed))
     iu = system.dof(shaft, node, "u")
@@ -320,7 +321,7 @@ def test_peaks_match_dense_numpy_solve_and_brute_force_radius():
         g = gradient(method)
         for i, (shaft, node) in enumerate(PROBES):
             coeffs = dense_coefficients(system, unbalances, float(g.speed[i]), shaft, node)
-            exact = float(jr.orbits.max_radius_multi(coeffs))
+            exact = float(orbits.max_radius_multi(coeffs))
             # numpy's dense LU vs the objective's solve: each accurate to rel_r
             np.testing.assert_allclose(float(g.value[i]), exact, rtol=2 * radius_rel_error())
             if method == "grid":

@@ -262,8 +262,9 @@ def peak_radius(
 
     Example::
 
-        peak = jr.objectives.peak_radius(system, unbalances, speeds, ("pinion", 4))
-        d = jax.grad(jr.objectives.peak_radius)(system, unbalances, speeds, ("pinion", 4))
+        from jaxrotor.design import objectives
+        peak = objectives.peak_radius(system, unbalances, speeds, ("pinion", 4))
+        d = jax.grad(objectives.peak_radius)(system, unbalances, speeds, ("pinion", 4))
     """
     check_method(method, temperature)
     check_search(n_candidates, n_zoom)
