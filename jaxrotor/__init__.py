@@ -4,6 +4,8 @@ Importing jaxrotor enables float64 in JAX (``jax_enable_x64``): rotor models put
 1e9 N/m next to masses of 1 kg, and float32 gives wrong answers for them. All quantities are SI.
 """
 
+from __future__ import annotations
+
 import os
 
 # XLA's CPU backend runs the many small LU factorisations of a batched sweep in parallel on its own

@@ -38,7 +38,9 @@ def solve(t: jax.Array, rhs: jax.Array) -> jax.Array:
     return linear_solve(_solver(t), t, rhs).value
 
 
-def solve_checked(t: jax.Array, rhs: jax.Array, bound: jax.Array | None = None, lateral=None):
+def solve_checked(
+    t: jax.Array, rhs: jax.Array, bound: jax.Array | None = None, lateral: np.ndarray | None = None
+) -> tuple[jax.Array, tuple[jax.Array, ...]]:
     """``(x, diagnostics)``: ``x = D^-1 rhs`` (refined, differentiable) and, with ``bound``,
     ``(backward error, pivot ratio, error estimate)`` each (m,) (``jaxrotor.solve.solvers``)."""
     sol = linear_solve(_solver(t), t, rhs, bound, lateral)

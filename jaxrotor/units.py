@@ -8,10 +8,13 @@ line, reports and plots) and are converted here, in one place.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any, NamedTuple
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from jax.typing import ArrayLike
 
 #: 1 rpm in rad/s.
 RPM = 2.0 * math.pi / 60.0
@@ -30,57 +33,57 @@ def _arr(x):
     return np.asarray(x, dtype=np.float64) if isinstance(x, list | tuple) else x
 
 
-def rpm_to_rad_s(rpm):
+def rpm_to_rad_s(rpm: ArrayLike | Sequence[float]) -> Any:
     """Shaft speed in rpm -> rad/s."""
     return _arr(rpm) * RPM
 
 
-def rad_s_to_rpm(omega):
+def rad_s_to_rpm(omega: ArrayLike | Sequence[float]) -> Any:
     """Angular speed in rad/s -> rpm (also rad/s -> cpm for frequencies)."""
     return _arr(omega) / RPM
 
 
-def hz_to_cpm(f_hz):
+def hz_to_cpm(f_hz: ArrayLike | Sequence[float]) -> Any:
     """Frequency in Hz -> cycles per minute (cpm)."""
     return _arr(f_hz) * 60.0
 
 
-def rad_s_to_hz(omega):
+def rad_s_to_hz(omega: ArrayLike | Sequence[float]) -> Any:
     """Angular frequency in rad/s -> Hz."""
     return _arr(omega) / (2.0 * math.pi)
 
 
-def mm_to_m(x):
+def mm_to_m(x: ArrayLike | Sequence[float]) -> Any:
     return _arr(x) * MM
 
 
-def m_to_mm(x):
+def m_to_mm(x: ArrayLike | Sequence[float]) -> Any:
     return _arr(x) / MM
 
 
-def m_to_um(x):
+def m_to_um(x: ArrayLike | Sequence[float]) -> Any:
     return _arr(x) / UM
 
 
-def um_to_m(x):
+def um_to_m(x: ArrayLike | Sequence[float]) -> Any:
     return _arr(x) * UM
 
 
-def gmm_to_kgm(u):
+def gmm_to_kgm(u: ArrayLike | Sequence[float]) -> Any:
     """Unbalance in g·mm -> kg·m."""
     return _arr(u) * G_MM
 
 
-def kgm_to_gmm(u):
+def kgm_to_gmm(u: ArrayLike | Sequence[float]) -> Any:
     """Unbalance in kg·m -> g·mm."""
     return _arr(u) / G_MM
 
 
-def deg_to_rad(a):
+def deg_to_rad(a: ArrayLike | Sequence[float]) -> Any:
     return _arr(a) * DEG
 
 
-def rad_to_deg(a):
+def rad_to_deg(a: ArrayLike | Sequence[float]) -> Any:
     return _arr(a) / DEG
 
 

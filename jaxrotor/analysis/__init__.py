@@ -6,3 +6,5 @@
 * ``modal``: damped modes, Campbell diagram, critical speeds, torsional frequencies;
 * ``sweeps``: chunked, sharded and Monte Carlo sweeps over large grids and unbalance sets.
 """
+
+from __future__ import annotations

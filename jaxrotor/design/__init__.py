@@ -6,3 +6,5 @@
 * ``tolerance``: influence coefficients, worst-case unbalance, permissible unbalance;
 * ``standards``: the API 617 / ISO 21940 limits used by the reports.
 """
+
+from __future__ import annotations

@@ -49,6 +49,8 @@ DOFs), and its matrices depend on the speeds, not on the excitation frequency (t
 stiffness and the eigenproblem are formed from M, K, C, G).
 """
 
+from __future__ import annotations
+
 from .._pytree import pytree_dataclass as pytree_dataclass
 from . import protocol as protocol
 from .protocol import ElementKind as ElementKind

@@ -22,8 +22,10 @@ from collections.abc import Hashable, Mapping
 from functools import partial
 from typing import Any
 
+import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from .. import dofs
 from .._pytree import pytree_dataclass
@@ -33,7 +35,9 @@ from .protocol import ElementKind, Field, register
 COEFFICIENTS = ("kxx", "kxy", "kyx", "kyy", "cxx", "cxy", "cyx", "cyy")
 
 
-def interpolate_coefficients(speeds, table, speed, clamp):
+def interpolate_coefficients(
+    speeds: jax.Array, table: jax.Array, speed: ArrayLike, clamp: bool
+) -> tuple[jax.Array, jax.Array]:
     """Coefficients at ``speed`` from a table.
 
     Args:
@@ -64,7 +68,7 @@ def interpolate_coefficients(speeds, table, speed, clamp):
     return k, c
 
 
-def relative(k):
+def relative(k: jax.Array) -> jax.Array:
     """4 x 4 inter-shaft matrix on ``[u_a, v_a, u_b, v_b]`` from a 2 x 2 coefficient matrix."""
     return jnp.block([[k, -k], [-k, k]])
 
@@ -173,7 +177,9 @@ class CoefficientKind(ElementKind):
             "table": jnp.stack([jnp.asarray(getattr(item, f)) for f in COEFFICIENTS]),
         }
 
-    def coefficients(self, p: Mapping[str, Any], ratios: Any, speed: Any, group: Hashable):
+    def coefficients(
+        self, p: Mapping[str, Any], ratios: Any, speed: Any, group: Hashable
+    ) -> tuple[jax.Array, jax.Array]:
         """``(K, C)`` (2 x 2) of ONE element at driving speed ``speed``."""
         own = self.table_speed(ratios) * speed
         return partial(interpolate_coefficients, clamp=group[1])(p["speeds"], p["table"], own)

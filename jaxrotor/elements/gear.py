@@ -24,11 +24,13 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Hashable, Mapping
-from typing import Any
+from collections.abc import Callable, Hashable, Mapping
+from typing import Any, NoReturn
 
+import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from .. import dofs, units
 from .._pytree import pytree_dataclass
@@ -36,12 +38,20 @@ from .._validate import FieldError, float_array, is_traced, positive
 from .protocol import ElementKind, Field, register
 
 
-def line_of_action_angle(pressure_angle, center_angle, flank_sign):
+def line_of_action_angle(
+    pressure_angle: ArrayLike, center_angle: ArrayLike, flank_sign: ArrayLike
+) -> ArrayLike:
     """psi = gamma + s (pi/2 - alpha) (rad)."""
     return center_angle + flank_sign * (jnp.pi / 2 - pressure_angle)
 
 
-def mesh_vector(base_radius_1, base_radius_2, pressure_angle, center_angle, flank_sign):
+def mesh_vector(
+    base_radius_1: ArrayLike,
+    base_radius_2: ArrayLike,
+    pressure_angle: ArrayLike,
+    center_angle: ArrayLike,
+    flank_sign: ArrayLike,
+) -> jax.Array:
     """The mesh vector h (6,) on ``[u1, v1, u2, v2, theta_z1, theta_z2]``."""
     psi = line_of_action_angle(pressure_angle, center_angle, flank_sign)
     c, s_ = jnp.cos(psi), jnp.sin(psi)
@@ -49,8 +59,14 @@ def mesh_vector(base_radius_1, base_radius_2, pressure_angle, center_angle, flan
 
 
 def gear_mesh_element(
-    base_radius_1, base_radius_2, pressure_angle, center_angle, stiffness, damping, flank_sign
-):
+    base_radius_1: ArrayLike,
+    base_radius_2: ArrayLike,
+    pressure_angle: ArrayLike,
+    center_angle: ArrayLike,
+    stiffness: ArrayLike,
+    damping: ArrayLike,
+    flank_sign: ArrayLike,
+) -> tuple[jax.Array, jax.Array]:
     """``(K, C)`` (6 x 6 each) of ONE spur mesh on ``[u1, v1, u2, v2, theta_z1, theta_z2]``."""
     h = mesh_vector(base_radius_1, base_radius_2, pressure_angle, center_angle, flank_sign)
     hh = jnp.outer(h, h)
@@ -120,7 +136,12 @@ class GearMesh:
 
     @classmethod
     def from_pitch(
-        cls, *, driving_pitch_radius, driven_pitch_radius, pressure_angle=None, **kwargs
+        cls,
+        *,
+        driving_pitch_radius: ArrayLike,
+        driven_pitch_radius: ArrayLike,
+        pressure_angle: ArrayLike | None = None,
+        **kwargs: Any,
     ) -> GearMesh:
         """Build from pitch radii: r_b = r_p cos(alpha)."""
         alpha = float(np.deg2rad(20.0)) if pressure_angle is None else pressure_angle
@@ -206,7 +227,12 @@ class GearMeshKind(ElementKind):
         object.__setattr__(out, "damping", item.damping * 0.0)
         return out
 
-    def from_file(self, values: dict[str, Any], raw: dict[str, Any], fail) -> GearMesh:
+    def from_file(
+        self,
+        values: dict[str, Any],
+        raw: dict[str, Any],
+        fail: Callable[[str | None, str], NoReturn],
+    ) -> GearMesh:
         """Base radii from ``*_base_radius_mm`` or ``*_pitch_radius_mm`` (exactly one per gear:
         ``r_b = r_p cos(alpha)``)."""
         alpha_deg = raw.get("pressure_angle_deg", 20.0)

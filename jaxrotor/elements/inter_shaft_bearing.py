@@ -8,7 +8,7 @@ relative speed ``|Omega_a - Omega_b|`` or to the speed of ``speed_shaft``.
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Mapping
+from collections.abc import Callable, Hashable, Mapping
 from typing import Any
 
 import numpy as np
@@ -79,7 +79,9 @@ class InterShaftBearingKind(CoefficientKind):
             f"{item.node_b})"
         )
 
-    def validate(self, item: InterShaftBearing, shaft_index) -> None:
+    def validate(
+        self, item: InterShaftBearing, shaft_index: Callable[[str, str, str], int]
+    ) -> None:
         if item.speed_shaft is not None:
             owner = f"InterShaftBearing({item.shaft_a!r}, {item.shaft_b!r})"
             shaft_index(item.speed_shaft, owner, "speed_shaft")

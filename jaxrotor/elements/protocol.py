@@ -9,8 +9,8 @@ so that element modules can import it without cycles.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Hashable, Mapping
-from typing import Any, ClassVar, Literal
+from collections.abc import Callable, Hashable, Mapping
+from typing import Any, ClassVar, Literal, NoReturn
 
 import jax
 import numpy as np
@@ -122,7 +122,7 @@ class ElementKind:
         refs = ", ".join(f"{s!r} node {n}" for s, n in self.node_refs(item))
         return f"{type(item).__name__}({refs})"
 
-    def validate(self, item: Any, shaft_index) -> None:
+    def validate(self, item: Any, shaft_index: Callable[[str, str, str], int]) -> None:
         """Cross-checks against the system beyond the node references (default: none).
         ``shaft_index(name, owner, field)`` raises the usual error for an unknown shaft."""
 
@@ -189,13 +189,18 @@ class ElementKind:
         """Mass (kg) the element adds to its shaft for statics (default 0)."""
         return 0.0
 
-    def from_file(self, values: dict[str, Any], raw: dict[str, Any], fail) -> Any:
+    def from_file(
+        self,
+        values: dict[str, Any],
+        raw: dict[str, Any],
+        fail: Callable[[str | None, str], NoReturn],
+    ) -> Any:
         """The component from a model file's SI ``values`` (by field name; absent optional
         keys without a default are left out); ``raw``: the file's values by key, in file units.
         ``fail(key, reason)`` raises a located ``ModelFileError``."""
         return self.component(**values)
 
-    def file_comment(self, item: Any, at) -> str:
+    def file_comment(self, item: Any, at: Callable[[str, int], str]) -> str:
         """The writer's header comment; ``at(shaft, node)`` describes a node."""
         return self.join.join(at(s, n) for s, n in self.node_refs(item))
 

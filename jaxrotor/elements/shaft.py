@@ -52,6 +52,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 # 4-point Gauss-Legendre on [0, 1].
 _GP, _GW = np.polynomial.legendre.leggauss(4)
@@ -67,14 +68,18 @@ PZ = np.zeros((2, 10))
 PZ[0, 4], PZ[1, 9] = 1.0, 1.0
 
 
-def section_properties(d_outer, d_inner):
+def section_properties(
+    d_outer: ArrayLike, d_inner: ArrayLike
+) -> tuple[ArrayLike, ArrayLike, ArrayLike]:
     """Area A (m^2), second moment I (m^4) and polar moment J = 2 I (m^4) of a circular tube."""
     area = jnp.pi * (d_outer**2 - d_inner**2) / 4.0
     inertia = jnp.pi * (d_outer**4 - d_inner**4) / 64.0
     return area, inertia, 2.0 * inertia
 
 
-def shear_coefficient(d_outer, d_inner, young, shear_modulus):
+def shear_coefficient(
+    d_outer: ArrayLike, d_inner: ArrayLike, young: ArrayLike, shear_modulus: ArrayLike
+) -> ArrayLike:
     """Cowper's shear coefficient of a circular tube (solid: 6(1+nu)/(7+6nu))."""
     nu = young / (2.0 * shear_modulus) - 1.0
     m2 = (d_inner / d_outer) ** 2
@@ -122,8 +127,16 @@ def _shape(xi, length, phi):
 
 
 def shaft_element(
-    length, d_outer, d_inner, rho, young, shear_modulus, *, shear=True, rotary_inertia=True
-):
+    length: ArrayLike,
+    d_outer: ArrayLike,
+    d_inner: ArrayLike,
+    rho: ArrayLike,
+    young: ArrayLike,
+    shear_modulus: ArrayLike,
+    *,
+    shear: bool = True,
+    rotary_inertia: bool = True,
+) -> tuple[jax.Array, jax.Array, jax.Array]:
     """Mass, stiffness and unit-speed gyroscopic matrices (10 x 10) of ONE shaft element.
 
     Args:
@@ -174,8 +187,16 @@ def shaft_element(
 
 
 def shaft_elements(
-    lengths, d_outer, d_inner, rho, young, shear_modulus, *, shear=True, rotary_inertia=True
-):
+    lengths: ArrayLike,
+    d_outer: ArrayLike,
+    d_inner: ArrayLike,
+    rho: ArrayLike,
+    young: ArrayLike,
+    shear_modulus: ArrayLike,
+    *,
+    shear: bool = True,
+    rotary_inertia: bool = True,
+) -> tuple[jax.Array, jax.Array, jax.Array]:
     """``shaft_element`` batched over a leading element axis: three arrays of shape (n, 10, 10)."""
     n = jnp.shape(lengths)[0]
     b = lambda x: jnp.broadcast_to(x, (n,))  # noqa: E731

@@ -4,6 +4,8 @@
 Not imported by ``import jaxrotor``; import ``jaxrotor.io`` when you read or write files.
 """
 
+from __future__ import annotations
+
 from .ross import from_ross as from_ross
 from .ross import load_ross_toml as load_ross_toml
 from .toml import ModelFileError as ModelFileError

@@ -10,6 +10,8 @@
 Depends on ``jaxrotor.dofs`` and ``jaxrotor.elements`` only.
 """
 
+from __future__ import annotations
+
 from .case import Model as Model
 from .case import Probe as Probe
 from .system import System as System

@@ -159,7 +159,7 @@ class Shaft:
     def n_nodes(self) -> int:
         return self.n_elements + 1
 
-    def node_positions(self):
+    def node_positions(self) -> np.ndarray:
         """Axial node positions (m) from the shaft's start, shape (n_nodes,)."""
         return np.concatenate([[0.0], np.cumsum(np.asarray(self.lengths))])
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 import copy
 from typing import Any
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -287,7 +288,7 @@ class System:
         return dofs.mask(kind, self.n_dof)
 
     # ----------------------------------------------------------------------------- speeds
-    def speed_ratios(self):
+    def speed_ratios(self) -> jax.Array:
         """Signed speed of each shaft per unit driving speed, shape (n_shafts,) (traced)."""
         ratios: list[Any] = [None] * len(self.shafts)
         for step in self.topology.plan:

@@ -12,6 +12,8 @@
 * ``status``: the status codes computed in the traced code, and the host-side raise.
 """
 
+from __future__ import annotations
+
 from . import blocktri as blocktri
 from . import grid as grid
 from . import status as status

@@ -44,6 +44,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import lax
+from jax.typing import DTypeLike
 
 from .. import dofs
 from ..model.system import System
@@ -73,7 +74,7 @@ class BlockLayout:
         return self.n_blocks * self.block
 
     # ------------------------------------------------------------------- assembly
-    def zeros(self, dtype=jnp.float64) -> jax.Array:
+    def zeros(self, dtype: DTypeLike = jnp.float64) -> jax.Array:
         return jnp.zeros((self.n_blocks, 3, self.block, self.block), dtype=dtype)
 
     def scatter(self, idx: np.ndarray, blocks: jax.Array) -> jax.Array:

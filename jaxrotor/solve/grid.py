@@ -8,16 +8,28 @@ sweeps, the tolerance influence coefficients).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import lax
+from jax.typing import ArrayLike
 
 from .._validate import is_traced, speed_values
 
+if TYPE_CHECKING:
+    from ..model.system import System
 
-def check_grid(system, speeds, owner: str, *, increasing: bool = False, traced_ok: bool = True):
+
+def check_grid(
+    system: System,
+    speeds: ArrayLike,
+    owner: str,
+    *,
+    increasing: bool = False,
+    traced_ok: bool = True,
+) -> np.ndarray | jax.Array:
     """A concrete grid as a float64 numpy (n,) array (validated), or a traced one as is.
 
     Raises ``ValueError`` for an empty or non-1-D grid, non-finite or negative speeds, speeds
@@ -75,7 +87,7 @@ def equal_batches(n: int, batch_size: int) -> int:
     return -(-n // k)
 
 
-def pad_rows(x, size: int):
+def pad_rows(x: np.ndarray | jax.Array, size: int) -> np.ndarray | jax.Array:
     """``x`` padded along axis 0 with copies of its last row to length ``size`` (numpy stays
     numpy, JAX stays JAX); ``x`` itself when it is long enough."""
     n = x.shape[0]
@@ -91,7 +103,7 @@ def window(x: np.ndarray, lo: int, size: int) -> np.ndarray:
     return pad_rows(x[lo : lo + size], size)
 
 
-def map_batches(f: Callable, xs, batch_size: int):
+def map_batches(f: Callable[[Any], Any], xs: jax.Array, batch_size: int) -> Any:
     """``f`` (a function of a BATCH, leading axis) over ``xs`` in batches of ``batch_size``.
 
     The input is padded with its last entry to a whole number of batches, so the computation is
@@ -109,7 +121,7 @@ def map_batches(f: Callable, xs, batch_size: int):
     return jax.tree_util.tree_map(lambda y: y.reshape(-1, *y.shape[2:])[:n], ys)
 
 
-def batched_map(f: Callable, xs, batch_size: int):
+def batched_map(f: Callable[[Any], Any], xs: jax.Array, batch_size: int) -> Any:
     """``f`` (a function of ONE entry) over the leading axis of ``xs`` in vmapped batches."""
     return map_batches(jax.vmap(f), xs, batch_size)
 
@@ -117,14 +129,16 @@ def batched_map(f: Callable, xs, batch_size: int):
 ProbeKey = tuple[str, int]
 
 
-def probe_keys(system, probes, owner: str = "probes") -> tuple[tuple[ProbeKey, ...], bool]:
+def probe_keys(
+    system: System, probes: Any, owner: str = "probes"
+) -> tuple[tuple[ProbeKey, ...], bool]:
     """Normalise probes to ``((shaft, node), ...)`` and say whether a single probe was given.
 
     Accepts a ``jaxrotor.model.case.Probe`` (or any object with ``shaft`` and ``node``), a
     ``(shaft, node)`` pair, or a sequence of them; raises ``ValueError`` naming the probe.
     """
 
-    def is_probe(p) -> bool:
+    def is_probe(p: Any) -> bool:
         return hasattr(p, "shaft") and hasattr(p, "node")
 
     single = is_probe(probes) or (

@@ -43,7 +43,7 @@ G|``, the data whose float64 rounding limits the accuracy; ``jaxrotor.solve.stif
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -52,6 +52,9 @@ from jax import lax
 
 from . import blocktri
 from . import status as st
+
+if TYPE_CHECKING:
+    from ..model.system import System
 
 #: Unit roundoff of float64 (2^-53): the relative rounding of each entry of K, M, C, G and F.
 ROUNDOFF = float(np.finfo(np.float64).eps) / 2.0
@@ -169,7 +172,7 @@ class Auto:
     turbo-chiller, ROSS's examples), else ``Dense`` (small models, where the dense LU is as fast
     and compiles sooner)."""
 
-    def select(self, system) -> Dense | BlockTridiagonal:
+    def select(self, system: System) -> Dense | BlockTridiagonal:
         layout = blocktri.block_layout(system)
         return BlockTridiagonal(layout) if layout.dense_cost_ratio >= AUTO_MIN_GAIN else Dense()
 

@@ -16,12 +16,13 @@ reverse pass stores no dense factors), or on the host (``redo_dense``).
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import lax
+from jax.typing import ArrayLike
 
 from .. import dofs
 from . import blocktri
@@ -30,11 +31,15 @@ from .grid import map_batches
 from .solvers import Auto, BlockTridiagonal, Dense, linear_solve
 from .stiffness import dynamic_stiffness, stiffness_bound
 
+if TYPE_CHECKING:
+    from ..assembly import Matrices
+    from ..model.system import System
+
 #: Solver names of the public entry points: see ``choose_solver``.
 SOLVERS = ("auto", "block", "dense")
 
 
-def choose_solver(system, solver: str = "auto") -> str:
+def choose_solver(system: System, solver: str = "auto") -> str:
     """``"block"`` or ``"dense"``: the solver the response entry points use for ``system``.
 
     * ``"dense"``: one LU with partial pivoting of the full ``n x n`` dynamic stiffness per
@@ -53,7 +58,7 @@ def choose_solver(system, solver: str = "auto") -> str:
     return "block" if isinstance(Auto().select(system), BlockTridiagonal) else "dense"
 
 
-def solver_object(system, name: str) -> Dense | BlockTridiagonal:
+def solver_object(system: System, name: str) -> Dense | BlockTridiagonal:
     """The solver object of a solver name (``choose_solver``)."""
     name = choose_solver(system, name)
     return BlockTridiagonal(blocktri.block_layout(system)) if name == "block" else Dense()
@@ -73,7 +78,9 @@ class SpeedSolution(NamedTuple):
     status: Any
 
 
-def working_bytes_per_speed(n_dof: int, n_harmonics: int, layout=None) -> int:
+def working_bytes_per_speed(
+    n_dof: int, n_harmonics: int, layout: blocktri.BlockLayout | None = None
+) -> int:
     """Bytes of working matrices one speed of a batch needs (the budget ``default_batch_size``
     divides).
 
@@ -89,7 +96,10 @@ def working_bytes_per_speed(n_dof: int, n_harmonics: int, layout=None) -> int:
 
 
 def default_batch_size(
-    n_dof: int, n_harmonics: int, budget_bytes: float = 64e6, layout=None
+    n_dof: int,
+    n_harmonics: int,
+    budget_bytes: float = 64e6,
+    layout: blocktri.BlockLayout | None = None,
 ) -> int:
     """Speeds per vmapped batch so that the working matrices of a batch stay within a budget
     (``working_bytes_per_speed``; at most 256 speeds)."""
@@ -97,7 +107,7 @@ def default_batch_size(
     return int(max(1, min(256, budget_bytes // per_speed)))
 
 
-def lateral_mask(n_dof: int, layout=None) -> np.ndarray:
+def lateral_mask(n_dof: int, layout: blocktri.BlockLayout | None = None) -> np.ndarray:
     """Boolean mask of the u, v DOFs (what the error estimate measures) in a solver's storage."""
     glob = dofs.mask("translational", n_dof)
     if layout is None:
@@ -107,7 +117,14 @@ def lateral_mask(n_dof: int, layout=None) -> np.ndarray:
     return out.reshape(layout.n_blocks, layout.block)
 
 
-def solve_at_speed(system, forces, speed, solver, const=None, tol=1e-6) -> SpeedSolution:
+def solve_at_speed(
+    system: System,
+    forces: jax.Array,
+    speed: ArrayLike,
+    solver: Dense | BlockTridiagonal,
+    const: Matrices | None = None,
+    tol: float | jax.Array = 1e-6,
+) -> SpeedSolution:
     """Amplitudes ``Z`` (n_h, n_dof) and diagnostics (n_h,) of every harmonic at one speed.
 
     ``forces`` (n_h, n_dof): force amplitudes per unit ``w^2``. ``solver``: ``Dense()`` or
@@ -150,7 +167,16 @@ def solve_at_speed(system, forces, speed, solver, const=None, tol=1e-6) -> Speed
     return SpeedSolution(*out[:4], out[4] | table)
 
 
-def solve_batch(system, forces, speeds, solver: str, *, fallback=False, tol=1e-6, const=None):
+def solve_batch(
+    system: System,
+    forces: jax.Array,
+    speeds: jax.Array,
+    solver: str,
+    *,
+    fallback: bool = False,
+    tol: float | jax.Array = 1e-6,
+    const: tuple[Matrices | None, Matrices | None] | None = None,
+) -> SpeedSolution:
     """``solve_at_speed`` vmapped over a batch of ``speeds`` (leading axis).
 
     ``solver``: ``"dense"`` or ``"block"``. ``fallback`` (block only): if any solve of the batch
@@ -179,7 +205,15 @@ def solve_batch(system, forces, speeds, solver: str, *, fallback=False, tol=1e-6
     return lax.cond(bad, jax.checkpoint(redo), lambda sb, c: out, speeds, c_dense)
 
 
-def sweep(system, forces, speeds, batch_size: int, solver: str = "dense", fallback=False, tol=1e-6):
+def sweep(
+    system: System,
+    forces: jax.Array,
+    speeds: jax.Array,
+    batch_size: int,
+    solver: str = "dense",
+    fallback: bool = False,
+    tol: float | jax.Array = 1e-6,
+) -> SpeedSolution:
     """``solve_batch`` over a grid in batches of ``batch_size`` (``grid.map_batches``): one
     ``lax.map``; the speed-independent matrices are assembled once, outside it."""
     from ..assembly import constant_matrices
@@ -200,14 +234,14 @@ sweep_jit = jax.jit(sweep, static_argnames=("batch_size", "solver", "fallback"))
 
 
 def redo_dense(
-    system,
-    forces,
+    system: System,
+    forces: jax.Array,
     speeds: np.ndarray,
     out: SpeedSolution,
     batch_size: int,
-    tol=1e-6,
+    tol: float | jax.Array = 1e-6,
     backward_tol: float | None = None,
-):
+) -> tuple[SpeedSolution, str]:
     """Host side: re-solve with the dense LU the speeds where a block solve failed its check.
 
     ``out``: the block sweep's ``SpeedSolution``. Returns the solution (unchanged if nothing

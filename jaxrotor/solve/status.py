@@ -25,9 +25,12 @@ trustworthy. Public entry points take ``throw=True`` (raise on the host, naming 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 OK = 0
 REFINED_DENSE = 1
@@ -52,7 +55,7 @@ def flag(condition: jax.Array, code: int) -> jax.Array:
     return jnp.where(condition, jnp.int32(code), jnp.int32(0))
 
 
-def reduce(status: jax.Array, axis=None) -> jax.Array:
+def reduce(status: jax.Array, axis: int | Sequence[int] | None = None) -> jax.Array:
     """Bitwise or of status codes along ``axis`` (all axes by default)."""
     status = jnp.asarray(status, dtype=jnp.int32)
     return jax.lax.reduce(
@@ -63,7 +66,7 @@ def reduce(status: jax.Array, axis=None) -> jax.Array:
     )
 
 
-def failed(status) -> jax.Array:
+def failed(status: ArrayLike) -> jax.Array:
     """True where a status has an error bit (``FAILED``) set."""
     return (jnp.asarray(status, dtype=jnp.int32) & FAILED) != 0
 
@@ -83,13 +86,13 @@ class SingularResponseError(ValueError):
 
 def raise_if_failed(
     owner: str,
-    status,
-    speeds,
+    status: ArrayLike,
+    speeds: ArrayLike,
     *,
     tol: float,
     harmonics: tuple[tuple[str, float], ...] | None = None,
-    error_estimate=None,
-    pivot_ratio=None,
+    error_estimate: ArrayLike | None = None,
+    pivot_ratio: ArrayLike | None = None,
 ) -> None:
     """Host side: raise ``SingularResponseError`` naming the speeds whose status failed.
 

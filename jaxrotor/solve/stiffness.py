@@ -13,9 +13,12 @@ from typing import Any
 
 import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
 
-def dynamic_stiffness(mats: Any, w, *, pad=None, at_rest: bool = False) -> jax.Array:
+def dynamic_stiffness(
+    mats: Any, w: ArrayLike, *, pad: jax.Array | None = None, at_rest: bool = False
+) -> jax.Array:
     """``K - w^2 M + i w (C + G)`` (+ ``pad``) of ``mats`` (an ``assembly.Matrices``).
 
     ``at_rest=True`` (the solves of a response): where ``w == 0`` the harmonic has no force and
@@ -31,7 +34,7 @@ def dynamic_stiffness(mats: Any, w, *, pad=None, at_rest: bool = False) -> jax.A
     return d
 
 
-def stiffness_bound(mats: Any, w, *, at_rest: bool = False) -> jax.Array:
+def stiffness_bound(mats: Any, w: ArrayLike, *, at_rest: bool = False) -> jax.Array:
     """The entrywise bound ``|K| + w^2 |M| + w |C + G| >= |D|`` (no gradient): the data whose
     float64 rounding limits the accuracy of a solve (``jaxrotor.solve.solvers``); ``|M|`` where
     ``w == 0`` with ``at_rest``."""

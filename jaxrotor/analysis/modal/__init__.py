@@ -64,6 +64,8 @@ Layout (one concept per submodule; the public names are re-exported here):
 * ``torsion``: ``torsional_frequencies``, ``torsional_pair``.
 """
 
+from __future__ import annotations
+
 from .campbell_diagram import Campbell as Campbell
 from .campbell_diagram import campbell as campbell
 from .critical import CriticalSpeed as CriticalSpeed

@@ -67,6 +67,8 @@ Submodules (one concept each; every public name is re-exported here):
 * :mod:`.driver`: :func:`fit` and ``FitResult``.
 """
 
+from __future__ import annotations
+
 from .driver import FitResult as FitResult
 from .driver import fit as fit
 from .identify import Identifiability as Identifiability

@@ -71,6 +71,8 @@ Submodules (one concept each; every public name is re-exported here):
 * :mod:`.comparison`: :func:`compare_with_standards` (API 4W/N and ISO 21940-11).
 """
 
+from __future__ import annotations
+
 from .allocation import Tolerance as Tolerance
 from .allocation import permissible_unbalance as permissible_unbalance
 from .allocation import single_plane_limits as single_plane_limits

@@ -84,6 +84,8 @@ tapers, layers), ``bearing`` (bearings and seals), ``build`` (``from_ross``, ``l
 the ``Model``).
 """
 
+from __future__ import annotations
+
 from .build import from_ross as from_ross
 from .build import load_ross_toml as load_ross_toml
 from .shaft import MASS_ONLY_TOL as MASS_ONLY_TOL

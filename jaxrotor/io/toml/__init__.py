@@ -25,6 +25,8 @@ table's values), ``read`` (``load``, ``loads``, the model-level sections), ``wri
 ``save``), ``compare`` (``differences``).
 """
 
+from __future__ import annotations
+
 from .compare import differences as differences
 from .locate import ModelFileError as ModelFileError
 from .read import MAX_NESTING as MAX_NESTING
