@@ -64,6 +64,7 @@ def _build(name: str):
     else:
         system = from_ross(ross.compressor_example(), layers="lump")
         node, mag, phase, rng = 29, 1e-4, 0.0, (420.0, 1150.0)
+    system = getattr(system, "system", system)  # from_ross gives a Model in some versions
     return system, [jr.Unbalance("rotor", node, mag, phase)], ("rotor", node), rng
 
 

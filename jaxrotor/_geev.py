@@ -42,6 +42,16 @@ def _dgeev():
     return _FN
 
 
+def load() -> None:
+    """Import SciPy's LAPACK module and resolve ``dgeev`` now, in the calling thread.
+
+    Call it in the main thread before eigen-solves run in a worker thread: an import inside
+    the worker while the main thread imports a related module can deadlock on Python's module
+    locks (seen: ``_DeadlockError`` on ``scipy.linalg.cython_blas`` in ``jaxrotor demo``).
+    """
+    _dgeev()
+
+
 def geev(a: np.ndarray, vectors: bool) -> tuple[np.ndarray, np.ndarray | None]:
     """Eigenvalues (complex (n,)) and, if ``vectors``, right eigenvectors (complex (n, n), one
     per column, unit 2-norm) of the real square matrix ``a`` (not modified).

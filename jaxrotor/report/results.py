@@ -37,6 +37,7 @@ from ..analysis.modal import (
     modal,
     torsional_pair,
 )
+from ..analysis.modal.eigen import load_host_lapack
 from ..model.case import Model
 from ..model.system import System
 
@@ -206,6 +207,9 @@ def analyse(
     grid = np.append(speeds, rated)  # the rated speed rides along: row -1
     # The modal analyses (host LAPACK, GIL released) run in a background thread while this one
     # runs the compiled sweeps and orbits: on 2 cores the two halves overlap (jaxrotor._background).
+    # Nothing may be imported in the worker thread (an import there while this thread imports
+    # can deadlock on Python's module locks): load the host LAPACK entry points here first.
+    load_host_lapack()
     job = Job(_modal_analyses, system, rated, (lo, hi), n_campbell, name="jaxrotor-modal")
     try:
         forced = _forced_response(model, system, unbalances, speeds, grid, say)

@@ -16,6 +16,7 @@ import numpy as np
 
 from ... import dofs
 from ..._geev import geev
+from ..._geev import load as load_geev
 from ...model.system import System
 
 #: A matrix or vector, traced (``jax.Array``) or on the host (``np.ndarray``).
@@ -119,6 +120,14 @@ def eigen_traced(
     safe = jnp.where(jnp.abs(nu) > tiny, nu, tiny)
     lam = s * (1.0 + 1.0 / safe)
     return lam, phi, s, shifted
+
+
+def load_host_lapack() -> None:
+    """Import everything ``eigen_host`` needs now, in the calling thread (see ``_geev.load``):
+    a worker thread that runs eigen-solves must not trigger imports of its own."""
+    from scipy.linalg import lapack  # noqa: F401
+
+    load_geev()
 
 
 def eigen_host(
