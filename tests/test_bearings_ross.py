@@ -1,21 +1,31 @@
-"""``jaxrotor.bearings.PlainJournal`` against ROSS 2.3.0's ``PlainJournal`` on the same geometry.
+"""``jaxrotor.bearings.PlainJournal`` and ``TiltingPad`` against ROSS 2.3.0's on the same
+geometries.
 
-A file of its own (the test extra ``ross``; about 1 min, most of it ROSS's solves), so that the
-pytest workers (``--dist loadfile``) can run it beside the rest of ``test_bearings.py``.
+ROSS's numbers come from tests/data/ross_bearings.json, written by
+tests/data/make_ross_bearings.py with ROSS installed (ROSS's solves take about 1.5 min, so the
+suite does not rerun them and needs no ROSS); each test checks that its inputs are the ones the
+file records.
 """
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
-import pytest
 from helpers import within
 
 from jaxrotor.bearings import PlainJournal, coefficients
 
+#: ROSS 2.3.0's reference numbers (tests/data/make_ross_bearings.py)
+REF = json.loads((Path(__file__).parent / "data" / "ross_bearings.json").read_text())
+#: ISOVG32's viscosity at its first point (Pa s), ROSS's isoviscous lubricant in both tests
+MU = REF["viscosity"]
+
 
 # ------------------------------------------------------------------------ ROSS 2.3.0
 def test_ross_plain_journal_same_geometry():
-    """SLOW (~1 min: ROSS solves its grid ~70 times per speed): ROSS 2.3.0 ``PlainJournal`` on
+    """ROSS 2.3.0 ``PlainJournal`` (stored: ROSS solves its grid ~70 times per speed) on
     its docstring geometry (D = 0.4 m, L = 0.263 m, c = 195 um, 112.8 kN along -y, 900 rpm) as
     one 360-degree arc with the groove on the x axis, isoviscous (ISOVG32 with its two viscosity
     points made equal, so ROSS's thermal loop keeps mu = 0.02797 Pa s) and with ROSS's cavitation
@@ -28,39 +38,15 @@ def test_ross_plain_journal_same_geometry():
     (Fy(x + dx), Fy(x - dx)) where its other six coefficients use the film force's norm (its
     ``sommerfeld(speed, ...)`` arguments in ``_perturbation_method``): for a load along -y that
     is a factor 1/sqrt(2) (to its perturbation's 1e-3), applied to ours before comparing."""
-    ross = pytest.importorskip("ross")
-    del ross
-    import warnings
-
-    from ross.bearings.lubricants import lubricants_dict
-    from ross.bearings.plain_journal import PlainJournal as RossPlainJournal
-    from ross.units import Q_
-
-    lub = dict(lubricants_dict["ISOVG32"])
-    lub["liquid_viscosity2"] = lub["liquid_viscosity1"]
-    W, rpm = 112814.91, 900.0
-
-    def run_ross(ne, na):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            b = RossPlainJournal(
-                n=0, axial_length=0.263144, journal_radius=0.2, radial_clearance=1.95e-4,
-                elements_circumferential=ne, elements_axial=na, n_pad=1, pad_arc_length=360,
-                preload=0, geometry="circular", reference_temperature=50,
-                frequency=Q_([rpm], "RPM"), fxs_load=0, fys_load=-W, groove_factor=[0.52],
-                lubricant=lub, sommerfeld_type=2, initial_guess=[0.1, -0.1],
-                method="perturbation", operating_type="flooded", oil_supply_pressure=0,
-                oil_flow_v=Q_(37.86, "l/min"),
-            )  # fmt: skip
-        assert abs(b.reference_viscosity / lub["liquid_viscosity1"] - 1) < 1e-6
-        k = [float(np.ravel(getattr(b, n))[0]) for n in ("kxx", "kxy", "kyx", "kyy")]
-        c = [float(np.ravel(getattr(b, n))[0]) for n in ("cxx", "cxy", "cyx", "cyy")]
-        return np.array([float(b.equilibrium_pos[0]), *k, *c])
+    ref = REF["plain"]
+    inputs = dict(W=112814.91, rpm=900.0, D=0.4, L=0.263144, c=1.95e-4, meshes=[[30, 6], [60, 12]])
+    assert ref["inputs"] == inputs, "tests/data/ross_bearings.json is stale: regenerate it"
+    W, rpm = inputs["W"], inputs["rpm"]
 
     def run_ours(n_theta, n_z):
         b = PlainJournal(
             diameter=0.4, length=0.263144, clearance=1.95e-4,
-            viscosity=lub["liquid_viscosity1"], arcs=[(0.0, 2 * np.pi)], n_theta=n_theta,
+            viscosity=MU, arcs=[(0.0, 2 * np.pi)], n_theta=n_theta,
             n_z=n_z, cavitation="gumbel",
         )  # fmt: skip
         r = coefficients(b, rpm * np.pi / 30, [0.0, -W])
@@ -68,7 +54,7 @@ def test_ross_plain_journal_same_geometry():
         K = K * np.array([1, 1, 2**-0.5, 2**-0.5])  # ROSS 2.3.0's kyx, kyy scaling
         return np.array([r.eccentricity[0], *K, *C])
 
-    r30, r60 = run_ross(30, 6), run_ross(60, 12)
+    r30, r60 = np.array(ref["ross"]["30x6"]), np.array(ref["ross"]["60x12"])
     o120, o240 = run_ours(120, 12), run_ours(240, 24)
     bound = np.abs(r60 - r30) + np.abs(o240 - o120) / 3 + 1e-3 * np.abs(r60)
     within(np.abs(o240 - r60), bound, "ours vs ROSS PlainJournal")
@@ -76,7 +62,7 @@ def test_ross_plain_journal_same_geometry():
 
 # ------------------------------------------------------------------------ ROSS 2.3.0 TiltingPad
 def test_ross_tilting_pad_same_geometry():
-    """SLOW (~20 s, most of it ROSS): ROSS 2.3.0 ``TiltingPad`` on its docstring geometry (5
+    """ROSS 2.3.0 ``TiltingPad`` (stored) on its docstring geometry (5
     pads of 60 deg, pivots at 18 + 72 k deg, preload 0.5, central pivots, D = 101.6 mm, L =
     50.8 mm, c = 74.9 um, pad thickness 12.7 mm, 3000 rpm, load (884.05, -2670.4) N),
     isoviscous (ISOVG32 with its two viscosity points made equal) and with ROSS's cavitation
@@ -98,30 +84,28 @@ def test_ross_tilting_pad_same_geometry():
     (exact pad rotation, ~1e-3 rad, an O(c/R) term our thin-film kinematics drops): 2 max|tilt|
     times the entry's size. ROSS 2.3.0 reports twice the condensed kxy and kyx (``2 *
     k_r[0, 1]`` in its ``coefficients``); they are halved before comparing."""
-    ross = pytest.importorskip("ross")
-    del ross
     import math
-    import warnings
 
     import jax
     import jax.numpy as jnp
-    from ross.bearings.lubricants import lubricants_dict
-    from ross.bearings.tilting_pad import TiltingPad as RossTiltingPad
-    from ross.units import Q_
 
     from jaxrotor.bearings import TiltingPad, condense, tilting
 
-    lub = dict(lubricants_dict["ISOVG32"])
-    lub["liquid_viscosity2"] = lub["liquid_viscosity1"]
-    D, L, c, m, arc, t, rpm = 101.6e-3, 50.8e-3, 74.9e-6, 0.5, 60.0, 12.7e-3, 3000.0
-    W = np.array([884.05, -2670.4])
+    ref = REF["tilting"]
+    inputs = dict(
+        D=101.6e-3, L=50.8e-3, c=74.9e-6, m=0.5, arc=60.0, t=12.7e-3, rpm=3000.0,
+        W=[884.05, -2670.4], pivot=18.0, n_pads=5, meshes=[15, 30],
+    )  # fmt: skip
+    assert ref["inputs"] == inputs, "tests/data/ross_bearings.json is stale: regenerate it"
+    D, L, c, m, arc, t, rpm = (inputs[k] for k in ("D", "L", "c", "m", "arc", "t", "rpm"))
+    W = np.array(inputs["W"])
     w = rpm * math.pi / 30
     R = D / 2
     Rp = R + c / (1 - m)
 
     def run_ours(n_theta, n_z):
         b = TiltingPad(
-            diameter=2 * Rp, length=L, clearance=c, viscosity=lub["liquid_viscosity1"],
+            diameter=2 * Rp, length=L, clearance=c, viscosity=MU,
             n_pads=5, pad_arc=math.radians(arc), pivot_angle=math.radians(18), preload=m,
             pad_thickness=t - (Rp - R), n_theta=n_theta, n_z=n_z, cavitation="gumbel",
         )  # fmt: skip
@@ -157,24 +141,18 @@ def test_ross_tilting_pad_same_geometry():
     ecc = float(r60.eccentricity[0])
     att = math.degrees(math.atan2(float(r60.y[0]), float(r60.x[0]))) % 360
 
+    # ROSS was run at the journal position we found when the file was written: Newton's last
+    # step was below NEWTON_STEP_TOL = 1e-9 clearances and it converges quadratically, so our
+    # position is reproducible to rounding; a larger difference means the file is stale
+    assert abs(ecc - ref["eccentricity"]) <= 1e-9, "ross_bearings.json is stale: regenerate it"
+    assert abs(math.radians(att - ref["attitude_deg"])) * ecc <= 1e-9, "stale ross_bearings.json"
+
     def run_ross(n):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            b = RossTiltingPad(
-                n=1, frequency=Q_([rpm], "RPM"), equilibrium_type="match_eccentricity",
-                thermal_type="adiabatic", journal_diameter=D, radial_clearance=c,
-                pad_thickness=t, pivot_angle=Q_([18.0 + 72 * k for k in range(5)], "deg"),
-                pad_arc=Q_([arc] * 5, "deg"), pad_axial_length=Q_([L] * 5, "m"),
-                pre_load=[m] * 5, offset=[0.5] * 5, lubricant=lub,
-                oil_supply_temperature=Q_(40, "degC"), nx=n, nz=n, eccentricity=ecc,
-                attitude_angle=Q_(att, "deg"), load=list(W),
-                solver_options={"xtol": 1e-10, "ftol": 1e-10, "maxiter": 1000},
-            )  # fmt: skip
-        k = [float(np.ravel(getattr(b, n))[0]) for n in ("kxx", "kxy", "kyx", "kyy")]
-        cc = [float(np.ravel(getattr(b, n))[0]) for n in ("cxx", "cxy", "cyx", "cyy")]
+        """ROSS's condensed K, C (its factor 2 on kxy, kyx taken out), pad tilts and force."""
+        r = ref["ross"][str(n)]
+        k = list(r["k"])
         k[1], k[2] = k[1] / 2, k[2] / 2  # ROSS 2.3.0's factor 2 on the condensed kxy, kyx
-        force = np.array([np.sum(b.force_x_dim), np.sum(b.force_y_dim)])
-        return np.concatenate([k, cc, np.asarray(b.psi_pad)]), force
+        return np.concatenate([k, r["c"], r["tilt"]]), np.array(r["force"])
 
     (r15, f15), (r30, f30) = run_ross(15), run_ross(30)
     tilt = np.max(np.abs(r30[8:]))
