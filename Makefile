@@ -7,10 +7,11 @@ STAMP := $(VENV)/.installed
 
 # Test processes: the suite is compile-bound and XLA compiles on one core, so two pytest workers
 # (one per core of the 2-core CI machine) halve the wall time. Whole files go to one worker
-# (--dist loadfile), so module-scoped fixtures and compiled functions stay shared within a file;
-# files start in the order tests/conftest.py gives them (heaviest first: --no-loadscope-reorder).
+# (--dist loadgroup with a group per file, set in tests/conftest.py; the notebooks are split one
+# per group), so module-scoped fixtures and compiled functions stay shared within a file; files
+# start in the order tests/conftest.py gives them (heaviest first: --no-loadscope-reorder).
 TEST_JOBS ?= 2
-PYTEST := $(PY) -m pytest -q -n $(TEST_JOBS) --dist loadfile --no-loadscope-reorder
+PYTEST := $(PY) -m pytest -q -n $(TEST_JOBS) --dist loadgroup --no-loadscope-reorder
 # The numerically sensitive modules, rerun by `make test-isa` with XLA's default CPU code
 # generator (the library's; `make test` uses the classic one, see jaxrotor/_xla.py) and with code
 # generation limited to AVX2 and to SSE4.2: other vector widths change the rounding, as another
@@ -23,7 +24,7 @@ ISA_MODULES := tests/test_harmonic.py tests/test_objectives.py tests/test_sweeps
 	tests/test_frequency_elements.py tests/test_bearings.py tests/test_bearings_ross.py \
 	tests/test_bearings_tilting.py \
 	tests/test_element_dofs.py tests/test_fluid_film_element.py tests/test_statics.py \
-	tests/test_api617.py
+	tests/test_api617.py tests/test_transient.py
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)

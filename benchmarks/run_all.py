@@ -40,6 +40,12 @@ def _options(name: str, quick: bool, no_write: bool, json_path: Path) -> list[st
         )
     if name == "bench_gradient.py":  # prints a table, writes nothing
         return ["--n-speeds", "50", "--repeats", "2", "--fd-params", "4"] if quick else []
+    if name == "bench_latency.py":
+        return (["--quick"] if quick else []) + (["--no-write"] if quick or no_write else [])
+    if name in ("bench_bearings.py", "bench_transient.py"):  # print only, write nothing
+        return ["--quick"] if quick else []
+    if name == "bench_api617.py":  # writes its section only when asked
+        return ["--repeats", "1"] if quick else ([] if no_write else ["--write"])
     return []
 
 

@@ -45,33 +45,56 @@ from helpers import watch_compiles  # noqa: E402
 watch_compiles()  # for helpers.assert_no_recompile
 
 
-#: The heaviest test files, heaviest first (CPU seconds of one profiled run, 2026-12-18:
-#: notebooks ~80 in their kernels, bearings ~125, block solver ~75, objectives ~65, ...). They
-#: are collected first, and ``make test`` keeps the collection order (``--no-loadscope-reorder``)
-#: so the two xdist workers start on the long files and finish on the short ones, instead of
-#: xdist's default order (most tests first) which left a long file for last. Only the order
-#: changes, never what runs; a stale entry costs balance, not correctness.
+#: The heaviest test files, heaviest first (wall seconds of one profiled run at a load of ~4,
+#: 2026-12-18 17:00: block solver 186, solve 137, bearings 121, fluid-film element 106, API 617
+#: 102, the notebooks 109 together, ...). They are collected first, and ``make test`` keeps the
+#: collection order (``--no-loadscope-reorder``) so the two xdist workers start on the long files
+#: and finish on the short ones, instead of xdist's default order (most tests first) which left
+#: a long file for last. Only the order changes, never what runs; a stale entry costs balance,
+#: not correctness.
 HEAVY_FIRST = (
-    "test_notebooks.py",
-    "test_bearings.py",
-    "test_bearings_tilting.py",
     "test_blocktri.py",
-    "test_objectives.py",
-    "test_api617.py",
-    "test_bearings_ross.py",
     "test_solve.py",
+    "test_bearings.py",
+    "test_fluid_film_element.py",
+    "test_api617.py",
+    "test_notebooks.py",
+    "test_objectives.py",
+    "test_bearings_tilting.py",
     "test_harmonic.py",
+    "test_transient.py",
+    "test_sweeps.py",
     "test_doctests.py",
+    "test_frequency_elements.py",
+    "test_element_dofs.py",
+    "test_element_protocol.py",
+    "test_hardening.py",
+    "test_orbits.py",
+    "test_bearings_ross.py",
+    "test_statics.py",
+    "test_fit.py",
     "test_ross.py",
     "test_tolerance.py",
-    "test_orbits.py",
-    "test_frequency_elements.py",
-    "test_cache.py",
     "test_cli.py",
-    "test_element_protocol.py",
+    "test_fuzz.py",
+    "test_cache.py",
 )
 
 
+#: Files whose tests are independent of each other (no shared fixture or compiled program in
+#: the process): each test is its own scheduling group, so the workers split the file. The
+#: notebooks run in kernels of their own and share only the persistent compilation cache.
+SPLIT_FILES = ("test_notebooks.py",)
+
+
 def pytest_collection_modifyitems(config, items):
+    import pytest
+
     rank = {name: i for i, name in enumerate(HEAVY_FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: file order kept
+    # ``make test`` distributes by group (``--dist loadgroup``): a whole file per worker, as
+    # ``--dist loadfile`` would (module fixtures and compiled programs stay shared), except the
+    # SPLIT_FILES, split test by test
+    for item in items:
+        name = item.path.name
+        item.add_marker(pytest.mark.xdist_group(item.nodeid if name in SPLIT_FILES else name))
