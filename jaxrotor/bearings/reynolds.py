@@ -182,10 +182,13 @@ def solve_pad(
         the result does not depend on it (the LCP's solution is unique), only the steps do.
 
     Example:
-      >>> import jax.numpy as jnp
+      One compiled program (called eagerly, each of its operations would compile on its own):
+
+      >>> import jax, jax.numpy as jnp
       >>> from jaxrotor.bearings.reynolds import solve_pad
-      >>> s = solve_pad(jnp.array([1.0, -0.5, 0.0]), jnp.zeros(3), jnp.pi, 2 * jnp.pi, 1.0,
-      ...               n_theta=72, n_z=8)
+      >>> pad = jax.jit(solve_pad, static_argnames=("n_theta", "n_z", "cavitation"))
+      >>> s = pad(jnp.array([1.0, -0.5, 0.0]), jnp.zeros(3), jnp.pi, 2 * jnp.pi, 1.0,
+      ...         n_theta=72, n_z=8)
       >>> s.pressure.shape, bool(s.converged), bool(s.pressure.min() >= 0)
       ((73, 9), True, True)
     """
