@@ -69,17 +69,19 @@ def _dense(A: _lines.Lines) -> np.ndarray:
 # ------------------------------------------------------------------------ the solver itself
 def test_line_solve_and_complementarity_against_dense():
     a, adot = jnp.array([1.0, -0.55, 0.2]), jnp.array([0.0, 0.05, -0.1])
-    A, b = reynolds._operator(a, adot, 0.3, 2 * np.pi, 2.0, 24, 5)
+    # compiled, as the library runs them (called eagerly, every operation would compile alone)
+    A, b = jax.jit(reynolds._operator, static_argnums=(5, 6))(a, adot, 0.3, 2 * np.pi, 2.0, 24, 5)
     Ad, bd = _dense(A), np.asarray(b).ravel()
     # the operator is a symmetric M-matrix (finite-volume form)
     assert np.array_equal(Ad, Ad.T)
     assert np.all(Ad - np.diag(np.diag(Ad)) <= 0) and np.all(np.diag(Ad) > 0)
-    x = np.asarray(_lines.solve(A, b)).ravel()
+    x = np.asarray(jax.jit(_lines.solve)(A, b)).ravel()
     cond = np.linalg.cond(Ad)
     # backward-stable solve of a diagonally dominant system: forward error <= ~n cond eps
     within(np.abs(x - np.linalg.solve(Ad, bd)).max(), 10 * cond * EPS * np.abs(x).max(), "solve")
     # the complementarity solution: P >= 0, w = A P - b >= 0, P w = 0 to the solve's rounding
-    s = reynolds.solve_pad(a, adot, 0.3, 2 * np.pi, 2.0, n_theta=24, n_z=5)
+    pad = jax.jit(reynolds.solve_pad, static_argnames=("n_theta", "n_z", "cavitation"))
+    s = pad(a, adot, 0.3, 2 * np.pi, 2.0, n_theta=24, n_z=5)
     assert bool(s.converged)
     P = np.asarray(s.pressure)[1:-1, :-1].ravel()
     w = Ad @ P - bd
