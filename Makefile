@@ -3,7 +3,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-isa bench lint clean
+.PHONY: demo test test-isa bench lint docs clean
 
 # Test processes: the suite is compile-bound and XLA compiles on one core, so two pytest workers
 # (one per core of the 2-core CI machine) halve the wall time. Whole files go to one worker
@@ -31,6 +31,28 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e ".[test,bench]"
 	touch $(STAMP)
 
+# The documentation site, built into site/ in strict mode (a broken link, cross-reference or
+# docstring section fails). The tutorials' notebooks run during the build in the suite's fast
+# mode (JAXROTOR_FAST=1; JAXROTOR_FAST=0 for the full grids); the figures are drawn from the
+# current code by docs/_tools/figures.py.
+DOCS_STAMP := $(VENV)/.installed-docs
+JAXROTOR_FAST ?= 1
+
+$(DOCS_STAMP): $(STAMP) pyproject.toml
+	$(PY) -m pip install -q -e ".[docs]"
+	touch $(DOCS_STAMP)
+
+# MathJax 2 for the pages' equations, served with the site (no CDN): from the npm registry.
+MATHJAX_VERSION := 2.7.9
+MATHJAX := .cache/docs-js/node_modules/mathjax/MathJax.js
+
+$(MATHJAX):
+	npm install --no-save --no-audit --no-fund --prefix .cache/docs-js mathjax@$(MATHJAX_VERSION)
+
+docs: $(DOCS_STAMP) $(MATHJAX)
+	JAXROTOR_FAST=$(JAXROTOR_FAST) MPLBACKEND=Agg NO_MKDOCS_2_WARNING=1 \
+		$(PY) -m mkdocs build --strict --site-dir site
+
 demo: $(STAMP)
 	$(VENV)/bin/jaxrotor demo --out out
 
@@ -50,4 +72,4 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check jaxrotor tests benchmarks
 
 clean:
-	rm -rf $(VENV) out
+	rm -rf $(VENV) out site
