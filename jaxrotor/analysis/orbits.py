@@ -320,10 +320,10 @@ def closed_form_radii(A: ArrayLike, B: ArrayLike) -> ClosedFormRadii:
     What it is (notes 3; checked in the tests to 1e-12): the upper sign equals
     ``sqrt(s1(A)^2 + s1(B)^2 + 2 s1(A^T B))`` (s1 = largest singular value; ``N_ab`` and
     ``N_gd`` are ``s1 - s2`` and ``s1 + s2`` of ``A^T B``, in an order set by the sign of
-    ``det(A^T B)``, so ``N_ab + N_gd = 2 s1``); conditions (18)-(25) fix 2th1, 2th2, th1 + th2 and th1 - th2
-    independently, so Eq. (26) maximises three terms of r^2 separately and is a rigorous
-    **upper bound** on the true maximum (:func:`max_radius`). It is exact for a single harmonic
-    (B = 0 or A = 0) and for two circular whirls (any radii, phases, senses); e.g.
+    ``det(A^T B)``, so ``N_ab + N_gd = 2 s1``); conditions (18)-(25) fix 2th1, 2th2, th1 + th2
+    and th1 - th2 independently, so Eq. (26) maximises three terms of r^2 separately and is a
+    rigorous **upper bound** on the true maximum (:func:`max_radius`). It is exact for a single
+    harmonic (B = 0 or A = 0) and for two circular whirls (any radii, phases, senses); e.g.
     ``A = diag(1, .5)``, ``B = diag(.5, 1)``: Eq. (26) ``sqrt(3)``, true ``2 sqrt(5/8)``
     (+9.5 %). The lower sign equals ``sqrt(s2(A)^2 + s2(B)^2 - 2 s1(A^T B))``, usually
     imaginary and, where real, generally not the true minimum (exact for circular whirls).
