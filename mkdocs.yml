@@ -92,6 +92,7 @@ plugins:
             extensions:
               - docs/_tools/rst_docstrings.py:RstToMarkdown
             show_source: false
+            show_if_no_docstring: true   # every public member, documented or not
             show_root_heading: true
             show_root_full_path: true
             show_root_members_full_path: false

@@ -6,6 +6,8 @@ The docstrings are Google style with a few reST habits that Markdown does not kn
   block and ``::`` becomes ``:`` (a lone ``::`` line is dropped);
 * doctest examples (``>>>`` lines, in an ``Example:`` section or anywhere): fenced ``pycon``
   blocks, so that their output (``[3840, 2925]``) is not read as Markdown;
+* a dotted name in double backticks, ``jaxrotor.solve.status``: a link to its reference entry
+  where it has one (else left as code);
 * roles, ``:func:`name```, ``:mod:`.sub```, ``:class:`~pkg.Name```: a cross-reference to the
   API reference where the target is documented there (an autorefs link), else inline code
   (a role to a private helper is not an error: the name is still shown as code).
@@ -24,19 +26,29 @@ import re
 
 import griffe
 
+DOTTED = re.compile(r"``(jaxrotor(?:\.\w+)+)``")
 ROLE = re.compile(r":(?:py:)?(func|mod|class|meth|attr|data|obj|exc|const):`([^`]+)`")
-DIRECTIVE = re.compile(r"^\s*:::\s+([\w.]+)\s*$")
+DIRECTIVE_ANY = re.compile(r"^\s*:::\s+([\w.]+)[ \t]*$", re.M)
 REFERENCE = pathlib.Path(__file__).resolve().parent.parent / "reference"
 
 
-def documented_identifiers() -> list[str]:
-    """The identifiers rendered by ``::: identifier`` lines of the reference pages."""
+def documented_identifiers() -> list[tuple[str, list[str] | bool | None]]:
+    """``(identifier, members)`` of every ``::: identifier`` line of the reference pages, with
+    its ``members:`` option: a list of names, False (``members: false``) or None (the default:
+    every public member)."""
     found = []
     for page in sorted(REFERENCE.glob("*.md")):
-        for line in page.read_text(encoding="utf-8").splitlines():
-            m = DIRECTIVE.match(line)
-            if m:
-                found.append(m.group(1))
+        text = page.read_text(encoding="utf-8")
+        for m in DIRECTIVE_ANY.finditer(text):
+            options = re.match(r"(?:\n    .*)*", text[m.end() :]).group(0)
+            listed = re.search(r"^\s+members:\s*\n((?:\s+- \w+\n?)+)", options, re.M)
+            if re.search(r"^\s+members:\s*false", options, re.M):
+                members = False
+            elif listed:
+                members = re.findall(r"- (\w+)", listed.group(1))
+            else:
+                members = None
+            found.append((m.group(1), members))
     return found
 
 
@@ -115,17 +127,34 @@ class RstToMarkdown(griffe.Extension):
     def on_package(self, *, pkg: griffe.Module, **kwargs) -> None:
         if pkg.name != "jaxrotor":
             return
-        for ident in documented_identifiers():
+        for ident, members in documented_identifiers():
             obj = self._lookup(pkg, ident)
-            if obj is not None:
-                self._canonical_to_id.setdefault(self._canonical(obj), ident)
-                self._canonical_to_id.setdefault(ident, ident)
+            if obj is None:
+                continue
+            self._canonical_to_id.setdefault(self._canonical(obj), ident)
+            self._canonical_to_id.setdefault(ident, ident)
+            target = obj.final_target if obj.is_alias else obj
+            if target.is_module and members is not False:
+                names = (
+                    members
+                    if members is not None
+                    else [
+                        n
+                        for n, m in target.members.items()
+                        if not n.startswith("_") and not m.is_alias
+                    ]
+                )
+                for name in names:
+                    if name in target.members:
+                        member = target.members[name]
+                        self._canonical_to_id.setdefault(self._canonical(member), f"{ident}.{name}")
         for obj in self._walk(pkg, set()):
             doc = obj.docstring
             if doc is None:
                 continue
             text = doctest_blocks(literal_blocks(doc.value))
-            doc.value = ROLE.sub(lambda m, o=obj: self._role(o, m.group(1), m.group(2)), text)
+            text = ROLE.sub(lambda m, o=obj: self._role(o, m.group(1), m.group(2)), text)
+            doc.value = self._link_dotted(obj, text)
 
     # -- helpers -------------------------------------------------------------------------------
     @staticmethod
@@ -154,6 +183,20 @@ class RstToMarkdown(griffe.Extension):
         for member in obj.members.values():
             if not member.is_alias:
                 yield from self._walk(member, seen)
+
+    def _link_dotted(self, obj, text: str) -> str:
+        """``jaxrotor.x.y`` in prose (not in code blocks) links to its reference entry."""
+        parts = re.split(r"(^[ \t]*```.*?^[ \t]*```)", text, flags=re.M | re.S)
+        for i in range(0, len(parts), 2):
+            parts[i] = DOTTED.sub(
+                lambda m: (
+                    f"[`{m.group(1)}`][{ident}]"
+                    if (ident := self._resolve(obj, m.group(1))) is not None
+                    else m.group(0)
+                ),
+                parts[i],
+            )
+        return "".join(parts)
 
     def _role(self, obj, kind: str, target: str) -> str:
         target = target.strip()
@@ -196,5 +239,10 @@ class RstToMarkdown(griffe.Extension):
                 return self._canonical_to_id[key]
             if cand in self._canonical_to_id:
                 return self._canonical_to_id[cand]
+            # a member of a rendered class is rendered with it
+            target = found.final_target if found.is_alias else found
+            owner = target.parent
+            if owner is not None and owner.is_class and owner.path in self._canonical_to_id:
+                return f"{self._canonical_to_id[owner.path]}.{target.name}"
             return None
         return None
