@@ -38,7 +38,9 @@ $(STAMP): pyproject.toml
 DOCS_STAMP := $(VENV)/.installed-docs
 JAXROTOR_FAST ?= 1
 
-$(DOCS_STAMP): $(STAMP) pyproject.toml
+$(DOCS_STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e ".[docs]"
 	touch $(DOCS_STAMP)
 
@@ -50,7 +52,7 @@ $(MATHJAX):
 	npm install --no-save --no-audit --no-fund --prefix .cache/docs-js mathjax@$(MATHJAX_VERSION)
 
 docs: $(DOCS_STAMP) $(MATHJAX)
-	JAXROTOR_FAST=$(JAXROTOR_FAST) MPLBACKEND=Agg NO_MKDOCS_2_WARNING=1 \
+	JAXROTOR_FAST=$(JAXROTOR_FAST) NO_MKDOCS_2_WARNING=1 \
 		$(PY) -m mkdocs build --strict --site-dir site
 
 demo: $(STAMP)

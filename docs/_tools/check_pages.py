@@ -72,6 +72,8 @@ def check(page, url: str) -> dict:
     )
     problems += [f"image not shown: {src}" for src in broken]
     images = page.evaluate("document.images.length")
+    if "/tutorials/" in url and not url.endswith("/tutorials/") and not images:
+        problems.append("a tutorial page without a figure")
     return {"problems": problems, "math": math, "typeset": typeset, "images": images}
 
 

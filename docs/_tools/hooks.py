@@ -1,13 +1,15 @@
 """MkDocs hooks of the jaxrotor site (``mkdocs.yml: hooks``).
 
-* ``on_config``: the tutorials run in fast mode (``JAXROTOR_FAST=1``, Agg backend) unless the
-  caller set otherwise; the kernel that executes them inherits this environment. Pages written on
-  other branches and not merged yet (``PENDING``) are dropped from the nav with a log line
-  instead of failing the strict build; once the file exists it is checked like any other.
+* ``on_config``: the tutorials run in fast mode (``JAXROTOR_FAST=1``) unless the caller set
+  otherwise, with matplotlib's inline backend (their figures become cell outputs); the kernel
+  that executes them inherits this environment. Pages written on other branches and not merged
+  yet (``PENDING``) are dropped from the nav with a log line instead of failing the strict
+  build; once the file exists it is checked like any other.
 * ``on_files``: the theory figures, drawn at build time by ``docs/_tools/figures.py`` (so they
   always show the current code's results), and MathJax 2 (from ``.cache/docs-js``, where
   ``make docs`` installs it with npm), so that the site needs no network (no CDN: the pages open
   offline, with no console errors).
+* ``on_post_page``: a tutorial page without a figure fails the build.
 """
 
 from __future__ import annotations
@@ -64,7 +66,9 @@ def _drop_from_nav(nav, name: str):
 
 def on_config(config, **kwargs):
     os.environ.setdefault("JAXROTOR_FAST", "1")
-    os.environ.setdefault("MPLBACKEND", "Agg")
+    # The kernels draw inline (figures become image outputs of the cells). The test suite runs
+    # the notebooks with MPLBACKEND=Agg, where plt.show() draws nothing: not here.
+    os.environ["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"
     # The notebooks and the figure script import jaxrotor from this checkout.
     sys.path.insert(0, str(ROOT))
     os.environ["PYTHONPATH"] = os.pathsep.join(
@@ -85,6 +89,18 @@ def on_page_markdown(markdown, page, config, files, **kwargs):
         pattern = r"\[([^\]]+)\]\((?:\.\./)*" + re.escape(name) + r"(?:#[^)]*)?\)"
         markdown = re.sub(pattern, rf"\1 (`{name}`, from {source}: not merged yet)", markdown)
     return markdown
+
+
+def on_post_page(output, page, config, **kwargs):
+    # A tutorial whose cells drew no figure was executed wrongly (a non-inline backend, a cell
+    # that stopped drawing): fail rather than publish a tutorial without its figures.
+    if page.file.src_uri.startswith("tutorials/") and page.file.src_uri.endswith(".ipynb"):
+        if "<img" not in output:
+            raise PluginError(
+                f"{page.file.src_uri}: the executed notebook shows no figure (was it run with a "
+                "non-inline matplotlib backend?)"
+            )
+    return output
 
 
 def _figures_module():

@@ -4,6 +4,8 @@ The docstrings are Google style with a few reST habits that Markdown does not kn
 
 * ``text::`` followed by an indented block (a literal block): the block becomes a fenced code
   block and ``::`` becomes ``:`` (a lone ``::`` line is dropped);
+* ``a, b: text`` in an ``Args:`` or ``Attributes:`` section (several names sharing one
+  description): one item per name, each with the text;
 * doctest examples (``>>>`` lines, in an ``Example:`` section or anywhere): fenced ``pycon``
   blocks, so that their output (``[3840, 2925]``) is not read as Markdown;
 * a dotted name in double backticks, ``jaxrotor.solve.status``: a link to its reference entry
@@ -50,6 +52,47 @@ def documented_identifiers() -> list[tuple[str, list[str] | bool | None]]:
                 members = None
             found.append((m.group(1), members))
     return found
+
+
+SECTION = re.compile(r"^(\s*)(Args|Arguments|Parameters|Attributes|Other Parameters):\s*$")
+MULTI = re.compile(r"^(\s*)(\w+(?:,\s*\w+)+)\s*(\([^)]*\))?:\s(.*)$")
+
+
+def shared_items(text: str) -> str:
+    """``a, b: text`` items of Args/Attributes sections as one item per name (same text)."""
+    lines = text.split("\n")
+    out: list[str] = []
+    section: int | None = None  # indentation of the section's title
+    item: int | None = None  # indentation of its items
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        indent = len(line) - len(line.lstrip())
+        m = SECTION.match(line)
+        if m:
+            section, item = len(m.group(1)), None
+        elif section is not None and line.strip() and indent <= section:
+            section = item = None
+        elif section is not None and line.strip():
+            item = indent if item is None else item
+            multi = MULTI.match(line) if indent == item else None
+            if multi:
+                j = i + 1
+                while (
+                    j < len(lines)
+                    and lines[j].strip()
+                    and (len(lines[j]) - len(lines[j].lstrip()) > item)
+                ):
+                    j += 1
+                pad, names, kind, desc = multi.groups()
+                for name in re.split(r",\s*", names):
+                    out.append(f"{pad}{name}{' ' + kind if kind else ''}: {desc}")
+                    out.extend(lines[i + 1 : j])
+                i = j
+                continue
+        out.append(line)
+        i += 1
+    return "\n".join(out)
 
 
 def doctest_blocks(text: str) -> str:
@@ -152,7 +195,7 @@ class RstToMarkdown(griffe.Extension):
             doc = obj.docstring
             if doc is None:
                 continue
-            text = doctest_blocks(literal_blocks(doc.value))
+            text = doctest_blocks(literal_blocks(shared_items(doc.value)))
             text = ROLE.sub(lambda m, o=obj: self._role(o, m.group(1), m.group(2)), text)
             doc.value = self._link_dotted(obj, text)
 
