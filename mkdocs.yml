@@ -118,6 +118,9 @@ markdown_extensions:
   - pymdownx.highlight
   - pymdownx.superfences
 
+extra_css:
+  - assets/extra.css
+
 extra_javascript:
   - assets/mathjax-config.js
   - assets/mathjax/MathJax.js?config=TeX-AMS_CHTML-full
