@@ -94,7 +94,13 @@ def on_page_markdown(markdown, page, config, files, **kwargs):
 def on_post_page(output, page, config, **kwargs):
     # A tutorial whose cells drew no figure was executed wrongly (a non-inline backend, a cell
     # that stopped drawing): fail rather than publish a tutorial without its figures.
-    if page.file.src_uri.startswith("tutorials/") and page.file.src_uri.endswith(".ipynb"):
+    jupyter = config.plugins.get("mkdocs-jupyter")
+    executed = jupyter is not None and bool(jupyter.config["execute"])
+    if (
+        executed
+        and page.file.src_uri.startswith("tutorials/")
+        and page.file.src_uri.endswith(".ipynb")
+    ):
         if "<img" not in output:
             raise PluginError(
                 f"{page.file.src_uri}: the executed notebook shows no figure (was it run with a "
