@@ -73,7 +73,22 @@ def gear_mesh_element(
     return stiffness * hh, damping * hh
 
 
-@pytree_dataclass(meta=("driving_shaft", "driving_node", "driven_shaft", "driven_node"))
+#: How far (relative) the base-radius ratio r_b1/r_b2 may be from the tooth ratio z1/z2 when both
+#: are given: radii stated to 4 significant digits are each within 5e-4 of the exact
+#: ``m z cos(alpha)/2``, so their ratio is within 1e-3 (ROSS's two-shaft example: 1.7e-4).
+TOOTH_RATIO_RTOL = 1e-3
+
+
+@pytree_dataclass(
+    meta=(
+        "driving_shaft",
+        "driving_node",
+        "driven_shaft",
+        "driven_node",
+        "driving_teeth",
+        "driven_teeth",
+    )
+)
 class GearMesh:
     """External spur gear mesh between a driving gear and a driven gear (seed Eq. A.4).
 
@@ -87,6 +102,10 @@ class GearMesh:
       pressure_angle: alpha (rad), default 20 deg.
       center_angle: angle gamma (rad) of the line of centres from gear 1 to gear 2, measured from
         global +X towards +Y; default 90 deg (driven gear above the driving gear).
+      driving_teeth, driven_teeth: tooth counts z1, z2 (optional, both or neither; static
+        ints). When given, the driven shaft turns at exactly -z1/z2 times the driving shaft
+        (ROSS's ``gear_ratio``), and the base radii must agree with z1/z2 to
+        ``TOOTH_RATIO_RTOL`` (they still set the mesh geometry).
 
     The gears' own mass and inertia are not part of the mesh: model them as ``Disk``s or shaft
     elements. Use ``GearMesh.from_pitch`` to give pitch radii instead of base radii.
@@ -102,6 +121,8 @@ class GearMesh:
     damping: Any = 0.0
     pressure_angle: Any = float(np.deg2rad(20.0))
     center_angle: Any = float(np.deg2rad(90.0))
+    driving_teeth: int | None = None
+    driven_teeth: int | None = None
 
     def __post_init__(self):
         owner = (
@@ -133,6 +154,14 @@ class GearMesh:
         for f in ("driving_base_radius", "driven_base_radius", "stiffness", "damping"):
             if np.shape(getattr(self, f)) != ():
                 raise FieldError(f"{owner}: field '{f}' must be a scalar.", field=f)
+        _check_teeth(self, owner)
+
+    def ratio_terms(self, xp: Any = np) -> tuple[Any, Any]:
+        """``(a, b)`` with driven speed = -(a/b) x driving speed: the tooth counts when given
+        (exact), else the base radii (``xp``: ``np`` or ``jnp`` for traced radii)."""
+        if self.driving_teeth is not None:
+            return xp.float64(self.driving_teeth), xp.float64(self.driven_teeth)
+        return xp.asarray(self.driving_base_radius), xp.asarray(self.driven_base_radius)
 
     @classmethod
     def from_pitch(
@@ -150,6 +179,36 @@ class GearMesh:
             driven_base_radius=np.float64(driven_pitch_radius) * np.cos(alpha),
             pressure_angle=alpha,
             **kwargs,
+        )
+
+
+def _check_teeth(mesh: GearMesh, owner: str) -> None:
+    """Tooth counts: both or neither, positive ints, and the base radii agree with their ratio."""
+    z1, z2 = mesh.driving_teeth, mesh.driven_teeth
+    if z1 is None and z2 is None:
+        return
+    for f, z in (("driving_teeth", z1), ("driven_teeth", z2)):
+        if z is None:
+            raise FieldError(
+                f"{owner}: give both 'driving_teeth' and 'driven_teeth' or neither.", field=f
+            )
+        if isinstance(z, bool) or not isinstance(z, int | np.integer) or z < 1:
+            raise FieldError(
+                f"{owner}: field '{f}' must be a positive integer, got {z!r}.", field=f
+            )
+    object.__setattr__(mesh, "driving_teeth", int(z1))
+    object.__setattr__(mesh, "driven_teeth", int(z2))
+    rb1, rb2 = mesh.driving_base_radius, mesh.driven_base_radius
+    if is_traced(rb1) or is_traced(rb2):
+        return
+    radii, teeth = float(rb1) / float(rb2), z1 / z2
+    if abs(radii / teeth - 1.0) > TOOTH_RATIO_RTOL:
+        raise FieldError(
+            f"{owner}: the base radii give the ratio r_b1/r_b2 = {radii:.7g} but the tooth counts "
+            f"give z1/z2 = {z1}/{z2} = {teeth:.7g} ({abs(radii / teeth - 1.0):.2e} apart, more "
+            f"than TOOTH_RATIO_RTOL = {TOOTH_RATIO_RTOL:g}); gears in mesh have base radii in "
+            f"the ratio of their teeth. Check the radii and the tooth counts.",
+            field="driving_teeth",
         )
 
 
@@ -178,6 +237,8 @@ class GearMeshKind(ElementKind):
         Field("damping", "num", default=0.0, check="nonneg", doc="N s/m"),
         Field("pressure_angle", "num", unit="deg", default=20.0),
         Field("center_angle", "num", unit="deg", default=90.0),
+        Field("driving_teeth", "int", doc="tooth count z1 (optional; sets the speed ratio)"),
+        Field("driven_teeth", "int", doc="tooth count z2 (optional, with driving_teeth)"),
     )
 
     def owner(self, item: GearMesh) -> str:

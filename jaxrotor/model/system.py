@@ -14,7 +14,8 @@ generically.
 
 Speeds: the first shaft is the driver. Its speed ratio is 1 unless its ``speed_ratio`` says
 otherwise (e.g. -1 to spin about -Z). Every other shaft either gets its ratio through gear meshes
-(``Omega_driven = -Omega_driving r_b1 / r_b2``, counter-rotation) or has an explicit signed
+(``Omega_driven = -Omega_driving r_b1 / r_b2``, counter-rotation; ``z1 / z2`` when the mesh has
+tooth counts) or has an explicit signed
 ``speed_ratio`` (shafts coupled only by bearings). ``System.speed_ratios()`` returns the signed
 ratios as a traced array (they depend on the base radii, which are parameters); the spin
 *directions* are static and fixed when the system is built.
@@ -382,7 +383,7 @@ class System:
             else:
                 _, _, j, k = step
                 g = self.gears[k]
-                rb1, rb2 = xp.asarray(g.driving_base_radius), xp.asarray(g.driven_base_radius)
+                rb1, rb2 = g.ratio_terms(xp)  # tooth counts when given, else base radii
                 if self.topology.shaft_names[i] == g.driven_shaft:
                     ratios[i] = -ratios[j] * rb1 / rb2
                 else:
