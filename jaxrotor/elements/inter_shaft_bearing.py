@@ -19,12 +19,24 @@ from .bearing import CoefficientKind, check_coefficient_table, coefficient_field
 from .protocol import Field, register
 
 
-@pytree_dataclass(meta=("shaft_a", "node_a", "shaft_b", "node_b", "speed_shaft", "clamp"))
+@pytree_dataclass(
+    meta=(
+        "shaft_a",
+        "node_a",
+        "shaft_b",
+        "node_b",
+        "speed_shaft",
+        "clamp",
+        "interpolation",
+        "extrapolate",
+    )
+)
 class InterShaftBearing:
     """Bearing between a node on one shaft and a node on another (relative motion).
 
     ``speed_shaft``: the shaft whose speed magnitude the ``speeds`` table refers to; ``None``
     means the relative speed ``|Omega_a - Omega_b|`` (usual for inter-shaft rolling bearings).
+    ``clamp``, ``interpolation``, ``extrapolate``: as for ``Bearing``.
     """
 
     shaft_a: str
@@ -42,6 +54,8 @@ class InterShaftBearing:
     speeds: Any = None
     speed_shaft: str | None = None
     clamp: bool = False
+    interpolation: str = "linear"
+    extrapolate: bool = False
 
     def __post_init__(self):
         owner = (

@@ -231,7 +231,7 @@ def bearing_curves(
             grid = np.linspace(lo, hi, n)
         else:
             t = np.asarray(b.speeds)
-            a, z = (lo, hi) if b.clamp else (max(lo, t[0]), min(hi, t[-1]))
+            a, z = (lo, hi) if b.clamp or b.extrapolate else (max(lo, t[0]), min(hi, t[-1]))
             if not a < z:
                 continue
             grid = np.linspace(a, z, n)

@@ -265,6 +265,8 @@ class _Api617Reader(TableReader):
                     **vals,
                     speeds=None if sp is None else units.rpm_to_rad_s(np.asarray(sp)),
                     clamp=raw.get("clamp", False),
+                    interpolation=raw.get("interpolation", "linear"),
+                    extrapolate=raw.get("extrapolate", False),
                 )
         try:
             spec = Api617Spec(
@@ -348,4 +350,8 @@ def dumps_api617(spec, model: Model) -> str:
                 sp = ", ".join(num(x, rpm, "speeds_rpm") for x in np.asarray(b.speeds))
                 lines.append(f"speeds_rpm = [{sp}]")
             lines.append(f"clamp = {'true' if b.clamp else 'false'}")
+            if b.interpolation != "linear":
+                lines.append(f"interpolation = {_quote(b.interpolation)}")
+            if b.extrapolate:
+                lines.append("extrapolate = true")
     return "\n".join(lines) + "\n"
