@@ -39,7 +39,9 @@ lateral-torsional coupling, so the shares below add up exactly):
   on a shaft turning about -Z (a counter-rotating driven shaft, or ``speed_ratio < 0``) the
   global backward part is its forward whirl. ``forward_share = E_forward / E_lat``;
   ``whirl`` = +1 if it exceeds 0.5, -1 if not, and 0 for a mode with no lateral motion
-  (lateral share below 1e-9: a pure torsional mode has no whirl direction).
+  (lateral share below 1e-9: a pure torsional mode has no whirl direction). ROSS judges whirl
+  against the global frame instead: ``forward_share_global`` (every shaft's forward part taken
+  about +Z) and ``whirl_global`` give that view (docs/ross.md).
 
 Campbell tracking (``campbell(..., track=True)``): consecutive speeds are matched by the
 mass-weighted modal assurance criterion ``MAC_jk = |phi_j^H M psi_k|^2 / (phi_j^H M phi_j

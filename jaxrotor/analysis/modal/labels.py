@@ -1,5 +1,6 @@
 """Energy labels of mode shapes (package docstring, "Labels"): the torsional share, the forward
-share judged against each shaft's own spin, the lateral share, and the whirl sign they give.
+share judged against each shaft's own spin (and, ``global_forward_share``, against the global
++Z axis), the lateral share, and the whirl sign they give.
 
 ``xp`` arguments take ``jax.numpy`` (traced) or ``numpy`` (host).
 """
@@ -97,6 +98,20 @@ def energy_labels(
     lat = own_f + own_b
     fshare = xp.where(lat > 0, own_f / xp.where(lat > 0, lat, 1.0), 0.5)
     return tors, fshare, lat / total
+
+
+def global_forward_share(system: System, M: Array, phi: Array, xp: ModuleType = np) -> Array:
+    """Share of the lateral kinetic energy of each column of phi whirling in the global +Z sense
+    (the driving shaft's spin with a positive ``speed_ratio``), whatever each shaft's own spin:
+    ROSS's frame (it calls a mode forward or backward against the global frame; a counter-
+    rotating shaft's forward whirl is backward there). 1/2 without lateral motion."""
+    _, twist = _dof_masks(system)
+    lat_phi = xp.where(twist[:, None], 0.0, phi)
+    fwd_phi = _forward_part(system, phi, xp)
+    e_f = _energy(M, fwd_phi, xp).sum(0)
+    e_b = _energy(M, lat_phi - fwd_phi, xp).sum(0)
+    lat = e_f + e_b
+    return xp.where(lat > 0, e_f / xp.where(lat > 0, lat, 1.0), 0.5)
 
 
 def whirl_sign(fshare: ArrayLike, lat: ArrayLike) -> np.ndarray:

@@ -29,7 +29,8 @@ class Modes(NamedTuple):
       shapes: complex (n_dof, m) mode shapes, columns scaled to a largest entry of 1.
       torsional_share: (m,) kinetic-energy share in the theta_z DOFs.
       forward_share: (m,) share of the lateral kinetic energy whirling forward (own-shaft sense).
-      whirl: (m,) +1 forward, -1 backward, 0 no lateral motion.
+      whirl: (m,) +1 forward, -1 backward, 0 no lateral motion, each shaft judged against its
+        own spin (a counter-rotating shaft's forward whirl is forward).
       real_roots: real parts of the non-oscillating roots (``|Im| <= tol``), ascending: rigid-body
         zeros (two per rigid-body mode) and the two real roots of each overdamped mode. A value
         clearly above 0 is a divergence instability.
@@ -40,6 +41,11 @@ class Modes(NamedTuple):
         were evaluated for each mode (``"mode"``: its converged frequency; a fixed rule: that
         frequency); ``None`` for ``"synchronous"`` (each element at its own shaft's speed) and
         without such elements.
+      forward_share_global: (m,) share of the lateral kinetic energy whirling about the global
+        +Z axis (the driving shaft's spin), whatever each shaft's own spin.
+      whirl_global: (m,) +1 / -1 / 0 from ``forward_share_global``: the whirl in the global
+        frame, as ROSS judges it (docs/ross.md). Equal to ``whirl`` on a single shaft and on
+        co-rotating trains. ``None`` on results built without mode shapes.
     """
 
     eigenvalues: np.ndarray
@@ -54,6 +60,8 @@ class Modes(NamedTuple):
     real_roots: np.ndarray = np.zeros(0)
     frequency_rule: str | float | None = None
     element_frequencies: np.ndarray | None = None
+    forward_share_global: np.ndarray | None = None
+    whirl_global: np.ndarray | None = None
 
     @property
     def kinds(self) -> list[str]:
@@ -158,6 +166,7 @@ def modes_from(
     wn, zeta, logdec = damping_measures(lam)
     real_roots = _real_roots(r["lam_all"], r["tol"], r["s"], r["shifted"])
     fs = r["fshare"][keep]
+    fg = r["fshare_global"][keep] if "fshare_global" in r else None
     return Modes(
         eigenvalues=lam,
         frequencies=lam.imag,
@@ -171,6 +180,8 @@ def modes_from(
         real_roots=real_roots,
         frequency_rule=rule,
         element_frequencies=element_frequencies(r, rule, keep),
+        forward_share_global=fg,
+        whirl_global=None if fg is None else whirl_sign(fg, r["lat"][keep]),
     )
 
 

@@ -15,7 +15,7 @@ from ..._background import check_cancelled
 from ...assembly import assemble, assemble_unjitted, frequency_kinds
 from ...model.system import System
 from .eigen import eigen_host, eigen_traced, rigid_torsion
-from .labels import energy_labels
+from .labels import energy_labels, global_forward_share
 
 RIGID_TOL = 1e-6  # default oscillation threshold, in units of the reference frequency s
 
@@ -122,5 +122,6 @@ def solve_host(
         phi = phi[:, idx[:n_label]]
         with np.errstate(invalid="ignore", divide="ignore"):  # NaN roots: raised by the caller
             r["tors"], r["fshare"], r["lat"] = energy_labels(host.system, M, phi, xp=np)
+            r["fshare_global"] = global_forward_share(host.system, M, phi, xp=np)
         r["phi"] = phi
     return r

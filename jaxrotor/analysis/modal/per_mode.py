@@ -158,8 +158,10 @@ def solve_per_mode(
         for q in order:
             j = index[q]
             r = at(freq[q], j + 1)
-            labelled.append((r["phi"][:, j], r["tors"][j], r["fshare"][j], r["lat"][j]))
+            labelled.append(
+                (r["phi"][:, j], r["tors"][j], r["fshare"][j], r["lat"][j], r["fshare_global"][j])
+            )
         out["phi"] = np.stack([x[0] for x in labelled], axis=1) if m else np.zeros((n, 0), complex)
-        for k, key in enumerate(("tors", "fshare", "lat"), start=1):
+        for k, key in enumerate(("tors", "fshare", "lat", "fshare_global"), start=1):
             out[key] = np.array([x[k] for x in labelled])
     return out
