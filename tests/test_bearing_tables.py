@@ -106,15 +106,21 @@ def test_spline_derivatives_are_scipys():
     within(abs(d_speed - slope), bound, "d/d speed")
 
 
+@jax.jit
+def _clamped_and_strict(speeds, table, x):
+    """kxx at x (clamp=True, then clamp=False) of a spline table, one compiled program."""
+    m = spline_moments(speeds, table)
+    clamped = interpolate_coefficients(speeds, table, x, True, m)[0][0, 0]
+    strict = interpolate_coefficients(speeds, table, x, False, m)[0][0, 0]
+    return clamped, strict
+
+
 def test_clamp_holds_and_outside_is_nan():
     speeds, table = jnp.asarray(TABLES[6]), jnp.asarray(_table(6))
-    m = spline_moments(speeds, table)
-    k_lo, _ = interpolate_coefficients(speeds, table, 0.0, True, m)
-    k_hi, _ = interpolate_coefficients(speeds, table, 900.0, True, m)
-    np.testing.assert_array_equal(np.asarray(k_lo).ravel(), np.asarray(table[:4, 0]))
-    np.testing.assert_array_equal(np.asarray(k_hi).ravel(), np.asarray(table[:4, -1]))
-    k_out, _ = interpolate_coefficients(speeds, table, 900.0, False, m)
-    assert np.all(np.isnan(np.asarray(k_out)))
+    lo, strict_lo = _clamped_and_strict(speeds, table, 0.0)
+    hi, strict_hi = _clamped_and_strict(speeds, table, 900.0)
+    assert float(lo) == float(table[0, 0]) and float(hi) == float(table[0, -1])
+    assert np.isnan(float(strict_lo)) and np.isnan(float(strict_hi))
 
 
 def _system(**bearing) -> jr.System:

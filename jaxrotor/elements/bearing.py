@@ -22,7 +22,7 @@ speed the table refers to) and interpolated (``interpolation``, per bearing):
   values at the rows, so the spline through them is ROSS's curve).
 
 Both are differentiable with respect to the table values and speeds (the spline's second
-derivatives solve an n x n linear system, once per evaluation of the element's parameters).
+derivatives solve an n x n linear system, one batched solve per group of bearings).
 A speed outside the table is an error unless the bearing was built with ``clamp=True`` (the end
 values are held) or ``extrapolate=True`` (the end pieces, the line or the cubic, are continued,
 as ROSS does). Inside traced code the out-of-range check cannot raise, so out-of-range entries
@@ -261,21 +261,21 @@ class CoefficientKind(ElementKind):
                 "speeds": jnp.zeros((1,)),
                 "table": jnp.stack([jnp.reshape(getattr(item, f), (1,)) for f in COEFFICIENTS]),
             }
-        p = {
+        return {
             "speeds": jnp.asarray(item.speeds),
             "table": jnp.stack([jnp.asarray(getattr(item, f)) for f in COEFFICIENTS]),
         }
-        if self.group(item)[3]:
-            p["moments"] = spline_moments(p["speeds"], p["table"])
-        return p
 
     def coefficients(
         self, p: Mapping[str, Any], ratios: Any, speed: Any, group: Hashable
     ) -> tuple[jax.Array, jax.Array]:
-        """``(K, C)`` (2 x 2) of ONE element at driving speed ``speed``."""
+        """``(K, C)`` (2 x 2) of ONE element at driving speed ``speed``. A spline's moments do
+        not depend on the speed: vmapped over a group's elements they are one batched solve,
+        and a speed grid's vmap leaves them unbatched (solved once)."""
         own = self.table_speed(ratios) * speed
+        moments = spline_moments(p["speeds"], p["table"]) if group[3] else None
         f = partial(interpolate_coefficients, clamp=group[1], extrapolate=group[4])
-        return f(p["speeds"], p["table"], own, moments=p.get("moments"))
+        return f(p["speeds"], p["table"], own, moments=moments)
 
     def speed_table(self, item: Any) -> tuple[Any, bool]:
         """``(speeds, no range check)``: ``clamp`` or ``extrapolate`` accept any speed."""

@@ -74,6 +74,28 @@ def _ross_disk(rec: dict, ctx: RossContext) -> tuple[Disk, ...]:
     return (Disk(ctx.shaft, n, mass=rec["m"], Ip=rec["Ip"], It=rec["Id"]),)
 
 
+#: What the importer reads of a ROSS ``GearElement`` besides its disk data (SI; angles in rad).
+GEAR_KEYS = ("n_teeth", "pitch_diameter", "base_diameter", "pr_angle", "helix_angle")
+
+
+def _ross_gear_record(get: Getter, owner: str, cls: str) -> dict[str, Any]:
+    rec = {**_ross_disk_record(get, owner, cls), "class": cls}
+    for k in GEAR_KEYS:
+        v = get(k)
+        rec[k] = None if v is None else float(v)
+    return rec
+
+
+def _ross_gear(rec: dict, ctx: RossContext) -> tuple[Disk, ...]:
+    """``GearElement`` (a ROSS ``DiskElement``) -> its ``Disk``; its gear data (teeth, radii,
+    pressure and helix angles) is kept in ``ctx.gears`` for the mesh (``jaxrotor.io.ross``)."""
+    n = ctx.on_shaft(rec)
+    if n in ctx.gears:
+        raise ValueError(f"{rec['owner']}: a second ROSS GearElement on node {n}.")
+    ctx.gears[n] = rec
+    return _ross_disk(rec, ctx)
+
+
 def _ross_point_mass_record(get: Getter, owner: str, cls: str) -> dict[str, Any]:
     m = get("m")  # ROSS: mx = my = m unless given
     mx, my = get("mx", m), get("my", m)
@@ -118,6 +140,7 @@ class DiskKind(ElementKind):
     )
     ross = (
         RossHook(("DiskElement",), _ross_disk_record, _ross_disk, "disks"),
+        RossHook(("GearElement",), _ross_gear_record, _ross_gear, "gears"),
         RossHook(("PointMass",), _ross_point_mass_record, _ross_point_mass, "point masses"),
     )
 

@@ -47,12 +47,20 @@ class RossContext:
       n_elements: its number of elements (nodes ``0..n_elements``; ROSS numbers them alike).
       clamp: ``from_ross(clamp=...)``, for components with speed tables.
       assumptions: the approximations made so far (``Model.assumptions``); add with ``assume``.
+      interpolation: ``from_ross(interpolation=...)``: ``"ross"``, ``"linear"`` or
+        ``"spline"``, for components with speed tables.
+      extrapolate: ``from_ross(extrapolate=...)``, for components with speed tables.
+      gears: the ROSS gear records on this shaft by node (``GearElement``s, the disk kind's
+        hook adds them), from which the importer builds the gear meshes.
     """
 
     shaft: str
     n_elements: int
     clamp: bool
     assumptions: list[str] = dataclasses.field(default_factory=list)
+    interpolation: str = "linear"
+    extrapolate: bool = False
+    gears: dict[int, dict] = dataclasses.field(default_factory=dict)
 
     def on_shaft(self, record: dict) -> int:
         """The node ``record["n"]``, checked to be on the shaft (``ValueError`` naming

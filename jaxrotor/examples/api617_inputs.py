@@ -63,7 +63,9 @@ def compressor(ross_toml: str | Path) -> tuple[Model, Api617Spec]:
     """The compressor input from ROSS's ``compressor_example.toml`` (module docstring)."""
     from ..io.ross import load_ross_toml
 
-    base = load_ross_toml(ross_toml, name="rotor", layers="lump", clamp=True)
+    base = load_ross_toml(
+        ross_toml, name="rotor", layers="lump", clamp=True, interpolation="linear"
+    )
     system = base.system
     bearings = system.bearings
     supports = (0, len(bearings) - 1)  # the journal bearings at nodes 7 and 48
