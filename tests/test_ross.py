@@ -7,7 +7,10 @@ Two groups:
   rotor, and every mapping rule and error on small edits of that file.
 * With ROSS (``pytest.importorskip("ross")``): ``from_ross`` on ``rs.rotor_example()`` and
   ``rs.compressor_example()``: assembled matrices, eigenvalues (ROSS ``wn = |lambda|``,
-  ``wd = Im lambda``) and unbalance responses, and the TOML path against the object path.
+  ``wd = Im lambda``) and unbalance responses, and the TOML path against the object path; on
+  the geared ``ross.multi_rotor.two_shaft_rotor_example()``: the gear mapping, the matrices
+  (after ROSS's twist sign), the files of tests/test_ross_gears.py against the object; and
+  ``to_ross`` round trips (single shaft and geared).
 
 ROSS eigenvalues come from ``Rotor._eigen(speed, sparse=False)``, which is exactly what
 ``Rotor.run_modal(speed, sparse=False)`` computes before wrapping them in ``ModalResults``
@@ -24,8 +27,10 @@ Tolerances, from the formulation differences (measured values in brackets):
   jaxrotor: Cholesky-scaled) -> rtol 1e-10 [rotor_example 2e-12, compressor 1.8e-12]; the
   responses solve the same complex systems -> 1e-10 [8e-15] and 1e-9 [1.7e-12].
 * ROSS's bearing interpolation (a smoothing spline that misses the table rows by ~1 N/m) is
-  replaced in the exact checks by linear interpolation of ROSS's own table (ROSS patched, not
-  jaxrotor); with ROSS's spline the compressor differs by 4e-5 more.
+  imported with ``interpolation="ross"`` (the default): ROSS's values at the rows, and the
+  not-a-knot spline through them, which is ROSS's spline (its knots are table speeds): the
+  coefficients equal ROSS's curves inside the tables to the spline solve's rounding
+  (``test_compressor_bearing_curves_are_ross``), so the exact checks use ROSS unpatched.
 * ``compressor_example`` has 36 layered sections (1-psi mass-only sleeves), which need
   ``layers="lump"``: the lumped model is checked exactly against a ROSS twin with the same lumps,
   and its approximation error against the original: eigenvalues [4.2e-3] -> 1e-2; response
@@ -51,7 +56,8 @@ from helpers import EPS, within
 
 import jaxrotor as jr
 import jaxrotor.elements.shaft as jshaft
-from jaxrotor.io.ross import from_ross, load_ross_toml
+from jaxrotor.io import to_ross
+from jaxrotor.io.ross import RossMesh, from_ross, load_ross_toml
 
 #: Assembled matrices of the two codes, entry by entry: each entry is a sum of <= 3 element
 #: contributions of ~10 correctly rounded operations (closed-form element formulas), rounded
@@ -371,17 +377,6 @@ def _ross_eigenvalues(rotor, speed, n):
     return lam[axial < 0.5][:n]
 
 
-def _linear_bearings(rotor):
-    """Make ROSS interpolate its bearing tables linearly, as jaxrotor does (ROSS patched)."""
-    for b in rotor.bearing_elements:
-        if b.frequency is None or len(b.frequency) < 2:
-            continue
-        f = np.asarray(b.frequency, dtype=float)
-        for k in COEFFS:
-            v = np.asarray(getattr(b, k), dtype=float)
-            setattr(b, f"{k}_interpolated", lambda w, f=f, v=v: np.interp(w, f, v))
-
-
 def test_rotor_example_matrices_equal_ross(rs):
     rotor = rs.rotor_example()
     model = from_ross(rotor)
@@ -435,7 +430,7 @@ def test_compressor_needs_layers_option(compressor):
 @pytest.fixture(scope="module")
 def compressor_twin(rs, compressor):
     """ROSS model of exactly what layers='lump' builds: core elements + lumped sleeve disks,
-    with ROSS's bearing tables interpolated linearly."""
+    with ROSS's own bearings (and so its bearing curves)."""
     rotor = compressor[0]
     groups = defaultdict(list)
     for el in rotor.shaft_elements:
@@ -451,9 +446,7 @@ def compressor_twin(rs, compressor):
             it = el.material.rho * el.Ie * el.L / 2 - m * el.L**2 / 12
             ip = el.material.rho * el.Ie * el.L
             disks += [rs.DiskElement(n=k, m=m / 2, Id=it, Ip=ip) for k in (n, n + 1)]
-    twin = rs.Rotor(shafts, disks, copy.deepcopy(rotor.bearing_elements))
-    _linear_bearings(twin)
-    return twin
+    return rs.Rotor(shafts, disks, copy.deepcopy(rotor.bearing_elements))
 
 
 SPEEDS_C = [628.3185307179587, 837.7580409572781]  # rows of every bearing table (6000, 8000 rpm)
@@ -491,10 +484,182 @@ def test_compressor_unbalance_response(compressor, compressor_twin):
         assert np.max(np.abs(z - zo)) < 1e-2 * np.max(np.abs(zo))
 
 
+@jax.jit
+def _spline_values(speeds, table, x):
+    """The 8 coefficients (8, len(x)) of a spline table at x, extrapolating outside."""
+    from jaxrotor.elements.bearing import interpolate_coefficients, spline_moments
+
+    m = spline_moments(speeds, table)
+
+    def one(w):
+        k, c = interpolate_coefficients(speeds, table, w, False, m, extrapolate=True)
+        return jax.numpy.concatenate([k.ravel(), c.ravel()])
+
+    return jax.vmap(one)(x).T
+
+
+def test_compressor_bearing_curves_are_ross(compressor):
+    """ROSS's fitted curves (``kxx_interpolated`` ...) against the imported spline tables,
+    inside each table and, extrapolated, at 0 rad/s. Error model: the spline's moments solve
+    an n x n system (cond ~ 10 for these near-uniform tables) and the evaluation adds ~10
+    roundings, each on terms of the size of the coefficient's largest row: 64 EPS of it
+    (FITPACK's evaluation of ROSS's B-spline rounds alike); outside the table the weights grow
+    as (1 + |t|)^3, t the distance in units of the end segment."""
+    rotor, model = compressor
+    assert any("ROSS's smoothing spline" in a for a in model.assumptions)
+    assert not any("not ROSS's curve" in a for a in model.assumptions)
+    for rb, b in zip(rotor.bearing_elements, model.system.bearings, strict=True):
+        if b.speeds is None:
+            continue
+        assert b.interpolation == "spline"
+        sp = np.asarray(b.speeds)
+        table = np.stack([np.asarray(getattr(b, k)) for k in COEFFS])
+        x = np.r_[np.linspace(sp[0], sp[-1], 23), 0.0]
+        ours = np.asarray(_spline_values(sp, table, x))
+        t = np.r_[np.zeros(23), sp[0] / (sp[1] - sp[0])]
+        for i, k in enumerate(COEFFS):
+            ref = np.asarray(getattr(rb, f"{k}_interpolated")(x))
+            bound = 64 * EPS * np.abs(table[i]).max() * (1 + t) ** 3 + 1e-300
+            within(np.abs(ours[i] - ref), bound, f"curve {k}")
+    # the issue's numbers: ROSS extrapolates kxx(0) = 1.66e7 N/m, clamping gives 1.14e8
+    first = model.system.bearings[0]
+    assert float(rotor.bearing_elements[0].kxx_interpolated(0.0)) == pytest.approx(1.66e7, 1e-2)
+    assert float(np.asarray(first.kxx)[0]) == pytest.approx(1.14e8, rel=1e-2)
+
+
 def test_compressor_speeds_outside_tables_raise(compressor):
     # ROSS extrapolates its bearing tables (418.9..1151.9 rad/s) silently at 0 rad/s.
     with pytest.raises(ValueError, match="speed table covers"):
         jr.modal(compressor[1].system, 0.0)
+
+
+# ============================================================================= geared: MultiRotor
+#: ROSS 2.3.0's two-shaft example (``ross.multi_rotor.two_shaft_rotor_example``); its numbers
+#: without ROSS are checked in tests/test_ross_gears.py from the files ROSS's rotors were saved
+#: to (tests/data/make_ross_two_shaft.py).
+NAMES = ["generator", "turbine"]
+TWO_SHAFT = [
+    Path(__file__).parent / "data" / f"ross_two_shaft_{side}.toml" for side in ("driving", "driven")
+]
+
+
+@pytest.fixture(scope="module")
+def two_shaft(rs):
+    from ross.multi_rotor import two_shaft_rotor_example
+
+    rotor = two_shaft_rotor_example()
+    return rotor, from_ross(rotor, shaft_names=NAMES)
+
+
+def _keep(rotor) -> np.ndarray:
+    return np.array([i for i in range(rotor.ndof) if i % 6 != 2])  # drop the axial z DOFs
+
+
+def _twist_sign(system: jr.System) -> np.ndarray:
+    """ROSS's DOFs from jaxrotor's: theta_z times the shaft's spin (docs/ross.md)."""
+    spin = np.asarray(system.topology.spin, dtype=float)[system.topology.dof_shafts()]
+    return np.where(system.dof_mask("torsional"), spin, 1.0)
+
+
+def _ross_train_matrices(rotor, system, speed):
+    k = _keep(rotor)
+    t = _twist_sign(system)
+    flip = np.outer(t, t)
+    ix = np.ix_(k, k)
+    return {
+        "M": rotor.M(speed)[ix] * flip,
+        "K": rotor.K(speed)[ix] * flip,
+        "C": rotor.C(speed)[ix] * flip,
+        "G": speed * rotor.G()[ix] * flip,
+    }
+
+
+def test_multirotor_maps_the_gears(two_shaft):
+    rotor, model = two_shaft
+    g = model.system.gears[0]
+    assert (g.driving_shaft, g.driving_node, g.driven_shaft, g.driven_node) == (
+        "generator",
+        4,
+        "turbine",
+        0,
+    )
+    assert (g.driving_teeth, g.driven_teeth) == (328, 23)
+    assert float(g.center_angle) == 0.0 and float(g.stiffness) == 1e8
+    assert float(g.pressure_angle) == rotor.mesh.pressure_angle
+    assert np.asarray(model.system.speed_ratios())[1] == -rotor.mesh.gear_ratio
+    # the gears' mass and inertia are Disks at the gear nodes
+    gear_disks = [(d.shaft, d.node, float(d.mass)) for d in model.system.disks]
+    assert ("generator", 4, 726.4) in gear_disks and ("turbine", 0, 5.0) in gear_disks
+    assert any("twist" in a for a in model.assumptions)
+
+
+@pytest.mark.parametrize("speed", [0.0, 400.0])
+def test_multirotor_matrices_equal_ross(two_shaft, speed):
+    rotor, model = two_shaft
+    ours = jr.assemble(model.system, speed)
+    for name, ref in _ross_train_matrices(rotor, model.system, speed).items():
+        err = np.abs(np.asarray(getattr(ours, name)) - ref).max()
+        within(err, MATRIX_EPS * max(np.abs(ref).max(), 1e-300), f"two-shaft {name}")
+
+
+def test_multirotor_files_equal_the_object(two_shaft):
+    """The committed files (ROSS's saves of the example's rotors) and the RossMesh it was built
+    with give the object path's model, bit for bit."""
+    rotor, model = two_shaft
+    mesh = RossMesh(0, 1, (4, 0), rotor.mesh.stiffness, rotor.orientation_angle)
+    _same_model_system(load_ross_toml(TWO_SHAFT, meshes=[mesh], shaft_names=NAMES), model)
+
+
+def _same_model_system(a, b) -> None:
+    la, ta = jax.tree_util.tree_flatten(a.system)
+    lb, tb = jax.tree_util.tree_flatten(b.system)
+    assert ta == tb
+    for x, y in zip(la, lb, strict=True):
+        assert np.asarray(x).tobytes() == np.asarray(y).tobytes()
+
+
+def test_multirotor_round_trip_through_ross(two_shaft):
+    _, model = two_shaft
+    back = from_ross(to_ross(model), shaft_names=NAMES)
+    # the gear's base radius travels as ROSS's base_diameter and comes back as ROSS's
+    # pitch_diameter/2 cos(alpha): 3 roundings, 2 EPS relative
+    g0, g1 = model.system.gears[0], back.system.gears[0]
+    for f in ("driving_base_radius", "driven_base_radius"):
+        within(abs(float(getattr(g1, f)) / float(getattr(g0, f)) - 1), 2 * EPS, f)
+    for speed in (0.0, 400.0):
+        a, b = jr.assemble(model.system, speed), jr.assemble(back.system, speed)
+        for f in ("M", "K", "C", "G"):
+            x, y = np.asarray(getattr(a, f)), np.asarray(getattr(b, f))
+            within(np.abs(x - y).max(), 4 * EPS * max(np.abs(x).max(), 1e-300), f"trip {f}")
+    np.testing.assert_array_equal(
+        np.asarray(model.system.speed_ratios()), np.asarray(back.system.speed_ratios())
+    )
+
+
+def test_single_shaft_round_trip_through_ross(rs):
+    from jaxrotor import io
+
+    model = from_ross(rs.rotor_example())
+    assert io.differences(model, from_ross(to_ross(model))) == []
+
+
+def test_export_refuses_what_ross_cannot_represent(rs, two_shaft):
+    _, model = two_shaft
+    g = model.system.gears[0]
+    for change, match in (
+        (dict(driving_teeth=None, driven_teeth=None), "no tooth counts"),
+        (dict(damping=10.0), "damping"),
+    ):
+        fields = {f: getattr(g, f) for f in g.__dataclass_fields__}
+        bad = jr.GearMesh(**{**fields, **change})
+        system = jr.System(
+            shafts=model.system.shafts,
+            disks=model.system.disks,
+            bearings=model.system.bearings,
+            gears=[bad],
+        )
+        with pytest.raises(ValueError, match=match):
+            to_ross(system)
 
 
 def _variant(rs, **kw):

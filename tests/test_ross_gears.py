@@ -125,10 +125,12 @@ def eigenvalue_error_bound(system: jr.System, speed: float, lam: np.ndarray) -> 
     """First-order relative error of each eigenvalue ``lam`` of the quadratic eigenproblem
     ``(l^2 M + l D + K) x = 0`` (``D = C + G``) when every matrix entry errs by ``eta`` of its
     terms, as the two codes' matrices and eigen-solves do: ``|dl| <= eta |y|^T (|l|^2 E_M +
-    |l| E_D + E_K) |x| / |y^H (2 l M + D) x|`` (Tisseur 2000, Thm. 5), with ``E_X = |X| +
+    |l| E_D + E_K) |x| / |y^H (2 l M + D) x|`` (first-order perturbation of a simple
+    eigenvalue; Tisseur, Linear Algebra Appl. 309 (2000) 339-361), with ``E_X = |X| +
     sqrt(X_ii X_jj)``: an entry's terms are its element contributions, bounded by the diagonal
     ones of the PSD element matrices (Cauchy-Schwarz), which add without cancellation; the
-    gyroscopic terms are at most ``2 Omega sqrt(M_ii M_jj)`` (rotary inertia). ``eta =
+    gyroscopic terms are at most ``2 Omega_s sqrt(M_ii M_jj)`` (rotary inertia, ``Omega_s``
+    the fastest shaft's speed). ``eta =
     MATRIX_EPS + 2 n EPS`` (the matrices' difference, each eigen-solve's backward error)."""
     m = jr.assemble(system, speed)
     mm, kk, cc, gg = (np.asarray(x) for x in (m.M, m.K, m.C, m.G))
@@ -139,7 +141,8 @@ def eigenvalue_error_bound(system: jr.System, speed: float, lam: np.ndarray) -> 
     )
     w, vl, vr = scipy.linalg.eig(a, left=True)
     e_m, e_k = np.abs(mm) + _sqrt_diag(mm), np.abs(kk) + _sqrt_diag(kk)
-    e_d = np.abs(dd) + _sqrt_diag(cc) + 2 * abs(speed) * _sqrt_diag(mm)
+    spin = abs(speed) * np.abs(np.asarray(system.speed_ratios())).max()  # the fastest shaft
+    e_d = np.abs(dd) + _sqrt_diag(cc) + 2 * spin * _sqrt_diag(mm)
     eta = MATRIX_EPS + 2 * 2 * n * EPS
     out = []
     for e in lam:

@@ -1,5 +1,6 @@
 """Model files: ``jaxrotor.io.toml``, the human-editable TOML format (docs/model-format.md), and
-``jaxrotor.io.ross``, import of ROSS rotors (objects and ROSS's saved TOML).
+``jaxrotor.io.ross``, import of ROSS rotors (objects and ROSS's saved TOML) and export to ROSS
+(``to_ross``).
 
 Not imported by ``import jaxrotor``; import ``jaxrotor.io`` when you read or write files.
 """
@@ -8,6 +9,7 @@ from __future__ import annotations
 
 from .ross import from_ross as from_ross
 from .ross import load_ross_toml as load_ross_toml
+from .ross import to_ross as to_ross
 from .toml import ModelFileError as ModelFileError
 from .toml import differences as differences
 from .toml import dumps as dumps

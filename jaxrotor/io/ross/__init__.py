@@ -1,10 +1,12 @@
-"""Import ROSS rotor models: a ``ross.Rotor`` object, or the TOML file ``ross.Rotor.save`` writes.
+"""ROSS rotor models in and out: a ``ross.Rotor`` or ``ross.MultiRotor`` object, or the TOML
+file ``ross.Rotor.save`` writes; and ``to_ross``, a ROSS rotor from a jaxrotor model.
 
-``from_ross(rotor)`` reads a ROSS 2.x ``Rotor`` object by duck typing (ROSS is never imported);
-``load_ross_toml(path)`` parses ROSS's saved file with ``tomllib``, so it needs no ROSS install.
-Both give a ``jaxrotor.model.case.Model`` with one shaft (named ``name``), its disks and bearings,
-no
-unbalances and no probes. ROSS = ross-rotordynamics (Timbó et al., JOSS 5 (2020) 2120), 2.3.0.
+``from_ross(rotor)`` reads a ROSS 2.x ``Rotor`` or ``MultiRotor`` object by duck typing (ROSS
+is never imported); ``load_ross_toml(path)`` parses ROSS's saved file with ``tomllib``, so it
+needs no ROSS install. Both give a ``jaxrotor.model.case.Model`` with one shaft (named
+``name``; one per rotor of a geared ``ross.MultiRotor``), its disks, bearings and gear meshes,
+no unbalances and no probes. ROSS = ross-rotordynamics (Timbó et al., JOSS 5 (2020) 2120),
+2.3.0.
 
 **DOFs and nodes.** ROSS 2.x has 6 DOFs per node ``[x, y, z, alpha, beta, theta]`` (alpha, beta:
 rotations about X, Y; theta: twist). jaxrotor has 5, ``[u, v, theta_x, theta_y, theta_z]``: the
@@ -60,16 +62,28 @@ assembled ``M``, ``K``, ``C``, ``G`` of ``rs.rotor_example()`` equal ROSS's (z r
   as a point mass and becomes a ``Disk``; any other bearing mass is an error.
 * ``min_w``, ``max_w`` -> ``Model.speed_range``; ``rated_w`` -> ``Model.rated_speed``.
 
-**Bearing tables: differences.** ROSS interpolates a table of 4 or more rows with
+**Bearing tables.** ROSS interpolates a table of 4 or more rows with
 ``scipy.interpolate.UnivariateSpline`` (a cubic *smoothing* spline with ``s = len(table)``,
 i.e. a residual budget of about 1 N/m or 1 N s/m per row, absolute), 3 rows quadratically and 2
-linearly, and extrapolates outside the table with a warning at most. jaxrotor interpolates
-linearly and refuses speeds outside the table unless ``clamp=True``. So even at the table
-speeds ROSS's coefficients differ from the table by O(1) N/m: on ``compressor_example`` up to
-2 N/m on 1e8 N/m, and 1.9 N s/m on 1.7e5 N s/m (1e-5 of the damping, which moves its strongly
-damped eigenvalues by up to 4e-5). Between rows the two curves differ by the curvature of the
-table. Both codes evaluate a bearing at its shaft's speed in modal analysis and in the
-synchronous unbalance response; ROSS's ``run_freq_response`` uses the excitation frequency.
+linearly, and extrapolates outside the table silently. ``interpolation="ross"`` (default)
+reproduces that curve: 4+ rows take ROSS's spline values at the rows (ROSS's fitted object, or
+refitted with scipy from a file exactly as ROSS does on loading it), interpolated by the
+not-a-knot spline through them (``Bearing(interpolation="spline")``), which is ROSS's spline
+whenever its knots are table speeds inside ``freq[2:-2]`` (checked; otherwise noted in
+``Model.assumptions``); 2 and 3 rows are ROSS's line and parabola. ``"linear"`` and ``"spline"``
+take the table as given. Outside the table jaxrotor refuses a speed unless ``clamp=True`` or
+``extrapolate=True`` (ROSS's behaviour) is asked for. Both codes evaluate a bearing at its
+shaft's speed in modal analysis and in the synchronous unbalance response; ROSS's
+``run_freq_response`` uses the excitation frequency.
+
+**Geared trains** (``.multi``). A ``ross.MultiRotor`` (two rotors and a spur mesh; nested for
+more shafts) becomes one jaxrotor shaft per ROSS rotor (ROSS's order, ``shaft_names``), each
+``GearElement`` a ``Disk`` and each mesh a ``GearMesh`` with ROSS's tooth counts (so the speed
+ratio is ROSS's ``gear_ratio``), base radii, pressure angle and line of action
+(``center_angle = orientation_angle``). ROSS's twist of a counter-rotating shaft is the negative
+of jaxrotor's ``theta_z``; lateral results are identical. ``load_ross_toml([files],
+meshes=[RossMesh(...)])`` reads the same train from one saved file per shaft. docs/ross.md has
+the whole conventions table. ``to_ross`` (``.export``) goes the other way.
 
 Example (no ROSS needed; the numbers are checked in tests/test_ross.py)::
 
@@ -80,7 +94,8 @@ Example (no ROSS needed; the numbers are checked in tests/test_ross.py)::
     jr.modal(model.system, 0.0).frequencies[:2]  # 91.7966, 96.2890 rad/s, as ROSS's wd
 
 Submodules: ``records`` (ROSS objects and files -> plain records), ``shaft`` (shaft elements,
-tapers, layers), ``build`` (``from_ross``, ``load_ross_toml``: the ``Model``). Every ROSS element
+tapers, layers), ``multi`` (MultiRotor trains, gear meshes), ``build`` (``from_ross``,
+``load_ross_toml``: the ``Model``), ``export`` (``to_ross``). Every ROSS element
 other than the shaft elements is mapped by the ROSS hook of the element kind that claims it
 (``ElementKind.ross``, ``jaxrotor.elements.ross_hook``): disks and point masses by the ``disk``
 kind, bearings and seals by the ``bearing`` kind. A kind registered outside the package maps the
@@ -91,4 +106,7 @@ from __future__ import annotations
 
 from .build import from_ross as from_ross
 from .build import load_ross_toml as load_ross_toml
+from .export import ross_shaft_order as ross_shaft_order
+from .export import to_ross as to_ross
+from .multi import RossMesh as RossMesh
 from .shaft import MASS_ONLY_TOL as MASS_ONLY_TOL
