@@ -303,7 +303,13 @@ RATED_LINE = 1 + TEXT.split("\n").index("rated_speed_rpm = 3420.0")
         ("latin-1", TEXT.replace("# Units", "# µ Units", 1).encode("latin-1"), 2, "0xB5"),
         ("stray 0xFF", TEXT.encode().replace(b"[model]", b"[model]\xff", 1), 5, "0xFF"),
         ("UTF-16", TEXT.encode("utf-16"), 1, "UTF-16 encoded"),
-        ("deep", TEXT.encode() + b"x = " + b"[" * 5000 + b"]" * 5000, 243, "nested"),
+        # the nesting starts on the line after the shipped file's last
+        (
+            "deep",
+            TEXT.encode() + b"x = " + b"[" * 5000 + b"]" * 5000,
+            TEXT.count("\n") + 1,
+            "nested",
+        ),
         (
             "huge int",
             TEXT.replace("rated_speed_rpm = 3420.0", "rated_speed_rpm = 1" + "0" * 5000).encode(),
