@@ -636,6 +636,54 @@ def test_multirotor_round_trip_through_ross(two_shaft):
     )
 
 
+def test_three_shaft_train_through_ross(two_shaft):
+    """A chain generator -> turbine -> pump exported as ROSS's nested
+    ``MultiRotor(generator, MultiRotor(turbine, pump))``: ROSS's own matrices of it equal ours
+    (after the twist sign: the turbine counter-rotates, the pump co-rotates), which checks the
+    line of action of a mesh driven by a shaft turning about -Z; and it imports back."""
+    _, model = two_shaft
+    s = model.system
+    pump = jr.Shaft(
+        "pump", lengths=[0.2] * 3, outer_diameters=[0.08] * 3, material=s.shafts[1].material
+    )
+    mesh = jr.GearMesh(
+        driving_shaft="turbine",
+        driving_node=2,
+        driven_shaft="pump",
+        driven_node=0,
+        driving_base_radius=0.03567,
+        driven_base_radius=0.07134,
+        stiffness=5e7,
+        pressure_angle=s.gears[0].pressure_angle,
+        center_angle=0.3,
+        driving_teeth=23,
+        driven_teeth=46,
+    )
+    system = jr.System(
+        shafts=[*s.shafts, pump],
+        disks=[*s.disks, jr.Disk("pump", 0, mass=3.0, Ip=0.01, It=0.005)],
+        bearings=[
+            *s.bearings,
+            *(jr.Bearing("pump", n, kxx=2e7, kyy=3e7, cxx=1e3, cyy=1e3) for n in (1, 3)),
+        ],
+        gears=[s.gears[0], mesh],
+    )
+    rotor = to_ross(system)
+    assert type(rotor.rotors["driven"]).__name__ == "MultiRotor"
+    back = from_ross(rotor, shaft_names=[*NAMES, "pump"])
+    np.testing.assert_array_equal(
+        np.asarray(system.speed_ratios()), np.asarray(back.system.speed_ratios())
+    )
+    for speed in (0.0, 300.0):
+        ours, again = jr.assemble(system, speed), jr.assemble(back.system, speed)
+        for name, ref in _ross_train_matrices(rotor, system, speed).items():
+            x = np.asarray(getattr(ours, name))
+            scale = max(np.abs(ref).max(), 1e-300)
+            within(np.abs(x - ref).max(), MATRIX_EPS * scale, f"three-shaft {name}")
+            y = np.asarray(getattr(again, name))
+            within(np.abs(x - y).max(), 4 * EPS * scale, f"three-shaft trip {name}")
+
+
 def test_single_shaft_round_trip_through_ross(rs):
     from jaxrotor import io
 
