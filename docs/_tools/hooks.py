@@ -47,7 +47,7 @@ MATHJAX_PARTS = (
 )
 
 # Pages that another branch adds (file name -> where it comes from).
-PENDING = {"ross.md": "the ross-io branch (issue 17)"}
+PENDING: dict[str, str] = {}
 
 
 def _drop_from_nav(nav, name: str):
