@@ -34,6 +34,7 @@ from .solvers import Dense as Dense
 from .solvers import Solution as Solution
 from .solvers import linear_solve as linear_solve
 from .speed import SOLVERS as SOLVERS
+from .speed import Harmonics as Harmonics
 from .speed import SpeedSolution as SpeedSolution
 from .speed import choose_solver as choose_solver
 from .speed import default_batch_size as default_batch_size

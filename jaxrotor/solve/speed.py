@@ -68,6 +68,27 @@ def solver_object(system: System, name: str) -> Dense | BlockTridiagonal:
     return BlockTridiagonal(blocktri.block_layout(system)) if name == "block" else Dense()
 
 
+class Harmonics(NamedTuple):
+    """Right-hand sides of general harmonics (excitations other than unbalance: gear runout,
+    transmission error, ``jaxrotor.analysis.gear_excitation``).
+
+    Harmonic k has the frequency ``w_k = ratios[k] Omega`` (rad/s; ``ratios`` >= 0, per unit
+    driving speed ``Omega``) and the complex force amplitude (``f(t) = Re(F e^{i w t})``)::
+
+        F_k = static[k] + w_k rate[k] + w_k^2 inertial[k]
+
+    so an unbalance is an ``inertial`` term (force per unit ``w^2``, the plain ``forces`` array
+    of ``solve_at_speed``), a prescribed mesh deflection through a spring and a damper is
+    ``static + w rate``. Each array is (n_h, n_dof) complex (``ratios`` (n_h,)); a pytree, so it
+    passes through ``jit`` like the force array.
+    """
+
+    ratios: Any
+    static: Any
+    rate: Any
+    inertial: Any
+
+
 class SpeedSolution(NamedTuple):
     """Amplitudes and diagnostics of the solves: leading axes (speeds, harmonics).
 
@@ -135,12 +156,17 @@ def solve_at_speed(
 ) -> SpeedSolution:
     """Amplitudes ``Z`` (n_h, n_dof) and diagnostics (n_h,) of every harmonic at one speed.
 
-    ``forces`` (n_h, n_dof): force amplitudes per unit ``w^2``. ``solver``: ``Dense()`` or
-    ``BlockTridiagonal(layout)``; ``const``: ``assembly.constant_matrices`` of its storage, if
-    computed already (a sweep does it once, outside its loop). ``tol``: the largest acceptable
-    estimated relative error (``status.NEAR_SINGULAR`` above). Frequency-dependent elements are
-    evaluated at each harmonic's ``w_k``; non-finite matrices of theirs (outside a table of
-    theirs) set ``status.OUT_OF_TABLE``.
+    ``forces`` (n_h, n_dof): force amplitudes per unit ``w^2``, harmonic k at shaft k's
+    frequency ``|r_k| Omega``; or a ``Harmonics`` (any frequencies, forces ``F0 + w F1 + w^2
+    F2``; a harmonic at ``w = 0`` with a static force ``F0 != 0`` is flagged
+    ``status.NEAR_SINGULAR``: at rest the dynamic stiffness is ``K``, singular for the free
+    twist of a geared train, and the at-rest substitute ``M`` would not solve it).
+    ``solver``: ``Dense()`` or ``BlockTridiagonal(layout)``; ``const``:
+    ``assembly.constant_matrices`` of its storage, if computed already (a sweep does it once,
+    outside its loop). ``tol``: the largest acceptable estimated relative error
+    (``status.NEAR_SINGULAR`` above). Frequency-dependent elements are evaluated at each
+    harmonic's ``w_k``; non-finite matrices of theirs (outside a table of theirs) set
+    ``status.OUT_OF_TABLE``.
     """
     from ..assembly import (
         add_parts,
@@ -160,7 +186,13 @@ def solve_at_speed(
     # out-of-table bearing coefficients are NaN in traced code (jaxrotor.elements.bearing)
     finite = jnp.all(jnp.isfinite(bearings[0])) & jnp.all(jnp.isfinite(bearings[1]))
     table = st.flag(~finite, st.OUT_OF_TABLE)
-    w = jnp.abs(system.speed_ratios()) * speed
+    general = isinstance(forces, Harmonics)
+    if general:
+        w = jnp.asarray(forces.ratios, dtype=jnp.float64) * speed
+        terms = (forces.static, forces.rate, forces.inertial)
+    else:
+        w = jnp.abs(system.speed_ratios()) * speed
+        terms = (forces,)
     if layout is None:
         pad, to_storage, from_storage = None, (lambda f: f), (lambda x: x)
     else:
@@ -169,7 +201,7 @@ def solve_at_speed(
     lateral = lateral_mask(system, layout)
     by_frequency = bool(frequency_kinds(system))  # static: without them, nothing is traced
 
-    def one(wk, fk):
+    def one(wk, *fk):
         mats_k, code = mats, None
         if by_frequency:  # the frequency-dependent elements at this harmonic's w_k
             parts = frequency_matrices(system, speed, wk, layout)
@@ -180,15 +212,21 @@ def solve_at_speed(
         bound = stiffness_bound(mats_k, wk, at_rest=True)
         if pad is not None:
             bound = jnp.where(wk == 0, bound + pad, bound)
-        sol = linear_solve(solver, d, to_storage(wk**2 * fk)[..., None], bound, lateral, tol)
+        if general:
+            rhs = fk[0] + wk * fk[1] + wk**2 * fk[2]
+            static = st.flag((wk == 0) & jnp.any(fk[0] != 0), st.NEAR_SINGULAR)
+            code = static if code is None else code | static
+        else:
+            rhs = wk**2 * fk[0]
+        sol = linear_solve(solver, d, to_storage(rhs)[..., None], bound, lateral, tol)
         z = from_storage(sol.value[..., 0])
         out = z, sol.backward_error[0], sol.pivot_ratio[0], sol.error_estimate[0], sol.status[0]
         return out if code is None else (*out[:4], out[4] | code)
 
     if w.shape[0] == 1:  # one harmonic: no vmap (less to trace and lower)
-        out = tuple(x[None] for x in one(w[0], forces[0]))
+        out = tuple(x[None] for x in one(w[0], *(f[0] for f in terms)))
     else:
-        out = jax.vmap(one)(w, forces)
+        out = jax.vmap(one)(w, *terms)
     return SpeedSolution(*out[:4], out[4] | table)
 
 
