@@ -73,6 +73,45 @@ def gear_mesh_element(
     return stiffness * hh, damping * hh
 
 
+def mesh_deflection_force(
+    base_radius_1: ArrayLike,
+    base_radius_2: ArrayLike,
+    pressure_angle: ArrayLike,
+    center_angle: ArrayLike,
+    stiffness: ArrayLike,
+    damping: ArrayLike,
+    flank_sign: ArrayLike,
+) -> tuple[jax.Array, jax.Array]:
+    """``(f0, f1)`` (6,) complex: the force of a prescribed mesh deflection, per unit amplitude.
+
+    A geometric deviation of the mesh adds a prescribed deflection ``epsilon(t)`` along the line
+    of action to the elastic one, so that the tooth compression is ``delta = h . q + epsilon``
+    (``h`` from ``mesh_vector``). The mesh force ``W = k_m delta + c_m delta'`` acts on the mesh
+    DOFs as ``-W h`` (the generalised force of the mesh potential ``k_m delta^2 / 2``, minus its
+    gradient in ``q``), of which ``-(k_m h h^T q + c_m h h^T q')`` is the element's ``K`` and
+    ``C`` (seed Eq. A.4). What is left is the excitation ``-h (k_m epsilon + c_m epsilon')``;
+    for ``epsilon = Re(E e^{i w t})`` its complex amplitude is ``(f0 + w f1) E`` with::
+
+        f0 = -k_m h,        f1 = -i c_m h
+
+    on ``[u1, v1, u2, v2, theta_z1, theta_z2]``. Two sources
+    (``jaxrotor.analysis.gear_excitation``):
+
+    * runout: a gear's geometric centre (its base circle's centre) at ``e_j(t)`` from its shaft
+      axis, turning with the shaft, so the base-circle centre of gear j is at ``x_j + e_j`` and
+      Eq. A.4's ``n . (x1 - x2)`` becomes ``n . (x1 + e_1 - x2 - e_2)``:
+      ``epsilon = n . (e_1 - e_2)``. Neglected: the tangent point's slide along the line of
+      action (no compression, first order) and the change of the torque arm ``r_b`` by the
+      eccentricity's normal component, a torque ``W_s e`` that is ``W_s / (k_m r_b)`` (~1e-4
+      for industrial meshes) of the force kept;
+    * static transmission error ``e(t)`` (unloaded, geometric: profile and spacing deviations,
+      tip relief), positive where it removes compression: ``W = k_m (delta - e) + c_m (delta'
+      - e')`` (Ozguven & Houser, J. Sound Vib. 121 (1988) 383), so ``epsilon = -e``.
+    """
+    h = mesh_vector(base_radius_1, base_radius_2, pressure_angle, center_angle, flank_sign)
+    return -stiffness * h + 0j, -1j * damping * h
+
+
 @pytree_dataclass(meta=("driving_shaft", "driving_node", "driven_shaft", "driven_node"))
 class GearMesh:
     """External spur gear mesh between a driving gear and a driven gear (seed Eq. A.4).
@@ -216,6 +255,25 @@ class GearMeshKind(ElementKind):
             p["flank"],
         )
         return {"K": k, "C": c}
+
+    def deflection_force(self, p: Mapping[str, Any]) -> tuple[jax.Array, jax.Array]:
+        """``(f0, f1)`` of ``mesh_deflection_force`` for ONE element's ``params`` and
+        ``constants``: the force ``(f0 + w f1) E`` on ``element_dofs`` of a prescribed mesh
+        deflection ``Re(E e^{i w t})`` (runout, transmission error)."""
+        return mesh_deflection_force(
+            p["driving_base_radius"],
+            p["driven_base_radius"],
+            p["pressure_angle"],
+            p["center_angle"],
+            p["stiffness"],
+            p["damping"],
+            p["flank"],
+        )
+
+    def line_of_action(self, p: Mapping[str, Any]) -> jax.Array:
+        """The unit vector ``n = (cos psi, sin psi)`` along which the deflection is measured."""
+        psi = line_of_action_angle(p["pressure_angle"], p["center_angle"], p["flank"])
+        return jnp.stack([jnp.cos(psi), jnp.sin(psi)])
 
     def uncouple(self, item: GearMesh) -> None:
         return None
