@@ -36,6 +36,8 @@ from . import units as units  # noqa: E402
 from ._validate import FieldError as FieldError  # noqa: E402
 from ._version import __version__ as __version__  # noqa: E402
 from .analysis import transient as transient  # noqa: E402
+from .analysis.gear_excitation import GearResponse as GearResponse  # noqa: E402
+from .analysis.gear_excitation import gear_response as gear_response  # noqa: E402
 from .analysis.harmonic import Response as Response  # noqa: E402
 from .analysis.harmonic import SingularResponseError as SingularResponseError  # noqa: E402
 from .analysis.harmonic import unbalance_response as unbalance_response  # noqa: E402
@@ -69,6 +71,8 @@ from .model.components import InterShaftBearing as InterShaftBearing  # noqa: E4
 from .model.components import Material as Material  # noqa: E402
 from .model.components import Shaft as Shaft  # noqa: E402
 from .model.components import Unbalance as Unbalance  # noqa: E402
+from .model.excitations import GearRunout as GearRunout  # noqa: E402
+from .model.excitations import TransmissionError as TransmissionError  # noqa: E402
 from .model.system import DOF_NAMES as DOF_NAMES  # noqa: E402
 from .model.system import System as System  # noqa: E402
 

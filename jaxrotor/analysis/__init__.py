@@ -2,6 +2,8 @@
 ``jaxrotor.solve``.
 
 * ``harmonic``: the multi-frequency unbalance response over a speed grid (``Response``);
+* ``gear_excitation``: gear runout and static transmission error with unbalances, as more
+  harmonics of the same solve (``gear_response``: mesh force, dynamic factor, bearing forces);
 * ``orbits``: exact orbit radii of multi-harmonic responses;
 * ``modal``: damped modes, Campbell diagram, critical speeds, torsional frequencies;
 * ``statics``: the static state (gravity, gear-mesh loads; deflections, reactions, journal

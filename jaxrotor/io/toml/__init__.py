@@ -23,7 +23,9 @@ Submodules: ``locate`` (``ModelFileError`` and the line locator), ``sections`` (
 format and their keys, element tables from the element kinds' schemas), ``fields`` (reading one
 table's values), ``read`` (``load``, ``loads``, the model-level sections), ``write`` (``dumps``,
 ``save``), ``compare`` (``differences``), ``api617`` (the ``[api617]`` tables of the API 617
-analysis: ``load_api617``, ``loads_api617``, ``dumps_api617``).
+analysis: ``load_api617``, ``loads_api617``, ``dumps_api617``), ``gear_excitation`` (the
+``[[gear_runout]]`` and ``[[transmission_error]]`` tables: ``load_gear_excitations``,
+``loads_gear_excitations``, ``dumps_gear_excitations``).
 """
 
 from __future__ import annotations
@@ -32,6 +34,10 @@ from .api617 import dumps_api617 as dumps_api617
 from .api617 import load_api617 as load_api617
 from .api617 import loads_api617 as loads_api617
 from .compare import differences as differences
+from .gear_excitation import GearExcitations as GearExcitations
+from .gear_excitation import dumps_gear_excitations as dumps_gear_excitations
+from .gear_excitation import load_gear_excitations as load_gear_excitations
+from .gear_excitation import loads_gear_excitations as loads_gear_excitations
 from .locate import ModelFileError as ModelFileError
 from .read import MAX_NESTING as MAX_NESTING
 from .read import load as load
