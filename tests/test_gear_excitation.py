@@ -13,7 +13,7 @@ bearings with cross-coupling, a damped mesh; the driven shaft counter-rotating a
 * scipy's DOP853 integration of the same equations, forces written out from the same
   definitions in real time, started ON the numpy steady state (so no transient of the free
   modes needs to decay: their stiffness, up to 1.2e4 rad/s, would cost 1e5 steps), over one
-  common period; the harmonics fitted from it must agree with both.
+  driver revolution; the harmonics fitted from it must agree with both.
 
 Error model of the time-domain comparison (relative to the largest amplitude of the compared
 signal; per harmonic, times that over the harmonic's own size):
@@ -62,7 +62,7 @@ UNBALANCES = (("driver", 1, 2.0e-3, 0.0), ("driven", 1, 2.0e-4, 0.7))
 RUNOUTS = (("driving", 6e-6, 0.4), ("driven", 4e-6, -1.1))  # gear, e (m), angle (rad)
 TE_AMPS, TE_PHASES = (1.5e-6, 0.5e-6), (0.3, -0.8)  # m, rad; harmonics 1, 2 of the mesh
 NODES = [("driver", 1), ("driven", 1)]  # the gears: every harmonic > 1e-3 of the largest
-PERIOD = 2 * np.pi / 50.0  # s: every frequency is a multiple of 50 rad/s
+WINDOW = 2 * np.pi / SPEED  # s: one driver revolution (the fit separates 100 ... 1400 rad/s)
 RTOL = 1e-12  # DOP853 relative tolerance
 
 
@@ -164,7 +164,7 @@ def numpy_harmonics(system, driven_sense: float = -1.0):
 
 
 def time_domain(system, harmonics, rtol: float = RTOL):
-    """DOP853 of ``M q'' + (C + G) q' + K q = f(t)`` over one common period, from the state of
+    """DOP853 of ``M q'' + (C + G) q' + K q = f(t)`` over one driver revolution, from the state of
     ``harmonics`` at t = 0; forces from their definitions. Samples of q and the mesh force."""
     M, K, C, G = (np.asarray(x) for x in jr.assemble(system, SPEED))
     n = M.shape[0]
@@ -202,9 +202,9 @@ def time_domain(system, harmonics, rtol: float = RTOL):
     y0 = sum(np.real(np.r_[z, 1j * w * z]) for w, z, _ in harmonics)
     scale = np.abs(y0[:n]).max()
     atol = np.r_[np.full(n, rtol * scale), np.full(n, rtol * scale * 2 * Z1 * SPEED)]
-    sol = solve_ivp(rhs, (0.0, PERIOD), y0, "DOP853", rtol=rtol, atol=atol, dense_output=True)
+    sol = solve_ivp(rhs, (0.0, WINDOW), y0, "DOP853", rtol=rtol, atol=atol, dense_output=True)
     assert sol.success, sol.message
-    t = np.linspace(0.0, PERIOD, 1601)
+    t = np.linspace(0.0, WINDOW, 801)
     y = sol.sol(t)
     q, dq = y[:n].T, y[n:].T
     eps, deps = deflection(t)

@@ -241,7 +241,7 @@ class GearResponse:
     def peak_mesh_force(self, mesh: int = 0) -> jax.Array:
         """(n_speeds,) ``max_t W_dyn(t)`` (N): each phase-locked group maximised over its cycle
         exactly, groups added (independent phases; module docstring)."""
-        return _peak_over_groups(self.mesh_force(mesh), self.groups, self.orders, sign=1.0)
+        return _extremes(self.mesh_force(mesh), self.groups, self.orders)[0]
 
     def dynamic_factor(self, torque: ArrayLike, mesh: int = 0, *, throw: bool = True) -> jax.Array:
         """(n_speeds,) ``K_v = max_t (W_s + W_dyn(t)) / W_s``, ``W_s = T_1 / r_b1`` (N) the static
@@ -276,7 +276,7 @@ class GearResponse:
     def contact_margin(self, torque: ArrayLike, mesh: int = 0) -> jax.Array:
         """(n_speeds,) ``min_t (W_s + W_dyn(t)) / W_s``: > 0 while the teeth stay in contact."""
         ws = self.static_mesh_force(torque, mesh)
-        low = _peak_over_groups(self.mesh_force(mesh), self.groups, self.orders, sign=-1.0)
+        low = _extremes(self.mesh_force(mesh), self.groups, self.orders)[1]
         return 1.0 - low / ws
 
     def bearing_forces(self, index: int) -> jax.Array:
@@ -350,7 +350,12 @@ def _trig_max(c: jax.Array, orders: np.ndarray, n_grid: int = 32, n_newton: int 
     return f(lax.stop_gradient(t), c)
 
 
-@partial(jax.jit, static_argnames=("groups", "orders", "sign"))
+@partial(jax.jit, static_argnames=("groups", "orders"))
+def _extremes(forces: jax.Array, groups: tuple, orders: tuple) -> tuple[jax.Array, jax.Array]:
+    """``(max_t W(t), max_t -W(t))`` of ``_peak_over_groups`` (one compiled program)."""
+    return tuple(_peak_over_groups(forces, groups, orders, s) for s in (1.0, -1.0))
+
+
 def _peak_over_groups(forces: jax.Array, groups: tuple, orders: tuple, sign: float) -> jax.Array:
     """``max_t sign * sum_k Re(F_k e^{i w_k t})`` for (..., n_h) complex ``forces``: the sum over
     groups of each group's maximum (a one-harmonic group: ``|F|``)."""
