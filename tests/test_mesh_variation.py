@@ -1,0 +1,254 @@
+"""Mesh-stiffness variation (jaxrotor.analysis.mesh_variation): Hill's method against the Mathieu
+equation's closed form and a monodromy matrix, and the harmonic-balance response of a geared
+pair against time integration, converging in the order."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from helpers import EPS
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+import jaxrotor as jr
+from jaxrotor.analysis import mesh_variation as mv
+from jaxrotor.model.excitations import MeshStiffnessVariation
+
+W0 = 100.0  # rad/s: the Mathieu oscillator's natural frequency
+EPS_M = 0.1  # relative stiffness variation: x'' + W0^2 (1 + EPS_M cos(W t)) x = 0
+
+
+def _hill_unstable(w: float, order: int) -> bool:
+    lam, central = mv.floquet_exponents(
+        [[1.0]], [[0.0]], [[W0**2]], [[1.0]], [W0**2 * EPS_M / 2], w, order
+    )
+    lam = lam[central]
+    return bool(lam.real.max() > 1e-9 * np.abs(lam).max())
+
+
+def _monodromy_unstable(w: float) -> bool:
+    """|Floquet multiplier| > 1 from the monodromy matrix (DOP853 over one period)."""
+    period = 2 * np.pi / w
+
+    def rhs(t, y):
+        return [y[1], -(W0**2) * (1 + EPS_M * np.cos(w * t)) * y[0]]
+
+    cols = [
+        solve_ivp(rhs, (0, period), y0, "DOP853", rtol=1e-13, atol=1e-15).y[:, -1]
+        for y0 in ([1.0, 0.0], [0.0, W0])
+    ]
+    phi = np.stack(cols, 1) @ np.diag([1.0, 1.0 / W0])
+    return bool(np.abs(np.linalg.eigvals(phi)).max() > 1 + 1e-9)
+
+
+def _boundary(unstable, lo: float, hi: float, n: int = 60) -> float:
+    """Bisection between a stable ``lo`` side and an unstable ``hi`` side (or vice versa)."""
+    s_lo = unstable(lo)
+    assert unstable(hi) != s_lo
+    for _ in range(n):
+        mid = 0.5 * (lo + hi)
+        if unstable(mid) == s_lo:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def _series_boundaries() -> tuple[float, float]:
+    """The first instability tongue of the Mathieu equation in closed form: with ``z = W t / 2``
+    the equation is ``x'' + (a - 2 q cos 2z) x = 0``, ``a = 4 W0^2 / W^2``, ``q = -a EPS_M / 2``;
+    its boundaries are the characteristic values ``a_1(q)``, ``b_1(q)`` (DLMF 28.6.1-2):
+    ``1 +- q - q^2/8 -+ q^3/64 - q^4/1536 +- 11 q^5/36864 + O(q^6)``."""
+
+    def a1(a, sign):
+        q = a * EPS_M / 2
+        return 1 + sign * q - q**2 / 8 - sign * q**3 / 64 - q**4 / 1536 + sign * 11 * q**5 / 36864
+
+    out = []
+    for sign in (1.0, -1.0):
+        a = brentq(lambda a, s=sign: a - a1(a, s), 0.5, 1.5, xtol=1e-15)
+        out.append(2 * W0 / np.sqrt(a))
+    return min(out), max(out)
+
+
+def test_mathieu_instability_boundary_matches_closed_form_and_monodromy():
+    """Error model: the series omits O(q^6) (|q| = 0.05: ~1.6e-8; its q^6 coefficient is 8e-5,
+    so the boundary is good to ~1e-12 relative). The monodromy's DOP853 tolerance 1e-13 over
+    one period moves the multipliers by ~1e-12 and the bisection stops at 2^-40 of the bracket:
+    it must agree to 1e-9. Hill's method of order 4 has converged in the order (the ladder's
+    error falls by ~EPS_M / 8 per order), but at a boundary the two Floquet exponents coalesce
+    (a Jordan block), and the QZ eigenvalues of a double eigenvalue are perturbed by
+    ~sqrt(eps) |lambda| (Wilkinson), so where the real part crosses the 1e-9 threshold is known
+    to ~sqrt(eps) = 1.5e-8 relative: asserted within 1e-7. The first-order closed form
+    ``a = 1 +- q`` (two-term harmonic balance) misses the boundary by ``q^2 / 8`` (asserted
+    > 1e-6, so the comparison can fail)."""
+    lo, hi = _series_boundaries()
+    centre = 2 * W0
+    for ref, start in ((lo, 0.9 * centre), (hi, 1.1 * centre)):
+        hill = _boundary(lambda w: _hill_unstable(w, 4), start, centre)
+        mono = _boundary(_monodromy_unstable, start, centre, n=40)
+        assert abs(hill - ref) <= 1e-7 * ref, (hill, ref)
+        assert abs(mono - ref) <= 1e-9 * ref, (mono, ref)
+    q_hi = brentq(lambda a: a - (1 - a * EPS_M / 2), 0.5, 1.5)  # a = 1 - q: the upper W
+    crude = 2 * W0 / np.sqrt(q_hi)
+    assert abs(crude - hi) > 1e-6 * hi
+
+
+# ------------------------------------------------------------------ the geared pair
+#: k_1, k_2 (fractions of the mean mesh stiffness) and phases of the stiffness variation.
+K_FRAC, K_PHASES = (0.2, 0.05), (0.0, 0.6)
+P_REF = 6  # order of the independent numpy harmonic balance that starts the integration
+
+
+def _variation(tg):
+    return MeshStiffnessVariation(0, tg.Z1, [f * tg.KM for f in K_FRAC], list(K_PHASES))
+
+
+def _numpy_ladder(tg, system, order):
+    """Independent harmonic balance in numpy: ``[(nu_p, Z_p)]`` of both shafts' ladders (their
+    forces from ``tg.numpy_harmonics``: F = D Z), dense solves of size (2 order + 1) n."""
+    M, K, C, G = (np.asarray(x) for x in jr.assemble(system, tg.SPEED))
+    _, hv, mesh, _ = tg._geometry(system)
+    n = M.shape[0]
+    h = np.zeros(n)
+    h[mesh] = hv
+    H = np.outer(h, h)
+    kap = 0.5 * np.array(K_FRAC) * tg.KM * np.exp(1j * np.array(K_PHASES))
+    w_m = tg.Z1 * tg.SPEED
+    L = 2 * order + 1
+    ps = np.arange(-order, order + 1)
+    ref, _ = tg.numpy_harmonics(system)
+    out = []
+    for w, z, eps in ref[:2]:  # the shafts' harmonics (no TE here)
+        f = (K - w**2 * M + 1j * w * (C + G)) @ z
+        A = np.zeros((L * n, L * n), complex)
+        rhs = np.zeros((L, n), complex)
+        for i, p in enumerate(ps):
+            nu = w + p * w_m
+            A[i * n : (i + 1) * n, i * n : (i + 1) * n] = K - nu**2 * M + 1j * nu * (C + G)
+            for d in (1, 2):
+                for kk, j in ((kap[d - 1], i - d), (np.conj(kap[d - 1]), i + d)):
+                    if 0 <= j < L:
+                        A[i * n : (i + 1) * n, j * n : (j + 1) * n] += kk * H
+            if p == 0:
+                rhs[i] = f
+            elif abs(p) <= 2:
+                rhs[i] = -(kap[p - 1] if p > 0 else np.conj(kap[-p - 1])) * eps * h
+        zz = np.linalg.solve(A, rhs.ravel()).reshape(L, n)
+        out += [(w + p * w_m, zz[i]) for i, p in enumerate(ps)]
+    return out
+
+
+def _time_domain(tg, system, ladder, rtol):
+    """DOP853 over one driver revolution with ``K(t) = K + dk(t) h h^T`` and the runout force
+    ``-h (k_m(t) eps + c_m eps')`` (the forces of test_gear_excitation but the TE), started on
+    the state of ``ladder``."""
+    M, K, C, G = (np.asarray(x) for x in jr.assemble(system, tg.SPEED))
+    n = M.shape[0]
+    minv = np.linalg.inv(M)
+    nvec, hv, mesh, omega = tg._geometry(system)
+    h = np.zeros(n)
+    h[mesh] = hv
+    mh = minv @ h
+    w_m = tg.Z1 * tg.SPEED
+    amps, phs = np.array(K_FRAC) * tg.KM, np.array(K_PHASES)
+    unb = [(system.dof(s, nd, "u"), omega[s], me, ph) for s, nd, me, ph in tg.UNBALANCES]
+    run = [
+        ((omega["driver"], 1.0) if g == "driving" else (omega["driven"], -1.0), e, a)
+        for g, e, a in tg.RUNOUTS
+    ]
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ K, -minv @ (C + G)]])
+
+    def rhs(t, y):
+        dk = amps[0] * np.cos(w_m * t + phs[0]) + amps[1] * np.cos(2 * w_m * t + phs[1])
+        eps = deps = 0.0
+        for (om, sign), e, ang in run:
+            a = ang + om * t
+            eps += sign * e * (nvec[0] * np.cos(a) + nvec[1] * np.sin(a))
+            deps += sign * e * om * (-nvec[0] * np.sin(a) + nvec[1] * np.cos(a))
+        f = np.zeros(n)
+        for iu, om, me, ph in unb:
+            f[iu] += me * om**2 * np.cos(ph + om * t)
+            f[iu + 1] += me * om**2 * np.sin(ph + om * t)
+        acc = minv @ f - mh * (dk * (h @ y[:n]) + (tg.KM + dk) * eps + tg.CM * deps)
+        return A @ y + np.r_[np.zeros(n), acc]
+
+    y0 = sum(np.real(np.r_[z, 1j * nu * z]) for nu, z in ladder)
+    scale = np.abs(y0[:n]).max()
+    atol = np.r_[np.full(n, rtol * scale), np.full(n, rtol * scale * 4 * w_m)]
+    t_end = 2 * np.pi / tg.SPEED
+    sol = solve_ivp(rhs, (0, t_end), y0, "DOP853", rtol=rtol, atol=atol, dense_output=True)
+    assert sol.success
+    t = np.linspace(0, t_end, 801)
+    return t, sol.sol(t)[:n].T
+
+
+def _fit(t, x, freqs):
+    basis = np.concatenate([np.cos(np.outer(t, freqs)), -np.sin(np.outer(t, freqs))], axis=1)
+    coef, *_ = np.linalg.lstsq(basis, x, rcond=None)
+    gain = np.sqrt(t.size) / np.linalg.svd(basis, compute_uv=False).min()
+    return coef[: len(freqs)] + 1j * coef[len(freqs) :], gain
+
+
+def _real_amplitudes(pairs, freqs):
+    """Amplitude at each positive frequency of ``sum Re(Z e^{i nu t})``: Z at +f, conj at -f."""
+    out = np.zeros((len(freqs), *np.shape(pairs[0][1])), complex)
+    for nu, z in pairs:
+        i = int(np.argmin(np.abs(freqs - abs(nu))))
+        assert abs(freqs[i] - abs(nu)) < 1e-6
+        out[i] += z if nu > 0 else np.conj(z)
+    return out
+
+
+@pytest.fixture(scope="module")
+def pair():
+    import test_gear_excitation as tg
+
+    system = tg.geared_pair()
+    ladder = _numpy_ladder(tg, system, P_REF)
+    freqs = np.unique(np.round(np.abs([nu for nu, _ in ladder]), 9))
+    t, q = _time_domain(tg, system, ladder, 1e-12)
+    _, q_loose = _time_domain(tg, system, ladder, 1e-10)
+    return dict(tg=tg, system=system, ladder=ladder, freqs=freqs, t=t, q=(q, q_loose))
+
+
+def test_harmonic_balance_converges_in_the_order_to_time_integration(pair):
+    """The time-domain fit (started on the order-6 numpy balance; error: the whole difference
+    to the run at 100 x the tolerance, plus the neglected order-7 harmonics, which the edge
+    harmonics of order 6 bound) agrees with the order-6 numpy balance; jaxrotor's balance of
+    order P converges to it: the error falls with P, and at P = 3 it is within 10 x the
+    truncation indicator (the edge harmonics' relative size, a geometric ladder's next term is
+    smaller) plus the time-domain bound."""
+    tg, system, freqs = pair["tg"], pair["system"], pair["freqs"]
+    iu = system.dof("driven", 1, "u")
+    rows = [iu, iu + 1]
+    (q, q_loose), t = pair["q"], pair["t"]
+    x, gain = _fit(t, q[:, rows], freqs)
+    x_l, _ = _fit(t, q_loose[:, rows], freqs)
+    scale = np.abs(x).max()
+    ref = _real_amplitudes([(nu, z[rows]) for nu, z in pair["ladder"]], freqs)
+    edge = max(np.abs(z[rows]).max() for nu, z in pair["ladder"][:: 2 * P_REF]) / scale
+    td_bound = np.abs(x - x_l).max() / scale + gain * edge
+    assert np.abs(x - ref).max() / scale <= td_bound + 16 * EPS
+    ex = tg.excitations()
+    errs, truncs = [], []
+    for order in (1, 2, 3):
+        resp = mv.parametric_response(
+            system,
+            [tg.SPEED],
+            _variation(tg),
+            unbalances=ex["unbalances"],
+            runouts=ex["runouts"],
+            order=order,
+            throw=False,
+        )
+        nu = np.asarray(resp.frequencies())[0]
+        z = np.asarray(resp.amplitudes)[0][..., rows]
+        got = _real_amplitudes(
+            [(nu[k, j], z[k, j]) for k in range(2) for j in range(nu.shape[1])], freqs
+        )
+        errs.append(np.abs(got - x).max() / scale)
+        truncs.append(float(np.asarray(resp.truncation)[0]))
+        assert not bool(np.asarray(resp.unstable)[0])
+    assert errs[0] > errs[1] > errs[2], errs
+    assert errs[2] <= 10 * truncs[2] + td_bound, (errs, truncs, td_bound)
