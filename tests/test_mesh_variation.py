@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import EPS
+from helpers import EPS, replace_leaf
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
@@ -76,18 +76,18 @@ def test_mathieu_instability_boundary_matches_closed_form_and_monodromy():
     so the boundary is good to ~1e-12 relative). The monodromy's DOP853 tolerance 1e-13 over
     one period moves the multipliers by ~1e-12 and the bisection stops at 2^-40 of the bracket:
     it must agree to 1e-9. Hill's method of order 4 has converged in the order (the ladder's
-    error falls by ~EPS_M / 8 per order), but at a boundary the two Floquet exponents coalesce
-    (a Jordan block), and the QZ eigenvalues of a double eigenvalue are perturbed by
-    ~sqrt(eps) |lambda| (Wilkinson), so where the real part crosses the 1e-9 threshold is known
-    to ~sqrt(eps) = 1.5e-8 relative: asserted within 1e-7. The first-order closed form
-    ``a = 1 +- q`` (two-term harmonic balance) misses the boundary by ``q^2 / 8`` (asserted
-    > 1e-6, so the comparison can fail)."""
+    error falls by ~EPS_M / 8 per order); near a boundary the two Floquet exponents nearly
+    coalesce, so the QZ rounding of their real parts is amplified to ~eps ||A|| / gap, with the
+    gap ~ sqrt(distance to the boundary): it exceeds the 1e-9 threshold only within ~1e-13 of
+    the boundary. So it must agree to 1e-9 too. The first-order closed form ``a = 1 +- q``
+    (two-term harmonic balance) misses the boundary by ``q^2 / 8`` (asserted > 1e-6, so the
+    comparison can fail)."""
     lo, hi = _series_boundaries()
     centre = 2 * W0
     for ref, start in ((lo, 0.9 * centre), (hi, 1.1 * centre)):
         hill = _boundary(lambda w: _hill_unstable(w, 4), start, centre)
         mono = _boundary(_monodromy_unstable, start, centre, n=40)
-        assert abs(hill - ref) <= 1e-7 * ref, (hill, ref)
+        assert abs(hill - ref) <= 1e-9 * ref, (hill, ref)
         assert abs(mono - ref) <= 1e-9 * ref, (mono, ref)
     q_hi = brentq(lambda a: a - (1 - a * EPS_M / 2), 0.5, 1.5)  # a = 1 - q: the upper W
     crude = 2 * W0 / np.sqrt(q_hi)
@@ -240,6 +240,7 @@ def test_harmonic_balance_converges_in_the_order_to_time_integration(pair):
             unbalances=ex["unbalances"],
             runouts=ex["runouts"],
             order=order,
+            stability=False,  # (the next test covers it)
             throw=False,
         )
         nu = np.asarray(resp.frequencies())[0]
@@ -249,6 +250,57 @@ def test_harmonic_balance_converges_in_the_order_to_time_integration(pair):
         )
         errs.append(np.abs(got - x).max() / scale)
         truncs.append(float(np.asarray(resp.truncation)[0]))
-        assert not bool(np.asarray(resp.unstable)[0])
     assert errs[0] > errs[1] > errs[2], errs
     assert errs[2] <= 10 * truncs[2] + td_bound, (errs, truncs, td_bound)
+
+
+def test_parametric_instability_is_raised_and_matches_the_monodromy(pair):
+    """A lightly damped mesh (c_m = 300 N s/m) with k_1 = 0.5 k_bar at 1900 rad/s (7 x 1900 =
+    13300 rad/s, about twice the mesh mode's 7150 rad/s): the principal parametric resonance.
+    ``parametric_response`` raises; with ``throw=False`` it flags the speed and reports the
+    growth rate, which the monodromy matrix of the free equations (DOP853 over one mesh period,
+    rtol 1e-12: multipliers to ~1e-11, so the rate to ~1e-11 / T) confirms within what Hill's
+    order 3 leaves out (bounded by its change from order 2); 300 rad/s is stable. Before the
+    fundamental-strip selection of ``floquet_exponents``, an edge artefact (145.2 1/s at
+    |Im| ~ 2.5 w_m) was reported here instead of the true 141.6 1/s."""
+    tg = pair["tg"]
+    system = replace_leaf(tg.geared_pair(), ".gears[0].damping", 300.0)
+    var = MeshStiffnessVariation(0, tg.Z1, [0.5 * tg.KM, 0.0], [0.0, 0.0])
+    ex = tg.excitations()
+    kw = dict(unbalances=ex["unbalances"], runouts=ex["runouts"], order=3)  # compiled above
+    with pytest.raises(mv.ParametricInstabilityError, match="1900"):
+        mv.parametric_response(system, [1900.0], var, **kw)
+    resp = mv.parametric_response(system, [300.0, 1900.0], var, throw=False, **kw)
+    assert np.asarray(resp.unstable).tolist() == [False, True]
+    sigma_hill = float(resp.max_real_exponent[1])
+    sigma_2 = float(mv.stability_margin(system, var, np.array([1900.0]), 2)[0][0])
+    # the monodromy matrix of M q'' + (C + G) q' + (K + dk(t) H) q = 0 over T = 2 pi / w_m
+    M, K, C, G = (np.asarray(x) for x in jr.assemble(system, 1900.0))
+    n = M.shape[0]
+    minv = np.linalg.inv(M)
+    _, hv, mesh, _ = tg._geometry(system)
+    h = np.zeros(n)
+    h[mesh] = hv
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ K, -minv @ (C + G)]])
+    B = np.block([[np.zeros((n, n)), np.zeros((n, n))], [-minv @ np.outer(h, h), np.zeros((n, n))]])
+    w_m = tg.Z1 * 1900.0
+    period = 2 * np.pi / w_m
+
+    def rhs(t, y):
+        return (A + 0.5 * tg.KM * np.cos(w_m * t) * B) @ y
+
+    cols = [
+        solve_ivp(rhs, (0, period), e, "DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+        for e in np.eye(2 * n)
+    ]
+    mu = np.abs(np.linalg.eigvals(np.stack(cols, 1))).max()
+    sigma_mono = np.log(mu) / period
+    assert sigma_hill > 0
+    # the ladder converges geometrically (orders 2 -> 3 changed it by 1e-5 relative), so the
+    # last change bounds what order 3 leaves out
+    change = abs(sigma_hill - sigma_2)
+    assert change <= 1e-4 * sigma_hill
+    assert abs(sigma_hill - sigma_mono) <= change + 1e-11 / period, (
+        sigma_hill,
+        sigma_mono,
+    )

@@ -182,9 +182,10 @@ def floquet_exponents(
 
     Linearised with ``Y_p = (lambda + i p w_m) Z_p``: ``lambda [Z; M Y] = [Y - i p w_m Z;
     -K Z - C Y - i p w_m M Y - H sum_n kappa_n Z_{p-n}]``, a generalised eigenproblem of size
-    ``2 n (2P+1)`` (scipy's QZ). ``central``: whether the eigenvector's energy (``|Z|^2``) is
-    mostly (> 1/2) in ``|p| < P``: those eigenvalues are the converged Floquet exponents (each
-    one shifted by ``i p w_m`` for the central p); the rest are truncation artefacts.
+    ``2 n (2P+1)`` (scipy's QZ). ``central``: the representatives in the fundamental strip
+    ``|Im lambda| <= w_m / 2`` whose eigenvector's energy (``|Z|^2``) is mostly (> 1/2) in
+    ``|p| < P``: the converged Floquet exponents (each appears shifted by ``i p w_m`` for every
+    p); the rest are copies or truncation artefacts (near ``|Im| ~ P w_m``, moving with P).
     """
     M, C, K, H = (np.asarray(x, dtype=np.complex128) for x in (M, C, K, H))
     kappa = np.atleast_1d(np.asarray(kappa, dtype=np.complex128))
@@ -210,7 +211,10 @@ def floquet_exponents(
     energy = np.stack([np.sum(np.abs(vec[2 * n * i : 2 * n * i + n]) ** 2, 0) for i in range(L)])
     inner = energy[1:-1].sum(0) if L > 2 else energy[order : order + 1].sum(0)
     central = inner > 0.5 * energy.sum(0)
-    return lam, central & np.isfinite(lam)
+    # one representative per exponent: the fundamental strip |Im lambda| <= w_m / 2 (the
+    # truncation artefacts sit near the ladder's edge, |Im| ~ P w_m, and move with P)
+    strip = np.abs(lam.imag) <= 0.5 * w_m * (1 + 1e-6)
+    return lam, central & strip & np.isfinite(lam)
 
 
 def parametric_response(
@@ -304,14 +308,6 @@ def parametric_response(
             tol=singular_tol,
             error_estimate=np.asarray(err),
         )
-        bad = np.flatnonzero(trunc > truncation_tol)
-        if bad.size:
-            raise ValueError(
-                f"parametric_response: the harmonic-balance ladder of order {order} is not "
-                f"converged at {bad.size} speed(s) {np.round(speeds[bad], 3).tolist()[:8]} rad/s "
-                f"(edge harmonics {trunc[bad].max():.2e} of the largest > truncation_tol "
-                f"{truncation_tol:.1e}); raise the order."
-            )
         if unstable is not None and np.any(unstable):
             bad = np.flatnonzero(unstable)
             raise ParametricInstabilityError(
@@ -320,6 +316,14 @@ def parametric_response(
                 f"{np.round(speeds[bad], 3).tolist()[:8]} rad/s: the periodic response does not "
                 f"exist there (the motion grows). Add damping, reduce the stiffness variation, "
                 f"or move the speed; throw=False returns the values with `unstable`."
+            )
+        bad = np.flatnonzero(trunc > truncation_tol)
+        if bad.size:
+            raise ValueError(
+                f"parametric_response: the harmonic-balance ladder of order {order} is not "
+                f"converged at {bad.size} speed(s) {np.round(speeds[bad], 3).tolist()[:8]} rad/s "
+                f"(edge harmonics {trunc[bad].max():.2e} of the largest > truncation_tol "
+                f"{truncation_tol:.1e}); raise the order."
             )
     return resp
 
@@ -333,9 +337,11 @@ def stability_margin(
     eigenvalues' rounding, ``n eps ||A||``, is far below it)."""
     from ..assembly import assemble
 
-    H, _ = _mesh_matrix(system, variation)
-    H = np.asarray(H)
-    kappa = np.asarray(_kappa(variation))
+    m = _mesh_data(system, variation.mesh)  # on the host: no small programs to compile
+    h = np.zeros(system.n_dof)
+    h[m["idx"]] = np.asarray(m["h"])
+    H = np.outer(h, h)
+    kappa = 0.5 * np.asarray(variation.amplitudes) * np.exp(1j * np.asarray(variation.phases))
     k1 = system.shaft_index(system.gears[variation.mesh].driving_shaft)
     r1 = abs(float(system.speed_ratios()[k1]))
     out, flag = [], []
