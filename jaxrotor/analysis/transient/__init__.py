@@ -15,8 +15,9 @@ r"""Transient analyses: run-up and coast-down through the criticals, torsional s
 Both run one compiled implicit integrator (``integrator``, a ``lax.scan``): Newmark's average
 acceleration or Chung & Hulbert's generalised-alpha (``schemes``), a fixed step from the
 highest retained frequency (``schemes.step_size``: relative period error <= ``period_error``),
-samples saved every ``decimate`` steps, the effective matrix factorised once per segment with
-residual corrections to each step's exact matrix, ``jax.checkpoint`` on the scan bodies so
+samples saved every ``decimate`` steps, the effective matrix inverted once per segment and each
+step's exact matrix solved by residual corrections written as products with the segment's
+precomputed matrices (``c + 2`` products a step), ``jax.checkpoint`` on the scan bodies so
 reverse-mode gradients need memory for the saved samples, not for every step. Both take the
 full model or a modal reduction (``reduction``: the first N modes plus the static correction of
 the loads; the reduction's steady-response error is reported).

@@ -13,25 +13,34 @@ gamma) a_n + h gamma a_hat`` (so that ``a_{n+1} = a_hat + Delta / (beta h^2)``, 
 v_hat + gamma Delta / (beta h)``); ``(f - K d - C v)_n`` is carried from the step before.
 
 Factorisation. ``A`` changes every step when the matrices depend on the speed (gyroscopics
-``Omega G``, ``Omega' G``, speed-table bearings). It is factorised once per *segment* (a fixed
+``Omega G``, ``Omega' G``, speed-table bearings). It is inverted once per *segment* (a fixed
 number of saved samples), at the segment's mid-time speed (``A_ref``, LU through
-``jaxrotor.solve.Dense``, whose solve of the identity gives ``A_ref^-1``: each step's solves are
-then single matrix-vector products), and each step solves the exact ``A(t_{n+1})`` by residual
-correction (iterative refinement with the segment's inverse; ``A(t_{n+1}) = A_ref + e G + R^T
-D_S R``, the change of the gyroscopic and speed-dependent terms since the reference)::
+``jaxrotor.solve.Dense``; the inverse carries the derivative ``-A^-1 dA A^-1``), and the
+segment's step matrices are precomputed from it::
 
-    Delta_0 = A_ref^-1 b,   Delta_{i+1} = Delta_i + A_ref^-1 (b - A(t_{n+1}) Delta_i)
+    P = A_ref^-1 B_ref   (b = B_ref x + (the change since the reference), x = (d, v, a[, (f - K
+                          d - C v)_n][, c_{n+1}]): the state, the carried force, the force
+                          coefficients c of f = F c; B_ref with the reference's K, C)
+    H = A_ref^-1 G,   H_S = A_ref^-1 R^T
 
-which contracts by ``rho = |A_ref^-1 (A - A_ref)|`` per correction: the error after ``c``
-corrections is ``rho^(c+1)`` (the inverse's own rounding, ~cond(A) EPS, is corrected the same
-way). ``A(t) Delta`` is a product, never a new factorisation. The
-relative residual ``|b - A Delta|_inf / |b|_inf`` of the last step of every saved sample is
-returned (``residual``, computed at every step for one extra product with ``M``), so the run
-measures how well the segments' factors served. A
-constant ``A`` (no gyroscopics, no speed tables: a torsional model) is factorised once. At least
-one correction is always made, so derivatives with respect to the matrices are exact (the
-factors themselves carry no derivative: ``Dense.init`` stops it, and ``Delta_1`` has the
-implicit derivative ``A^-1 (db - dA Delta)`` when ``A_ref = A``).
+Each step solves the exact ``A(t_{n+1}) = A_ref + E``, ``E = e G + R^T D_S R`` (the change of
+the gyroscopic and speed-dependent terms since the reference), by the fixed-point iteration
+(residual correction written with the precomputed products)::
+
+    Delta_0 = w = P x,   Delta_{i+1} = w + H (g - e Delta_i) + H_S (g_S - D_S R Delta_i)
+
+with ``g``, ``g_S`` the change of the gyroscopic and speed-table terms of ``b`` since the
+reference. It contracts by ``rho = |A_ref^-1 E|`` per correction: the error after ``c``
+corrections is ``rho^(c+1)``. A step costs ``(3 + c) n^2`` (Newmark) or ``(4 + 1 + c) n^2``
+(generalised-alpha: the carried force is updated from the equation of motion, ``(f - K d - C
+v)_{n+1} = (M a_{n+1-alpha_m} - alpha_f (f - K d - C v)_n) / (1 - alpha_f)``, one product with
+``M``) multiply-adds in ``c + 2`` matrix products (before: ``14 n^2`` in ``c + 3``).
+The relative residual ``|b - A(t_{n+1}) Delta|_inf / |b|_inf`` with the exact matrices is
+computed at the last step of every saved sample (``residual``: ``b`` and ``A`` from the matrices
+themselves), so the run measures how well the segments' inverses served, their rounding
+(~cond(A) EPS) included. A constant ``A`` (no gyroscopics, no speed tables: a torsional model)
+is inverted once and needs no correction. Derivatives are those of the iteration (the
+inverse's derivative is exact), which converge to the implicit derivative as the iterates do.
 
 Nonlinear torques (start-up). A generalised force ``E^T tau(E d, E v, t)`` acting on a few DOFs
 (``E``: k x n rows; ``tau_i`` depends on the i-th DOF's angle and speed only) is solved
@@ -89,10 +98,15 @@ class Torque(NamedTuple):
 
 
 class _Segment(NamedTuple):
-    """What a segment's steps share: ``A_ref^-1`` (from ``Dense``'s LU of ``A_ref``), ``A_ref``,
-    the reference speed, rate and speed-dependent part, and ``W = A^-1 E^T`` (torques)."""
+    """What a segment's steps share: ``A_ref^-1`` and the products precomputed from it (``P``,
+    ``H``, ``H_S``), the exact matrices for the samples' residuals (``A_ref``, ``G``, ``M``
+    stacked), the reference speed, rate and speed-dependent part, and ``W = A^-1 E^T``
+    (torques)."""
 
     inverse: jax.Array
+    p: jax.Array
+    h: Any
+    hs: Any
     ops: jax.Array  # (A_ref, G, M) stacked, or (A_ref, M) without gyroscopics
     speed: jax.Array
     accel: jax.Array
@@ -112,13 +126,21 @@ def _small_solve(a: jax.Array, b: jax.Array) -> jax.Array:
     return a[:, k]
 
 
+@jax.custom_jvp
 def _inverse(a: jax.Array) -> jax.Array:
-    """``a^-1`` from ``jaxrotor.solve.Dense``'s LU (no derivative: the steps' residual
-    corrections carry it). Each step's solves are then one product ``a^-1 b``: a few large
-    operations instead of two triangular solves, which is what a ``lax.scan`` step on a CPU is
-    limited by; the corrections against the exact matrix make up for the inverse's rounding."""
+    """``a^-1`` from ``jaxrotor.solve.Dense``'s LU, differentiable: ``d(a^-1) = -a^-1 da a^-1``
+    (``Dense.init`` itself stops the derivative). Each step's solves are then products with the
+    segment's precomputed matrices: a few large operations instead of triangular solves, which
+    is what a ``lax.scan`` step on a CPU is limited by."""
     f = _DENSE.init(a)
     return _DENSE.apply(f, jnp.eye(a.shape[0], dtype=a.dtype))
+
+
+@_inverse.defjvp
+def _inverse_jvp(primals, tangents):
+    (a,), (da,) = primals, tangents
+    x = _inverse(a)
+    return x, -(x @ (da @ x))
 
 
 def integrate(
@@ -132,13 +154,16 @@ def integrate(
     d0: jax.Array,
     v0: jax.Array,
     torque: Torque | None = None,
+    force_matrix: Any = None,
 ) -> tuple[Any, jax.Array]:
     """Integrate from ``(d0, v0)`` at t = 0 over ``plan.n_steps`` steps of ``h``.
 
     ``drive(t) -> (Omega, Omega', theta)`` (None for a speed-independent model), ``force(t,
-    Omega, Omega', theta) -> f`` (n,), ``output(d, v, a, t, Omega) -> pytree`` saved at t = 0 and
-    after every ``decimate`` steps. Returns ``(outputs, residual)``: the outputs stacked
-    ``(n_save + 1, ...)`` and the relative residual ``(n_save,)`` of each sample's last step.
+    Omega, Omega', theta) -> f`` (n,), or the coefficients ``c`` (p,) of ``f = F c`` when the
+    patterns ``force_matrix`` ``F`` (n, p) are given (the segments then precompute ``A^-1 F``);
+    ``output(d, v, a, t, Omega) -> pytree`` saved at t = 0 and after every ``decimate`` steps.
+    Returns ``(outputs, residual)``: the outputs stacked ``(n_save + 1, ...)`` and the relative
+    residual ``(n_save,)`` of each sample's last step.
     """
     am, af, beta, gamma = scheme.alpha_m, scheme.alpha_f, scheme.beta, scheme.gamma
     m0, c0, k0 = scheme.coefficients(h)
@@ -147,9 +172,15 @@ def integrate(
     if torque is not None and ops.varying:
         raise ValueError("integrate: nonlinear torques need speed-independent matrices")
     gyro = ops.gyroscopic
-    # (M, k0 K, k0 C, k0 G): the right-hand side's products in one batched product (a scan
-    # step on a CPU costs about a microsecond per operation, whatever its size)
+    restrict = ops.restrict
+    # the predictors, linear in (v, a): a_hat = a1 v + a2 a, v_hat = b1 v + b2 a, and the
+    # mass term's argument x_m = (1 - alpha_m) a_hat + alpha_m a = u1 v + u2 a
+    a1, a2 = -1.0 / (beta * h), -(0.5 - beta) / beta
+    b1, b2 = 1.0 + h * gamma * a1, h * (1.0 - gamma) + h * gamma * a2
+    u1, u2 = (1.0 - am) * a1, (1.0 - am) * a2 + am
+    # (M, k0 K, k0 C, k0 G): the exact right-hand side of the residual, in one batched product
     stacked = jnp.stack([ops.M, k0 * ops.K, k0 * ops.C] + ([k0 * ops.G] if gyro else []))
+    f_mat = None if force_matrix is None else jnp.asarray(force_matrix)
 
     def products_of(mats, xs):
         return jnp.einsum("kij,kj->ki", mats, jnp.stack(xs))
@@ -159,6 +190,9 @@ def integrate(
             z = jnp.zeros_like(t)
             return z, z, z
         return drive(t)
+
+    def full_force(fc):
+        return fc if f_mat is None else f_mat @ fc
 
     def tau_at(d, v, t):
         if torque is None:
@@ -172,18 +206,34 @@ def integrate(
     t0 = jnp.zeros_like(h)
     s0, ds0, th0 = speed_at(t0)
     part0 = ops.speed_part(s0)
-    f0 = external(force(t0, s0, ds0, th0), tau_at(d0, v0, t0))
+    f0 = external(full_force(force(t0, s0, ds0, th0)), tau_at(d0, v0, t0))
     g0 = ops.apply(part0, s0, ds0, None, v0, d0)
     m_inv = _inverse(ops.M)
-    a0 = m_inv @ (f0 - g0)
-    for _ in range(2):  # refined: rounding of the inverse, and exact derivatives w.r.t. M
-        a0 = a0 + m_inv @ (f0 - g0 - ops.M @ a0)
+    acc0 = m_inv @ (f0 - g0)
+    for _ in range(2):  # refined: rounding of the inverse
+        acc0 = acc0 + m_inv @ (f0 - g0 - ops.M @ acc0)
+
+    eye = jnp.eye(ops.size, dtype=ops.M.dtype)
 
     def segment_at(t):
         s, ds, _ = speed_at(t)
         part = ops.speed_part(s)
         a = ops.matrix(part, s, ds, m0, c0, k0)
         inv = _inverse(a)
+        # b = B x + (the change of the speed-dependent terms since the reference) with the
+        # reference's K, C (gyroscopic and speed-table terms in): B = [-k0 K, -(u1 M + k0 b1 C),
+        # -(u2 M + k0 b2 C), alpha_f I, (1 - alpha_f) F]
+        k_ref, c_ref = ops.K, ops.C
+        if gyro:
+            k_ref, c_ref = k_ref + ds * ops.G, c_ref + s * ops.G
+        if part is not None:
+            k_ref = k_ref + restrict.T @ (part[0] @ restrict)
+            c_ref = c_ref + restrict.T @ (part[1] @ restrict)
+        blocks = [-k0 * k_ref, -(u1 * ops.M + k0 * b1 * c_ref), -(u2 * ops.M + k0 * b2 * c_ref)]
+        if interpolate:
+            blocks.append(af * eye)
+        if f_mat is not None:
+            blocks.append((1.0 - af) * f_mat)
         mats = jnp.stack([a, ops.G, ops.M] if gyro else [a, ops.M])
         w = None
         if torque is not None:
@@ -191,52 +241,48 @@ def integrate(
             w = inv @ et
             w = w + inv @ (et - a @ w)
             w = w + inv @ (et - a @ w)
-        return _Segment(inv, mats, s, ds, part, w)
+        return _Segment(
+            inv,
+            inv @ jnp.concatenate(blocks, axis=1),
+            inv @ ops.G if gyro else None,
+            None if part is None else inv @ restrict.T,
+            mats,
+            s,
+            ds,
+            part,
+            w,
+        )
 
-    def step(carry, k, seg: _Segment):
+    def step(carry, k, seg: _Segment, final: bool):
+        """One step; ``final``: also the exact residual (the last step of a sample)."""
         d, v, a, fg = carry
         t1 = (k + 1).astype(h.dtype) * h
         s1, ds1, th1 = speed_at(t1)
         part = ops.speed_part(s1)
-        f1 = force(t1, s1, ds1, th1)
-        a_hat = -(v + h * (0.5 - beta) * a) / (beta * h)
-        v_hat = v + h * (1.0 - gamma) * a + h * gamma * a_hat
-        xm = (1.0 - am) * a_hat + am * a
-        parts = [xm, d, v_hat] + ([s1 * v_hat + ds1 * d] if gyro else [])
-        y = products_of(stacked, parts)
-        kp = jnp.sum(y[1:], axis=0)  # k0 (K1 d + C1 v_hat), the subset added below
+        fc = force(t1, s1, ds1, th1)
+        a_hat = a1 * v + a2 * a
+        v_hat = b1 * v + b2 * a
+        xs = [d, v, a] + ([fg] if interpolate else []) + ([fc] if f_mat is not None else [])
+        w = seg.p @ jnp.concatenate(xs)
+        if f_mat is None:
+            w = w + (1.0 - af) * (seg.inverse @ fc)
+        # A(t_{n+1}) - A_ref = e G + R^T D_S R, and the matching change of b: g, g_S
+        delta = w
+        if gyro:
+            e = c0 * (s1 - seg.speed) + k0 * (ds1 - seg.accel)
+            g = -k0 * ((s1 - seg.speed) * v_hat + (ds1 - seg.accel) * d)
         if part is not None:
             k_s, c_s = part
-            r = ops.restrict
-            kp = kp + k0 * (r.T @ (k_s @ (r @ d) + c_s @ (r @ v_hat)))
-        b = (1.0 - af) * f1 - y[0] - kp
-        if interpolate:
-            b = b + af * fg
-        # A(t_{n+1}) = A_ref + e G + R^T D_S R (the change since the segment's reference)
-        e = c0 * (s1 - seg.speed) + k0 * (ds1 - seg.accel)
-        d_s = None
-        if part is not None:
-            d_s = c0 * (part[1] - seg.part[1]) + k0 * (part[0] - seg.part[0])
-
-        def a_times(x, with_mass=False):
-            """``(A(t_{n+1}) x, M x or None)``."""
+            dk, dc = k_s - seg.part[0], c_s - seg.part[1]
+            g_s = -k0 * (dk @ (restrict @ d) + dc @ (restrict @ v_hat))
+            d_s = c0 * dc + k0 * dk
+        for _ in range(plan.corrections if ops.varying else 0):
+            upd = w
             if gyro:
-                z = products_of(
-                    seg.ops if with_mass else seg.ops[:2], [x, e * x, x][: 3 if with_mass else 2]
-                )
-                y, mx = z[0] + z[1], (z[2] if with_mass else None)
-            else:
-                z = products_of(
-                    seg.ops if with_mass else seg.ops[:1], [x, x][: 2 if with_mass else 1]
-                )
-                y, mx = z[0], (z[1] if with_mass else None)
-            if d_s is not None:
-                y = y + ops.restrict.T @ (d_s @ (ops.restrict @ x))
-            return y, mx
-
-        delta = seg.inverse @ b
-        for _ in range(plan.corrections):
-            delta = delta + seg.inverse @ (b - a_times(delta)[0])
+                upd = upd + seg.h @ (g - e * delta)
+            if part is not None:
+                upd = upd + seg.hs @ (g_s - d_s @ (restrict @ delta))
+            delta = upd
         tau1 = None
         if torque is not None:
             rows = torque.rows
@@ -255,27 +301,44 @@ def integrate(
                 )
             tau1 = torque.tau(d_e + y, v_e + cv * y, t1)
             delta = delta + (1.0 - af) * (seg.w @ tau1)
-            b = b + (1.0 - af) * (rows.T @ tau1)
-        a_delta, m_delta = a_times(delta, with_mass=True)
-        r = b - a_delta
-        res = jnp.max(jnp.abs(r)) / jnp.maximum(jnp.max(jnp.abs(b)), jnp.finfo(h.dtype).tiny)
         d1 = d + delta
         v1 = v_hat + cv * delta
-        a1 = a_hat + delta / (beta * h * h)
+        acc1 = a_hat + delta / (beta * h * h)
         if interpolate:
-            # (f - K d - C v)_{n+1}, with K1 Delta + C1 cv Delta = (A1 Delta - m0 M Delta) / k0
-            q = (a_delta - m0 * m_delta) / k0
-            fg1 = external(f1, tau1) - (kp / k0 + q)
+            # (f - K d - C v)_{n+1} from the equation of motion at t_{n+1-alpha}
+            fg1 = (ops.M @ ((1.0 - am) * acc1 + am * a) - af * fg) / (1.0 - af)
         else:
             fg1 = fg
-        return (d1, v1, a1, fg1), (t1, s1, res)
+        if not final:
+            return (d1, v1, acc1, fg1), None
+        # the exact residual: b and A(t_{n+1}) Delta from the matrices themselves
+        xm = u1 * v + u2 * a
+        parts = [xm, d, v_hat] + ([s1 * v_hat + ds1 * d] if gyro else [])
+        y = products_of(stacked, parts)
+        rhs = (1.0 - af) * external(full_force(fc), tau1) - y[0] - jnp.sum(y[1:], axis=0)
+        if interpolate:
+            rhs = rhs + af * fg
+        if gyro:
+            z = products_of(seg.ops[:2], [delta, e * delta])
+            a_delta = z[0] + z[1]
+        else:
+            a_delta = seg.ops[0] @ delta
+        if part is not None:
+            rhs = rhs - k0 * (restrict.T @ (k_s @ (restrict @ d) + c_s @ (restrict @ v_hat)))
+            a_delta = a_delta + restrict.T @ (d_s @ (restrict @ delta))
+        r = rhs - a_delta
+        res = jnp.max(jnp.abs(r)) / jnp.maximum(jnp.max(jnp.abs(rhs)), jnp.finfo(h.dtype).tiny)
+        return (d1, v1, acc1, fg1), (t1, s1, res)
 
     def sample(carry, j, seg):
-        carry, (t, s, res) = lax.scan(
-            lambda c, k: step(c, k, seg), carry, j * plan.decimate + jnp.arange(plan.decimate)
-        )
+        first = j * plan.decimate
+        if plan.decimate > 1:
+            carry, _ = lax.scan(
+                lambda c, k: step(c, k, seg, False), carry, first + jnp.arange(plan.decimate - 1)
+            )
+        carry, (t, s, res) = step(carry, first + plan.decimate - 1, seg, True)
         d, v, a, _ = carry
-        return carry, (output(d, v, a, t[-1], s[-1]), res[-1])
+        return carry, (output(d, v, a, t, s), res)
 
     sample = jax.checkpoint(sample)
 
@@ -292,9 +355,9 @@ def integrate(
 
     segment = jax.checkpoint(segment)
     fg0 = f0 - g0
-    carry0 = (d0, v0, a0, fg0)
+    carry0 = (d0, v0, acc0, fg0)
     _, (outs, res) = lax.scan(segment, carry0, jnp.arange(plan.n_segments))
     outs = jax.tree_util.tree_map(lambda x: x.reshape(plan.n_save, *x.shape[2:]), outs)
-    first = output(d0, v0, a0, t0, s0)
+    first = output(d0, v0, acc0, t0, s0)
     outs = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), first, outs)
     return outs, res.reshape(plan.n_save)

@@ -249,8 +249,8 @@ def _run_up_core(system, unbalances, profile, basis, plan, scheme, probes, durat
     mesh_out = rows_of(mesh_idx, mesh_h) if mesh_idx.shape[0] else None
     h = jnp.asarray(duration, dtype=jnp.float64) / plan.n_steps
 
-    def force(t, s, ds, th):
-        return force_rows.T @ unbalance_forces(system, unbalances, s, ds, th).reshape(-1)
+    def force(t, s, ds, th):  # the coefficients of the patterns force_rows.T
+        return unbalance_forces(system, unbalances, s, ds, th).reshape(-1)
 
     def output(d, v, a, t, s):
         disp = (out_rows @ d).reshape(len(probes), 2)
@@ -263,7 +263,7 @@ def _run_up_core(system, unbalances, profile, basis, plan, scheme, probes, durat
 
     zero = jnp.zeros(ops.size)
     (t, s, disp, mesh), res = integrator.integrate(
-        ops, scheme, plan, h, profile, force, output, zero, zero
+        ops, scheme, plan, h, profile, force, output, zero, zero, force_matrix=force_rows.T
     )
     return t, s, disp, mesh, res, h
 
