@@ -555,16 +555,19 @@ J1, J2, RATIO, K1, K2, KM, RB1 = 3.36, 0.0356, 3.46345, 1.5e6, 3e5, 8e8, 0.1805
 LIGHT = jr.Material(rho=1e-9, E=200e9, G=79.3e9)
 
 
-def two_inertia(mesh_stiffness: float = KM) -> jr.System:
+def two_inertia(mesh_stiffness: float = KM, coupling: float = K1) -> jr.System:
     """J1 -k1- gear | gear -k2- J2 (physics notes 5.6) on near-massless shafts (1e-9 kg/m^3:
-    the shafts' and gears' inertia is 1e-15 of J2) sized for k = G J_p / L."""
+    the shafts' and gears' inertia is 1e-15 of J2) sized for k = G J_p / L. The motor-side
+    shaft is the coupling: its stiffness ``coupling`` (N m/rad) scales its shear modulus (the
+    length stays that of K1)."""
 
-    def shaft(name, d, k):
+    def shaft(name, d, k, material=LIGHT):
         jp = math.pi * d**4 / 32
-        return jr.Shaft(name, lengths=[LIGHT.G * jp / k], outer_diameters=[d], material=LIGHT)
+        return jr.Shaft(name, lengths=[LIGHT.G * jp / k], outer_diameters=[d], material=material)
 
+    coupling_material = jr.Material(rho=LIGHT.rho, E=LIGHT.E, G=LIGHT.G * (coupling / K1))
     return jr.System(
-        shafts=[shaft("a", 0.05, K1), shaft("b", 0.03, K2)],
+        shafts=[shaft("a", 0.05, K1, coupling_material), shaft("b", 0.03, K2)],
         disks=[
             jr.Disk("a", 0, mass=1.0, Ip=J1, It=J1 / 2),
             jr.Disk("b", 1, mass=1.0, Ip=J2, It=J2 / 2),
@@ -756,6 +759,23 @@ def test_induction_start_accelerates_to_the_slip_of_its_load():
     assert float(np.max(run.residual)) < 1e-12
 
 
+def test_start_up_speed_drives_a_run_up():
+    """The free speed (issue item 2): ``StartUp.driving_profile`` is the first shaft's speed
+    per unit ratio at the saved samples, as a Table whose angle is the trapezoidal integral of
+    those samples (the Table's exact integral of its piecewise-linear speed: equal to rounding,
+    ~EPS x the number of samples x the angle)."""
+    system, _, _, run = induction_reference()
+    profile = run.driving_profile(system)
+    w = np.asarray(run.shaft_speeds)[:, 0]
+    assert np.min(w) > -1e-9 * np.max(w)  # only rounding-level reversal was clipped
+    np.testing.assert_array_equal(np.asarray(profile.speeds), np.maximum(w, 0.0))
+    t_end = float(run.times[-1])
+    speed, _, angle = (np.asarray(x) for x in profile(jnp.asarray(t_end)))
+    ref = np.trapezoid(np.maximum(w, 0.0), np.asarray(run.times))
+    assert float(speed) == float(np.maximum(w, 0.0)[-1])
+    within(abs(float(angle) - ref), 4 * EPS * len(w) * ref, "driving profile: angle")
+
+
 # ----------------------------------------------------------------------------- reduction
 def test_modal_reduction_exact_with_every_mode_and_reports_its_error():
     """With every mode the reduced run is the full one (a change of coordinates: rounding);
@@ -862,11 +882,12 @@ def test_run_up_peak_gradient_matches_central_differences_with_bounded_memory():
 
 def induction_peak(x):
     """Peak torque of the first shaft in the induction start of the two-inertia train, as a
-    function of ``x = (mesh stiffness (N/m), breakdown torque (N m), load torque (N m))``."""
+    function of ``x = (mesh stiffness (N/m), breakdown torque (N m), load torque (N m),
+    coupling stiffness k1 (N m/rad))``."""
     ws = 2 * math.pi * 50.0
     motor = tr.InductionMotor(ws, x[1], INDUCTION.breakdown_slip)
     load = tr.QuadraticLoad(x[2], RATIO * 0.97 * ws)
-    run = induction_start(two_inertia(x[0]), motor, load)
+    run = induction_start(two_inertia(x[0], x[3]), motor, load)
     return run.peak_torques()[0]
 
 
@@ -879,16 +900,17 @@ INDUCTION = tr.InductionMotor.from_rating(
 
 
 def test_start_up_peak_torque_gradient_matches_central_differences():
-    """d(peak shaft torque)/d(mesh stiffness, breakdown torque, load torque) through the
-    Newton-implicit start-up. Error model (relative steps): the peak changes on the scale L =
-    0.05 (the motor curve moves the sample of the first torque peak); the run's noise is that
-    of the elastic deflections, which are differences of absolute angles: the stiffness times
-    the angles rounds to EPS |theta| / |deflection| of the torques, with |theta| the driven
-    shaft's angle at the peak (n x the motor's angle, integrated from the run's speeds) and the
-    mesh's deflection (peak torque / (k_m r_b1^2)) the smallest (computed below: ~1e-10); the
-    Newton iterations converge quadratically (4 of them: to rounding)."""
-    x0 = np.array([KM, float(INDUCTION.breakdown_torque), 0.8 * 1e6 / (0.97 * 100 * math.pi)])
-    x0[2] /= RATIO
+    """d(peak shaft torque)/d(mesh stiffness, breakdown torque, load torque, coupling stiffness)
+    through the Newton-implicit start-up. Error model (relative steps): the peak changes on the
+    scale L = 0.05 (the motor curve moves the sample of the first torque peak); the run's noise
+    is that of the elastic deflections, which are differences of absolute angles: the stiffness
+    times the angles rounds to EPS |theta| / |deflection| of the torques, with |theta| the
+    driven shaft's angle at the peak (n x the motor's angle, integrated from the run's speeds)
+    and the mesh's deflection (peak torque / (k_m r_b1^2)) the smallest (computed below:
+    ~1e-10); the Newton iterations converge quadratically (4 of them: to rounding)."""
+    x0 = np.array(
+        [KM, float(INDUCTION.breakdown_torque), 0.8 * 1e6 / (0.97 * 100 * math.pi) / RATIO, K1]
+    )
     grad = np.asarray(jax.jit(jax.grad(induction_peak))(jnp.asarray(x0))) * x0
     forward = induction_peak  # concrete inputs: the induction test's compiled run
     peak = float(forward(x0))
@@ -897,13 +919,30 @@ def test_start_up_peak_torque_gradient_matches_central_differences():
     angle = RATIO * np.trapezoid(run.motor_speed[: k + 1], run.times[: k + 1])
     noise = EPS * angle / (peak / (KM * RB1**2))
     assert_matches_central_difference(
-        grad,
+        grad[:3],
         lambda x: float(forward(x)),
         x0,
-        np.diag(x0),
+        np.diag(x0)[:3],
         scale=0.05,
         noise=noise,
         label="start-up gradient",
+    )
+    # the coupling dominates the series stiffness k_e (share k_e / k1 = 0.68): it moves the
+    # train's frequency, d ln w / d ln k1 = k_e / (2 k1), so the phase at the peak (w t_peak
+    # ~ 500 rad) changes on the scale L = 1 / (w t_peak k_e / (2 k1)) of ln k1; its twist
+    # (peak / k1) is larger than the mesh's, so the noise above bounds it too
+    ke = 1.0 / (1.0 / K1 + 1.0 / (KM * RB1**2) + 1.0 / (RATIO**2 * K2))
+    j2r = RATIO**2 * J2
+    w = math.sqrt(ke * (J1 + j2r) / (J1 * j2r))
+    scale = 1.0 / (w * float(run.times[k]) * ke / (2.0 * K1))
+    assert_matches_central_difference(
+        grad[3:],
+        lambda x: float(forward(x)),
+        x0,
+        np.diag(x0)[3:],
+        scale=scale,
+        noise=noise,
+        label="start-up gradient: coupling",
     )
     assert np.all(np.abs(grad) > 1e-2 * peak)
 

@@ -47,6 +47,7 @@ from ..._validate import any_traced, is_traced
 from ...model.system import System
 from . import integrator, reduction, signals
 from .operators import Operators, check_time_domain, speed_dofs
+from .profiles import Table
 from .runup import _check_int, check_run, make_plan
 from .schemes import GeneralizedAlpha, Scheme, check_scheme, step_size
 from .torques import LOADS, MOTORS, SynchronousMotor
@@ -192,6 +193,20 @@ class StartUp:
         peaks = (x[1:-1] > x[:-2]) & (x[1:-1] >= x[2:]) & (x[1:-1] > threshold)
         return int(np.sum(peaks))
 
+    def driving_profile(self, system: System) -> Table:
+        """The driving speed this start-up found, as a ``profiles.Table`` for ``run_up``: the
+        lateral run-up at the free speed of the torsional equations of motion (issue item 2:
+        "free"). ``Omega(t)`` is the first shaft's speed divided by its ``|speed ratio|``, at
+        the saved samples, torsional vibration included (the unbalances then turn with the
+        shaft's actual angle, to the Table's piecewise-linear interpolation). The coupling is
+        one way: the lateral motion's reaction on the spin (the unbalance forces' torque
+        about the axis, second order in the orbit) is left out. A momentary reversal of the
+        first shaft near standstill (its torsional vibration while the train is still at rest)
+        is clipped to 0: the lateral model's spin sense is fixed (numpy; concrete runs)."""
+        r0 = abs(float(np.asarray(system.speed_ratios())[0]))
+        w = np.asarray(self.shaft_speeds)[:, 0] / r0
+        return Table(np.asarray(self.times, dtype=float), np.maximum(w, 0.0))
+
     def passages(self, natural_frequencies, ratios, motor: Any = None) -> list[dict]:
         """Where the excitation lines cross the natural frequencies (rad/s): each shaft's 1x
         (``ratios``: |speed ratio| per shaft relative to the motor's shaft) and, for a
@@ -261,8 +276,8 @@ def _start_up_core(system, motor, loads, basis, plan, scheme, duration):
     el_s, m_s, spd_s, e_s = (state_rows(x) for x in (el_rows, m_rows, spd_rows, e_rows))
     h = jnp.asarray(duration, dtype=jnp.float64) / plan.n_steps
 
-    def force(t, s, ds, th):
-        return jnp.zeros(ops.size)
+    def force(t, s, ds, th):  # no external force but the torques
+        return jnp.zeros(0)
 
     def output(d, v, a, t, s):
         tq = tau(e_s @ d, e_s @ v, t) * sign * sig  # back to each model's own sense
@@ -281,6 +296,7 @@ def _start_up_core(system, motor, loads, basis, plan, scheme, duration):
         zero,
         zero,
         integrator.Torque(e_s, tau),
+        force_matrix=jnp.zeros((ops.size, 0)),
     )
     return t, speeds, w_m, el, mesh, tq, res, h
 
