@@ -565,7 +565,11 @@ def two_inertia(mesh_stiffness: float = KM, coupling: float = K1) -> jr.System:
         jp = math.pi * d**4 / 32
         return jr.Shaft(name, lengths=[LIGHT.G * jp / k], outer_diameters=[d], material=material)
 
-    coupling_material = jr.Material(rho=LIGHT.rho, E=LIGHT.E, G=LIGHT.G * (coupling / K1))
+    # np.float64 G (not a weakly typed Python float) whatever ``coupling`` is: one compiled
+    # program for the default train and the gradient test's concrete runs
+    coupling_material = jr.Material(
+        rho=LIGHT.rho, E=LIGHT.E, G=np.float64(LIGHT.G) * (coupling / K1)
+    )
     return jr.System(
         shafts=[shaft("a", 0.05, K1, coupling_material), shaft("b", 0.03, K2)],
         disks=[
@@ -761,19 +765,16 @@ def test_induction_start_accelerates_to_the_slip_of_its_load():
 
 def test_start_up_speed_drives_a_run_up():
     """The free speed (issue item 2): ``StartUp.driving_profile`` is the first shaft's speed
-    per unit ratio at the saved samples, as a Table whose angle is the trapezoidal integral of
-    those samples (the Table's exact integral of its piecewise-linear speed: equal to rounding,
-    ~EPS x the number of samples x the angle)."""
+    per unit ratio at the saved samples (a Table: its angle is the exact integral of the
+    piecewise-linear speed, test_table_profile_integrates_the_angle_exactly), over the run's
+    duration; only a rounding-level reversal at standstill is clipped (numpy only)."""
     system, _, _, run = induction_reference()
     profile = run.driving_profile(system)
-    w = np.asarray(run.shaft_speeds)[:, 0]
-    assert np.min(w) > -1e-9 * np.max(w)  # only rounding-level reversal was clipped
+    w = np.asarray(run.shaft_speeds)[:, 0] / abs(float(np.asarray(system.speed_ratios())[0]))
+    assert np.min(w) > -1e-9 * np.max(w)
     np.testing.assert_array_equal(np.asarray(profile.speeds), np.maximum(w, 0.0))
-    t_end = float(run.times[-1])
-    speed, _, angle = (np.asarray(x) for x in profile(jnp.asarray(t_end)))
-    ref = np.trapezoid(np.maximum(w, 0.0), np.asarray(run.times))
-    assert float(speed) == float(np.maximum(w, 0.0)[-1])
-    within(abs(float(angle) - ref), 4 * EPS * len(w) * ref, "driving profile: angle")
+    np.testing.assert_array_equal(np.asarray(profile.times), np.asarray(run.times))
+    assert profile.speed_bounds()[1] == float(np.max(w)) > 0.9 * float(run.motor_speed[-1])
 
 
 # ----------------------------------------------------------------------------- reduction
