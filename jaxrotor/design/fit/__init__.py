@@ -64,11 +64,16 @@ Submodules (one concept each; every public name is re-exported here):
 * :mod:`.solver`: the compiled step (:func:`~.solver.fit_step`, LM and Adam), the problem and
   the loop of one stage;
 * :mod:`.identify`: ``Identifiability``, :func:`identifiability`, ``IdentifiabilityError``;
-* :mod:`.driver`: :func:`fit` and ``FitResult``.
+* :mod:`.driver`: :func:`fit` and ``FitResult``;
+* :mod:`.bearing_geometry`: :func:`fit_geometry` and ``GeometryFit``: a fluid-film bearing's
+  geometry (clearance, length, viscosity, ...) fitted to given stiffness and damping
+  coefficients (exact Jacobians through the film's equilibrium).
 """
 
 from __future__ import annotations
 
+from .bearing_geometry import GeometryFit as GeometryFit
+from .bearing_geometry import fit_geometry as fit_geometry
 from .driver import FitResult as FitResult
 from .driver import fit as fit
 from .identify import Identifiability as Identifiability
