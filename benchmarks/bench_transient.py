@@ -25,13 +25,21 @@ Part 2, the turbo-chiller run-up (``jaxrotor.examples.turbo_chiller``, 180 DOFs,
 and modal reductions (``--modes``, default 16 and 40 modes plus the static correction), warm
 times and each reduced model's steady-response error (``transient.reduction_error``).
 
+Part 3, before/after (``--before PATH``: another checkout of jaxrotor, e.g. a worktree of the
+commit before a change): the turbo-chiller run-ups of part 2 in fresh processes of each
+checkout, alternating round after round (``--rounds``) so that a change of machine load hits
+both sides alike; the table gives, per run, the medians over the rounds of each side's warm
+median, the ratio before / after, the load average at the start and end, and the largest
+difference of the probe histories between the two sides (relative to the largest amplitude).
+
 The processes start with an empty persistent compilation cache (unless one is configured), so
 "first call" is a cold compile with the library's default XLA settings.
 
 Prints a Markdown table; writes nothing to RESULTS.md (the coordinator runs the benchmarks on a
 quiet machine). ``--quick``: short runs (about a minute). ``--json PATH``: the numbers.
 
-Run: ``.venv/bin/python benchmarks/bench_transient.py [--quick] [--compressor] [--json PATH]``
+Run: ``.venv/bin/python benchmarks/bench_transient.py [--quick] [--compressor] [--json PATH]
+[--before PATH [--rounds N] [--chiller-only]]``
 """
 
 from __future__ import annotations
@@ -171,7 +179,7 @@ def ross_case(name: str, n_t: int, duration: float, speed: float, repeats: int) 
     return out
 
 
-def chiller_case(duration: float, modes: list[int], repeats: int) -> dict:
+def chiller_case(duration: float, modes: list[int], repeats: int, save: str | None = None) -> dict:
     import jax
 
     import jaxrotor as jr
@@ -189,6 +197,7 @@ def chiller_case(duration: float, modes: list[int], repeats: int) -> dict:
     speeds = np.linspace(rpm_to_rad_s(300.0), rpm_to_rad_s(3420.0), 24)
     probes = [(p.shaft, p.node) for p in m.probes]
     out: dict = {"duration": duration, "runs": {}}
+    histories = {}
     for label, red in (("full", None), *bases.items()):
         row: dict = {"size": 180 if red is None else red.size}
 
@@ -200,12 +209,48 @@ def chiller_case(duration: float, modes: list[int], repeats: int) -> dict:
         t0 = time.perf_counter()
         r = run()
         row["first"] = time.perf_counter() - t0
-        row["warm"], _, r = C.timed(run, repeats)
+        row["warm"], row["warm_all"], r = C.timed(run, repeats)
+        histories[label] = np.asarray(r.displacements)
         row["steps"] = int(np.prod(r.plan))
         row["peak_um"] = {p.name: float(2e6 * r.peak(p.name)[0]) for p in m.probes}
         if red is not None:
             err = tr.reduction_error(m.system, m.unbalances, red, speeds, probes)
             row["reduction_error_max"] = float(err.max())
+        out["runs"][label] = row
+    if save:
+        np.savez(save, **histories)
+    return out
+
+
+def before_after(before: str, duration: float, modes: list[int], rounds: int) -> dict:
+    """Part 3: alternate fresh processes of ``before`` and of this checkout (module docstring)."""
+    import subprocess
+    import tempfile
+
+    here = str(Path(__file__).resolve().parent.parent)
+    sides = {"before": str(Path(before).resolve()), "after": here}
+    got: dict = {k: [] for k in sides}
+    loads = [C.load_average()]
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(rounds):
+            for side, root in sides.items():
+                js, npz = f"{tmp}/{side}{i}.json", f"{tmp}/{side}{i}.npz"
+                env = {**os.environ, "PYTHONPATH": root}
+                env.pop("JAXROTOR_CACHE_DIR", None)  # each process: its own empty cache
+                cmd = [sys.executable, __file__, "--worker", js, "--save", npz, "--duration"]
+                cmd += [str(duration), "--modes", *map(str, modes)]
+                subprocess.run(cmd, env=env, check=True, cwd=tmp)
+                got[side].append((json.loads(Path(js).read_text()), dict(np.load(npz))))
+        loads.append(C.load_average())
+    out: dict = {"duration": duration, "rounds": rounds, "load": loads, "runs": {}}
+    for label in got["after"][0][0]["runs"]:
+        row = {}
+        for side in sides:
+            row[side] = C.median([r[0]["runs"][label]["warm"] for r in got[side]])
+            row[side + "_first"] = C.median([r[0]["runs"][label]["first"] for r in got[side]])
+        a, b = got["after"][0][1][label], got["before"][0][1][label]
+        row["difference"] = float(np.abs(a - b).max() / np.abs(b).max())
+        row["steps"] = got["after"][0][0]["runs"][label]["steps"]
         out["runs"][label] = row
     return out
 
@@ -219,21 +264,55 @@ def main() -> None:
         "--modes", type=int, nargs="+", default=[16, 40], help="modes of the reduced run-ups"
     )
     ap.add_argument("--json", help="write the numbers to this file")
+    ap.add_argument("--before", help="another checkout: before/after of the chiller run-ups")
+    ap.add_argument("--rounds", type=int, default=2, help="before/after rounds (default 2)")
+    ap.add_argument("--chiller-only", action="store_true", help="skip the ROSS cases")
+    ap.add_argument("--worker", help=argparse.SUPPRESS)  # one side of --before: JSON here
+    ap.add_argument("--save", help=argparse.SUPPRESS)  # and the probe histories here
     args = ap.parse_args()
+    if args.worker:
+        res = chiller_case(args.duration or 30.0, args.modes, 3, save=args.save)
+        Path(args.worker).write_text(json.dumps(res))
+        return
     quick = args.quick
     repeats = 2 if quick else 5
     info = C.machine()
     print(C.machine_line(info))
     res: dict = {"machine": info, "ross": [], "chiller": None}
+    duration = args.duration or (3.0 if quick else 30.0)
+    if args.before:
+        ab = before_after(args.before, duration, args.modes, args.rounds)
+        res["before_after"] = ab
+        print()
+        print(
+            f"Before/after, turbo-chiller run-up {duration:g} s, {ab['rounds']} rounds "
+            f"alternating, load average {ab['load'][0]} at the start, {ab['load'][1]} at the end"
+        )
+        print()
+        print(
+            "| run | steps | before warm (s) | after warm (s) | before / after | first call "
+            "before / after (s) | largest difference |"
+        )
+        print("|---|---|---|---|---|---|---|")
+        for label, row in ab["runs"].items():
+            print(
+                f"| {label} | {row['steps']} | {row['before']:.2f} | {row['after']:.2f} | "
+                f"{row['before'] / row['after']:.2f} | {row['before_first']:.1f} / "
+                f"{row['after_first']:.1f} | {row['difference']:.1e} |"
+            )
+        if args.chiller_only:
+            if args.json:
+                Path(args.json).write_text(json.dumps(res, indent=2))
+            return
     n_t = 2001 if quick else 10001
-    res["ross"].append(ross_case("rotor_example", n_t, 0.2 if quick else 1.0, 500.0, repeats))
+    if not args.chiller_only:
+        res["ross"].append(ross_case("rotor_example", n_t, 0.2 if quick else 1.0, 500.0, repeats))
     if args.compressor:
         res["ross"].append(
             ross_case(
                 "compressor_example", 1001 if quick else 5001, 0.1 if quick else 0.5, 800.0, repeats
             )
         )
-    duration = args.duration or (3.0 if quick else 30.0)
     res["chiller"] = chiller_case(duration, args.modes, 1 if quick else 3)
 
     print()
