@@ -182,6 +182,73 @@ def test_gradient_matches_central_differences(ops, name):
     within(abs(float(g[0]) - fd), bound_fd, f"{name} FD")
 
 
+@pytest.mark.parametrize("name", ["dense", "block"])
+def test_second_derivatives_and_hessian_vector_product(ops, name):
+    """Second derivatives through ``linear_solve`` (its jvp rule is itself differentiable)
+    against the exact Hessian of ``f(s_d, s_b) = (s_b / s_d)^2 f(1, 1)``."""
+    _, out, _, _ = ops
+    obj, d, bound, rhs, lateral, back = out[name]
+    c = jnp.asarray(np.random.default_rng(1).uniform(0.5, 1.5, np.asarray(back(rhs)).shape))
+
+    def f(p):
+        x = solve.linear_solve(obj, d * p[0], rhs * p[1], bound, lateral).value
+        return jnp.sum(c * jnp.abs(back(x)) ** 2)
+
+    p0, v = jnp.ones(2), jnp.asarray([0.3, -0.7])
+    # forward over reverse (a Hessian-vector product) for both solvers; the full Hessian by
+    # forward over forward and reverse over reverse for the dense one (the rules are those of
+    # linear_solve, common to both solvers; each mode costs a compile, so the block solver is
+    # checked in the mode a Newton-Krylov design step uses)
+    modes = {"hvp": lambda p: jax.jvp(jax.grad(f), (p,), (v,))[1]}
+    if name == "dense":
+        modes["fwd-over-fwd"] = jax.jacfwd(jax.jacfwd(f))
+        modes["rev-over-rev"] = jax.jacrev(jax.jacrev(f))
+    got = jax.jit(lambda p: (f(p), {k: g(p) for k, g in modes.items()}))(p0)  # one program
+    f0 = float(got[0])
+    exact = np.array([[6.0, -4.0], [-4.0, 2.0]]) * f0
+    # every entry is a sum without cancellation of terms c |x|^2, c |dx|^2, c Re(x* d2x) with
+    # |dx| = |x|, |d2x| = 2 |x| at p0 (at most 6 f0 in all), each from a chain of at most 3
+    # solves of relative error <= the estimate (SCE_FACTOR: the estimate's reliability), plus
+    # the rounding of the sums
+    err = float(np.max(_solver(obj, lateral)(d, rhs, bound).error_estimate))
+    tol = (SCE_FACTOR * 3 * (err + EPS) + 16 * EPS) * 6 * abs(f0)
+    for label, h in got[1].items():
+        ref = exact @ np.asarray(v) if label == "hvp" else exact
+        within(np.abs(np.asarray(h) - ref), tol, f"{name} second derivatives {label}")
+
+
+def test_second_derivative_of_a_response_against_differences():
+    """d^2 |Z| / d Omega^2 of the damped Jeffcott through the whole sweep (assembly, force,
+    solve) against a Richardson-extrapolated second difference (before the fix the rule's
+    stop-gradient factors gave -3.7e-7 against 1.3e-5)."""
+    model = jeffcott.build(zeta=0.02)
+    wn = jeffcott.natural_frequency()
+
+    def amp(w):
+        resp = jr.unbalance_response(model.system, model.unbalances, w[None], throw=False)
+        return jnp.abs(resp.dof_amplitudes("rotor", 0, "u")[0, 0])
+
+    w0 = 0.8 * wn
+    h = 1.0  # rad/s; the response varies on the scale of the distance to the peak, 63 rad/s
+    grid = w0 + h * np.arange(-2, 3)
+    resp = jr.unbalance_response(model.system, model.unbalances, grid)
+    fv = np.abs(np.asarray(resp.dof_amplitudes("rotor", 0, "u"))[:, 0])
+    err = float(np.max(np.asarray(resp.error_estimate)))
+
+    got = float(jax.jit(jax.hessian(amp))(jnp.asarray(w0)))  # forward over reverse
+    d_h = (fv[3] - 2 * fv[2] + fv[1]) / h**2
+    d_2h = (fv[4] - 2 * fv[2] + fv[0]) / (2 * h) ** 2
+    rich = (4 * d_h - d_2h) / 3
+    # error model: D(h) = f'' + h^2 f''''/12 + O(h^4), so |D(2h) - D(h)| / 3 estimates D(h)'s
+    # truncation, which exceeds that of the extrapolation (O(h^4), (h / 63)^2 smaller); the
+    # rounding of the extrapolation is (4/3 * 4 / h^2 + 1/3 * 4 / (2h)^2) = 5.67 / h^2 times
+    # the error of one value of |Z| (the solve's estimate, SCE_FACTOR reliability, + rounding)
+    delta_f = (SCE_FACTOR * err + 16 * EPS) * np.max(fv)
+    tol = abs(d_2h - d_h) / 3 + 5.67 * delta_f / h**2
+    assert abs(rich) > 100 * tol  # the check is meaningful: f'' is well resolved
+    within(abs(got - rich), tol, "d2|Z|/dOmega2 vs differences")
+
+
 def test_status_near_singular_and_throw(monkeypatch):
     model = jeffcott.build(zeta=0.0)
     wn = jeffcott.natural_frequency()

@@ -13,8 +13,12 @@ solver's storage, last axis = right-hand sides. :func:`linear_solve` is the one 
 it returns a :class:`Solution` with the value, the ONE error estimate of this package and a
 status code (``jaxrotor.solve.status``), and it is differentiable in the operator and the
 right-hand side by implicit differentiation (``jax.custom_jvp``: ``dx = A^-1 (db - dA x)``,
-solved with the same factors; JAX transposes that linear solve for reverse mode, so reverse
-mode solves ``A^T`` with the same factors and never differentiates through the LU).
+solved with the same factors). The rule is itself differentiable, as Lineax's is: its primal is
+``linear_solve`` again and its tangent solve a ``lax.custom_linear_solve`` with the same factors
+(linear in the right-hand side, transposed for reverse mode into a solve with ``A^T`` and the
+same factors, and differentiated in ``A`` by its own rule), so second derivatives (Hessians,
+Hessian-vector products, forward over reverse) are exact and nothing ever differentiates
+through the LU.
 
 The error estimate (``bound`` given). With ``|A| <= B`` entrywise (``B = |K| + w^2 |M| + w |C +
 G|``, the data whose float64 rounding limits the accuracy; ``jaxrotor.solve.stiffness``) and
@@ -177,9 +181,10 @@ class Auto:
         return BlockTridiagonal(layout) if layout.dense_cost_ratio >= AUTO_MIN_GAIN else Dense()
 
 
-def _solve(solver, a, rhs, bound, lateral, tol):
-    """Primal of ``linear_solve``: ``(x, diagnostics, factors)``."""
-    f = solver.init(a)
+def _solve(solver, a, rhs, bound, lateral, tol, f=None):
+    """Primal of ``linear_solve``: ``(x, diagnostics, factors)`` (``f``: the factors of ``a``,
+    if computed already)."""
+    f = solver.init(a) if f is None else f
     a0, b0 = lax.stop_gradient(a), lax.stop_gradient(rhs)
     x0 = solver.apply(f, b0)
     r0 = b0 - solver.matvec(a0, x0)
@@ -226,6 +231,22 @@ def _refined(solver, f, a0, r):
     return x + solver.apply(f, r - solver.matvec(a0, x)) if solver.refine else x
 
 
+def _tangent_solve(solver, f, a, rhs):
+    """``a^-1 rhs`` with the factors ``f`` of ``a`` (refined as the primal solve), as a
+    ``lax.custom_linear_solve``: linear in ``rhs``, transposable (reverse mode solves ``a^T``
+    with the same factors: the transpose of the refined solve) and differentiable in ``a`` to
+    any order (its rule: ``d(a^-1 r) = a^-1 (dr - da a^-1 r)``, solved again this way)."""
+    a0 = lax.stop_gradient(a)
+
+    def fwd(_, r):
+        return _refined(solver, f, a0, r)
+
+    def transposed(_, r):
+        return jax.linear_transpose(lambda v: _refined(solver, f, a0, v), r)(r)[0]
+
+    return lax.custom_linear_solve(lambda v: solver.matvec(a, v), rhs, fwd, transposed)
+
+
 def linear_solve(
     solver: Dense | BlockTridiagonal,
     operator: jax.Array,
@@ -253,17 +274,25 @@ def linear_solve(
         lateral = np.ones(rhs.shape[:-1], dtype=bool)
     lat = None if lateral is None else np.asarray(lateral, dtype=bool)
 
+    factors = solver.init(operator)
+
     @jax.custom_jvp
-    def run(a, b, bound, tol):
-        x, diag, _ = _solve(solver, a, b, bound, lat, tol)
+    def run(a, b, f, bound, tol):
+        x, diag, _ = _solve(solver, a, b, bound, lat, tol, f)
         return x, diag
 
     @run.defjvp
     def run_jvp(primals, tangents):
-        a, b, bound, tol = primals
-        da, db, _, _ = tangents
-        x, diag, f = _solve(solver, a, b, bound, lat, tol)
-        dx = _refined(solver, f, lax.stop_gradient(a), db - solver.matvec(da, x))
+        a, b, f, bound, tol = primals
+        da, db = tangents[:2]
+        # Differentiable to any order: the primal is this function again (so that an outer
+        # derivative sees its rule), and the tangent solve A dx = db - dA x is a
+        # ``lax.custom_linear_solve`` with the same factors, whose own rules differentiate it
+        # in A (through the matvec), and transpose it (A^T with the same factors) for reverse
+        # mode. The factors carry no derivative; every derivative of A comes in through x and
+        # the matvec.
+        x, diag = run(a, b, f, bound, tol)
+        dx = _tangent_solve(solver, f, a, db - solver.matvec(da, x))
         zeros = jax.tree_util.tree_map(
             lambda y: np.zeros(y.shape, jax.dtypes.float0)
             if jnp.issubdtype(y.dtype, jnp.integer)
@@ -272,7 +301,7 @@ def linear_solve(
         )
         return (x, diag), (dx, zeros)
 
-    x, diag = run(operator, rhs, bound, jnp.asarray(tol, dtype=jnp.float64))
+    x, diag = run(operator, rhs, factors, bound, jnp.asarray(tol, dtype=jnp.float64))
     axes = tuple(range(rhs.ndim - 1))
     if not diag:
         code = st.flag(~jnp.all(jnp.isfinite(x), axis=axes), st.NON_FINITE)
