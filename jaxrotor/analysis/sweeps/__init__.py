@@ -24,6 +24,12 @@ devices should share the work:
   per location (``vmap`` over the locations batches only the triangular solves: the assembly and
   the LU factors do not depend on the force), and the samples are one ``einsum``. The cost is
   one sweep plus a few triangular solves, not one sweep per sample.
+* ``monte_carlo``: Monte Carlo over uncertain PARAMETERS (any pytree of samples: bearing
+  coefficients, mesh stiffness, disk masses, unbalances; ``build(sample) -> (system,
+  unbalances)``): every sample is a full sweep, streamed in chunks through one compiled program;
+  returns the statistics of the maximum orbit radius per probe and speed (mean, percentiles,
+  the probability of exceeding a vibration limit), not every sample's response
+  (``uncertainty`` module docstring).
 * ``sharded_unbalance_response`` and ``mesh=`` of the two functions above: the speed grid is split
   over the devices of a 1-D ``jax.sharding.Mesh`` whose axis is called ``"speeds"``
   (``speed_mesh()``), ``NamedSharding(mesh, PartitionSpec("speeds"))``; every device runs the
@@ -39,7 +45,8 @@ arrays that ``sharded_unbalance_response`` returns.
 
 Submodules: ``chunked`` (``chunked_unbalance_response``), ``sharded``
 (``sharded_unbalance_response`` and the one-call sweep of every driver), ``monte_carlo``
-(``monte_carlo_unbalance_response``, ``MonteCarloResponse``), ``devices`` (``speed_mesh``, the
+(``monte_carlo_unbalance_response``, ``MonteCarloResponse``), ``uncertainty`` (``monte_carlo``,
+``MonteCarloStatistics``, ``scale_leaves``), ``devices`` (``speed_mesh``, the
 mesh axis, gathering onto the host), ``layout`` (chunks and batches of a grid), ``progress``
 (``text_progress``).
 """
@@ -54,3 +61,6 @@ from .monte_carlo import monte_carlo_unbalance_response as monte_carlo_unbalance
 from .progress import ProgressCallback as ProgressCallback
 from .progress import text_progress as text_progress
 from .sharded import sharded_unbalance_response as sharded_unbalance_response
+from .uncertainty import MonteCarloStatistics as MonteCarloStatistics
+from .uncertainty import monte_carlo as monte_carlo
+from .uncertainty import scale_leaves as scale_leaves

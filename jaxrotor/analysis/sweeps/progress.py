@@ -12,12 +12,13 @@ ProgressCallback = Callable[[int, int], None]
 
 
 def text_progress(
-    label: str = "sweep", *, file: TextIO | None = None, width: int = 30
+    label: str = "sweep", *, file: TextIO | None = None, width: int = 30, unit: str = "speeds"
 ) -> ProgressCallback:
     """A ``progress(done, total)`` callback drawing a one-line text bar with elapsed time and ETA.
 
     Writes to ``file`` (default ``sys.stderr`` at call time), redrawing the line with ``\\r``
-    and ending it when ``done == total``.
+    and ending it when ``done == total``. ``unit``: what is counted (``"samples"`` for
+    ``monte_carlo``).
     """
     start = time.perf_counter()
 
@@ -28,7 +29,7 @@ def text_progress(
         elapsed = time.perf_counter() - start
         eta = elapsed * (total - done) / done if done else float("nan")
         out.write(
-            f"\r{label} [{'#' * filled}{'-' * (width - filled)}] {done}/{total} speeds, "
+            f"\r{label} [{'#' * filled}{'-' * (width - filled)}] {done}/{total} {unit}, "
             f"{elapsed:.1f} s elapsed, ETA {eta:.1f} s"
         )
         if done >= total:
