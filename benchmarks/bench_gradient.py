@@ -70,7 +70,16 @@ def main(argv=None) -> None:
     ap.add_argument("--probe", default="impeller")
     ap.add_argument("--model", choices=["turbo_chiller", "compressor"], default="turbo_chiller")
     ap.add_argument("--json", action="store_true", help="compressor: print one JSON line")
+    ap.add_argument(
+        "--compare",
+        metavar="CHECKOUT",
+        help="compressor: run this checkout and CHECKOUT (its project root) in alternating "
+        "fresh processes and write the section 'Gradient cost before/after' of RESULTS.md",
+    )
+    ap.add_argument("--rounds", type=int, default=2, help="--compare: processes per side")
     args = ap.parse_args(argv)
+    if args.compare:
+        return compare(args)
     if args.model == "compressor":
         return compressor(args)
 
@@ -197,6 +206,65 @@ def compressor(args) -> None:
         for method in ("pnorm", "grid", "refine"):
             r = out[method]
             print(f"{method:7} first {r['first']:8.2f} s  median {r['median']:8.4f} s")
+
+
+COMPARE_HEADING = "## Gradient cost before/after (`bench_gradient.py --compare`)"
+
+
+def compare(args) -> None:
+    """Peak gradients on the compressor, this checkout against ``args.compare``, fresh processes
+    alternating (``--rounds`` each), medians; writes ``COMPARE_HEADING`` of RESULTS.md."""
+    import json
+    import os
+    import subprocess
+
+    here = str(Path(__file__).resolve().parents[1])
+    other = str(Path(args.compare).resolve())
+    sides = {"before": other, "after": here}
+    runs = {side: [] for side in sides}
+    info, load0, t0 = C.machine(), C.load_average(), time.perf_counter()
+    for _ in range(args.rounds):
+        for side, root in sides.items():
+            cmd = [sys.executable, str(Path(__file__).resolve()), "--model", "compressor"]
+            cmd += ["--json", "--repeats", str(args.repeats), "--n-speeds", str(args.n_speeds)]
+            env = {**os.environ, "PYTHONPATH": root, "JAXROTOR_CACHE": "0"}
+            out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
+            runs[side].append(json.loads(out.stdout.strip().splitlines()[-1]))
+    load1 = C.load_average()
+    rows = [
+        "| method | first call before (s) | first call after (s) | warm before (s) "
+        "| warm after (s) | warm after / before | value before | value after |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for m in ("pnorm", "grid", "refine"):
+        fb = statistics.median(r[m]["first"] for r in runs["before"])
+        fa = statistics.median(r[m]["first"] for r in runs["after"])
+        wb = statistics.median(r[m]["median"] for r in runs["before"])
+        wa = statistics.median(r[m]["median"] for r in runs["after"])
+        vb, va = runs["before"][0][m]["value"], runs["after"][0][m]["value"]
+        rows.append(
+            f"| {m} | {fb:.2f} | {fa:.2f} | {wb:.4f} | {wa:.4f} | **{wa / wb:.2f}** | "
+            f"{vb:.13e} | {va:.13e} |"
+        )
+    text = "\n".join(
+        [
+            COMPARE_HEADING,
+            "",
+            f"`python benchmarks/bench_gradient.py --compare {args.compare} --n-speeds "
+            f"{args.n_speeds} --repeats {args.repeats} --rounds {args.rounds}`, {C.now()}; "
+            f"total {(time.perf_counter() - t0) / 60:.1f} min. {C.machine_line(info)} Load "
+            f"average {load0} at the start, {load1} at the end (shared, loaded machine). "
+            f"`objectives.peak_radius_grad` on ROSS's compressor (280 DOFs, block solver), "
+            f"{args.n_speeds} speeds; before = `{args.compare}`, after = this checkout; each "
+            f"side {args.rounds} fresh processes alternating (no persistent compilation cache), "
+            f"first call and median of {args.repeats} warm calls, medians over the processes.",
+            "",
+            *rows,
+            "",
+        ]
+    )
+    print(text)
+    C.write_section(COMPARE_HEADING, text)
 
 
 if __name__ == "__main__":
