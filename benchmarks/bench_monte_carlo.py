@@ -77,7 +77,8 @@ def run_jaxrotor(args) -> dict:
     probes = [("rotor", NODE)] + [(b.shaft, int(b.node)) for b in system.bearings[:2]]
 
     def build(s):
-        f = {f".bearings[{i}]": s["bearings"][i] for i in range(n_brg)}
+        # the coefficients only (".bearings[i]" alone would also scale the speed table)
+        f = {f".bearings[{i}].{c}": s["bearings"][i] for i in range(n_brg) for c in "kc"}
         f |= {f".disks[{i}]": s["disks"][i] for i in range(n_disk)}
         return scale_leaves(system, f), scale_leaves(unb, {"[0].magnitude": s["unbalance"]})
 

@@ -53,8 +53,9 @@ def scale_leaves(tree: Any, factors: dict[str, Any]) -> Any:
     starts with a prefix of ``factors`` multiplied by that prefix's factor (traceable: the
     factors may be a sample's tracers), e.g. ``{".bearings[0].k": s}`` scales ``kxx``,
     ``kxy``, ``kyx``, ``kyy`` of the first bearing (key paths: ``jax.tree_util.keystr``;
-    ``".bearings[1"`` would also match ``".bearings[10]"``). ``ValueError`` if a prefix
-    matches no leaf."""
+    ``".bearings[1"`` would also match ``".bearings[10]"``, and ``".bearings[0]"`` the
+    speeds of a bearing's coefficient table too). ``ValueError`` if a prefix matches no
+    leaf."""
     hits = dict.fromkeys(factors, 0)
 
     def visit(path, leaf):
