@@ -46,6 +46,7 @@ nav:
       - Fitting to measurements: tutorials/03_fit_mesh_and_bearings.ipynb
       - Unbalance tolerance: tutorials/04_unbalance_tolerance.ipynb
       - Transients: tutorials/07_transients.ipynb
+      - Uncertainty: tutorials/08_uncertainty.ipynb
       - Gear excitations: tutorials/09_gear_excitations.ipynb
       - From ROSS to jaxrotor: ross.md
       - The model file: model-format.md
