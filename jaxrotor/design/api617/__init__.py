@@ -19,7 +19,10 @@ Submodules (one concept each):
 * ``tracking``: the lateral modes followed over the speed range, their critical speeds;
 * ``response``: the one-harmonic unbalance response at chosen locations (compiled sweeps);
 * ``placement``: the API test unbalance of a critical speed (antinodes, W, angles);
-* ``unbalance``: the response analysis of every critical speed of every case and its checks;
+* ``unbalance``: the response analysis of every critical speed of every case; ``checks``: the
+  API checks of each (AF, separation margin, vibration limit, clearances); ``local``: the
+  response on local grids around the peaks, and the largest values of sampled curves;
+* ``roots``: the Illinois method on many brackets at once (crossings, ``Q_0``, intersections);
 * ``stability``: Level I (``Q_A``, log decrement against cross-coupling, ``Q_0``, screening);
 * ``sensitivity``: the margins as differentiable functions, their gradients and ranking;
 * ``analysis``: ``api617`` and ``Api617Results`` (with the PASS/FAIL verdicts).

@@ -45,8 +45,9 @@ from . import ucs
 from .cases import stack_cases
 from .eigenpair import BACKWARD_TOL, log_decrement
 from .pairs import refine_pairs
+from .roots import illinois
 from .spec import Api617Spec
-from .tracking import _illinois
+from .tracking import XTOL
 
 #: Steps of the cross-coupling grid from 0 to 10 Q_A (so Q_A is a grid point: step Q_A / 2).
 N_Q = 21
@@ -251,8 +252,8 @@ def level1(
             lz, _, err = refine(cc[live], points, g_lam[live], g_phi[live])
             return np.real(lz), err
 
-        roots, w = _illinois(
-            g, qs[ii - 1], qs[ii], np.real(lams[cc, ii - 1]), np.real(lams[cc, ii])
+        roots, w = illinois(
+            g, qs[ii - 1], qs[ii], np.real(lams[cc, ii - 1]), np.real(lams[cc, ii]), XTOL
         )
         q0[cc] = roots
         worst[cc] = np.maximum(worst[cc], w)

@@ -37,6 +37,7 @@ from ...assembly import assemble
 from ...model.system import System
 from .eigenpair import BACKWARD_TOL
 from .pairs import refine_pairs
+from .roots import illinois
 
 #: Relative step at which the crossing iteration stops.
 XTOL = 1e-12
@@ -113,28 +114,6 @@ def forward_share(system: System, speed: float, phi: np.ndarray) -> float:
     M = np.asarray(assemble(system, speed).M)
     _, fshare, _ = energy_labels(system, M, phi[:, None], xp=np)
     return float(fshare[0])
-
-
-def _illinois(g, a, b, fa, fb, live_max: int = 60):
-    """Illinois on all brackets at once; ``g(points, index)`` evaluates a batch. Returns the
-    roots and the worst backward error reported by ``g``."""
-    a, b, fa, fb = (np.array(x, dtype=np.float64) for x in (a, b, fa, fb))
-    worst = 0.0
-    done = (fb == 0) | (np.abs(b - a) <= XTOL * np.abs(b))
-    for _ in range(live_max):
-        live = np.flatnonzero(~done)
-        if live.size == 0:
-            break
-        al, bl, fal, fbl = a[live], b[live], fa[live], fb[live]
-        c = np.clip(bl - fbl * (bl - al) / (fbl - fal), np.minimum(al, bl), np.maximum(al, bl))
-        fc, err = g(c, live)
-        worst = max(worst, float(np.max(err)))
-        flip = np.sign(fc) * np.sign(fbl) < 0
-        a[live] = np.where(flip, bl, al)
-        fa[live] = np.where(flip, fbl, 0.5 * fal)
-        b[live], fb[live] = c, fc
-        done[live] = (fc == 0) | (np.abs(b[live] - a[live]) <= XTOL * np.abs(b[live]))
-    return b, worst
 
 
 def follow_modes(
@@ -235,7 +214,7 @@ def follow_modes(
             )
             return np.imag(lz) - ratio * points, err
 
-        roots, worst = _illinois(g, a, b, fa, fb)
+        roots, worst = illinois(g, a, b, fa, fb, XTOL)
         lz, pz, err = refine_pairs(
             stacked,
             case[kk],

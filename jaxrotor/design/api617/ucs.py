@@ -60,6 +60,7 @@ from ... import dofs
 from ...assembly import assemble
 from ...model.system import System
 from ...solve.grid import grid_bucket
+from .roots import illinois
 
 #: The (u, theta_y) bending plane of a node, in the node's DOF layout.
 PLANE = (dofs.ALIASES["u"], dofs.ALIASES["theta_y"])
@@ -284,19 +285,7 @@ def intersections(
         ks = np.array([_stiffness_at(curves[ci[i]], s) for i, s in zip(live, speeds, strict=True)])
         return frequencies(plane, ks, n_modes)[np.arange(live.size), mode[live]] - speeds
 
-    done = (fb == 0) | (np.abs(b - a) <= XTOL * np.abs(b))
-    for _ in range(max_iter):
-        live = np.flatnonzero(~done)
-        if live.size == 0:
-            break
-        al, bl, fal, fbl = a[live], b[live], fa[live], fb[live]
-        c = np.clip(bl - fbl * (bl - al) / (fbl - fal), np.minimum(al, bl), np.maximum(al, bl))
-        fc = g(c, live)
-        flip = np.sign(fc) * np.sign(fbl) < 0
-        a[live] = np.where(flip, bl, al)
-        fa[live] = np.where(flip, fbl, 0.5 * fal)
-        b[live], fb[live] = c, fc
-        done[live] = (fc == 0) | (np.abs(b[live] - a[live]) <= XTOL * np.abs(b[live]))
+    b, _ = illinois(lambda c, live: (g(c, live), np.zeros(live.size)), a, b, fa, fb, XTOL, max_iter)
     out = []
     for i in range(ci.size):
         k = float(_stiffness_at(curves[ci[i]], b[i]))
