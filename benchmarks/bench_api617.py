@@ -17,7 +17,9 @@ Figures (issue 14's targets: <= 30 s in a fresh process, <= 10 s warm, on 2 core
   margin or bearing cases, so the ROSS figure covers less than jaxrotor's.
 
 Usage: ``python benchmarks/bench_api617.py [--repeats N] [--ross] [--write]`` (``--write``
-replaces this benchmark's section of RESULTS.md; the default only prints).
+replaces this benchmark's section of RESULTS.md; the default only prints);
+``--baseline DIR [--rounds N]`` times another checkout (the code before a change) and this tree
+side by side, their fresh processes alternating, and prints both medians and their ratios.
 """
 
 from __future__ import annotations
@@ -93,52 +95,99 @@ def ross_times() -> dict:
     return {"run_ucs_s": t_ucs, "run_level1_s": t_l1}
 
 
+def run_fresh(root: pathlib.Path, repeats: int) -> dict:
+    """One fresh worker process on the tree ``root`` (an empty compilation cache)."""
+    with tempfile.TemporaryDirectory() as cache:
+        # as ``jaxrotor api617`` runs: XLA's classic CPU emitters (jaxrotor._xla, the CLI's)
+        env = dict(
+            os.environ,
+            JAXROTOR_CACHE_DIR=cache,
+            PYTHONPATH=str(root),
+            JAXROTOR_XLA_FAST_COMPILE="1",
+        )
+        out = subprocess.run(
+            [sys.executable, __file__, "--worker", "--repeats", str(repeats)],
+            env=env,
+            capture_output=True,
+            text=True,
+            check=True,
+            cwd=str(root),
+        ).stdout
+    line = next(ln for ln in out.splitlines() if ln.startswith(C.RESULT_TAG))
+    return json.loads(line[len(C.RESULT_TAG) :])
+
+
+def _rows(r: dict, repeats: int) -> list[str]:
+    return [
+        f"- fresh process (empty compilation cache): {r['fresh_total_s']:.1f} s "
+        f"(import {r['import_s']:.1f} s, model file {r['load_s']:.1f} s, api617 "
+        f"{r['first_call_s']:.1f} s: "
+        + ", ".join(f"{k} {v:.1f} s" for k, v in r["steps_s"].items())
+        + "); target <= 30 s",
+        f"- warm (median of {repeats}): {r['warm_s']:.1f} s with the gradients, "
+        f"{r['warm_no_gradients_s']:.1f} s without; target <= 10 s",
+        f"- model: {r['n_dof']} DOFs, {r['cases']} bearing cases, {r['critical_speeds']} "
+        f"(case, critical speed) response analyses",
+    ]
+
+
+def compare(baseline: pathlib.Path, rounds: int, repeats: int) -> list[str]:
+    """Fresh and warm figures of ``baseline`` (another checkout) and of this tree, their
+    processes alternating ``rounds`` times (so that both see the same machine load); medians."""
+    runs: dict[str, list[dict]] = {"before": [], "after": []}
+    for _ in range(rounds):
+        runs["before"].append(run_fresh(baseline, repeats))
+        runs["after"].append(run_fresh(C.ROOT, repeats))
+    keys = ("fresh_total_s", "first_call_s", "warm_s", "warm_no_gradients_s")
+    med = {w: {k: C.median([r[k] for r in rs]) for k in keys} for w, rs in runs.items()}
+    rows = [
+        f"- before ({baseline.name}) / after, medians of {rounds} alternating fresh processes "
+        f"(warm: median of {repeats} calls in each):",
+        *(
+            f"  - {k}: {med['before'][k]:.1f} s / {med['after'][k]:.1f} s "
+            f"({med['before'][k] / med['after'][k]:.2f}x)"
+            for k in keys
+        ),
+    ]
+    for w in ("before", "after"):
+        last = runs[w][-1]["steps_s"]
+        rows.append(
+            f"  - {w}, steps of the last fresh call: "
+            + ", ".join(f"{k} {v:.1f} s" for k, v in last.items())
+        )
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--ross", action="store_true", help="also time ROSS's run_ucs, run_level1")
     ap.add_argument("--write", action="store_true", help="write the section of RESULTS.md")
+    ap.add_argument(
+        "--baseline",
+        type=pathlib.Path,
+        help="another checkout (e.g. `git worktree add /tmp/base main`): time it and this tree "
+        "side by side, alternating processes",
+    )
+    ap.add_argument("--rounds", type=int, default=2, help="alternations with --baseline")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
         worker(args.repeats)
         return
     info = C.machine()
-    with tempfile.TemporaryDirectory() as cache:
-        # as ``jaxrotor api617`` runs: XLA's classic CPU emitters (jaxrotor._xla, the CLI's)
-        env = dict(
-            os.environ,
-            JAXROTOR_CACHE_DIR=cache,
-            PYTHONPATH=str(C.ROOT),
-            JAXROTOR_XLA_FAST_COMPILE="1",
-        )
-        out = subprocess.run(
-            [sys.executable, __file__, "--worker", "--repeats", str(args.repeats)],
-            env=env,
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout
-    line = next(ln for ln in out.splitlines() if ln.startswith(C.RESULT_TAG))
-    r = json.loads(line[len(C.RESULT_TAG) :])
-    rows = [
-        f"- fresh process (empty compilation cache): {r['fresh_total_s']:.1f} s "
-        f"(import {r['import_s']:.1f} s, model file {r['load_s']:.1f} s, api617 "
-        f"{r['first_call_s']:.1f} s: "
-        + ", ".join(f"{k} {v:.1f} s" for k, v in r["steps_s"].items())
-        + "); target <= 30 s",
-        f"- warm (median of {args.repeats}): {r['warm_s']:.1f} s with the gradients, "
-        f"{r['warm_no_gradients_s']:.1f} s without; target <= 10 s",
-        f"- model: {r['n_dof']} DOFs, {r['cases']} bearing cases, {r['critical_speeds']} "
-        f"(case, critical speed) response analyses",
-    ]
+    if args.baseline is not None:
+        rows = compare(args.baseline.resolve(), args.rounds, args.repeats)
+    else:
+        rows = _rows(run_fresh(C.ROOT, args.repeats), args.repeats)
     if args.ross:
         t = ross_times()
         rows.append(
             f"- ROSS {info['ross']}: run_ucs(num={NUM_UCS}) {t['run_ucs_s']:.1f} s, "
             f"run_level1(num={NUM_L1}) {t['run_level1_s']:.1f} s (one bearing set, no AF / SM)"
         )
-    text = "\n".join([f"{C.machine_line(info)} Load {info['load']}; {C.now()}.", "", *rows])
+    load = f"Load {info['load']} before, {C.load_average()} after"
+    text = "\n".join([f"{C.machine_line(info)} {load}; {C.now()}.", "", *rows])
     print(HEADING + "\n\n" + text)
     if args.write:
         C.write_section(HEADING, text)

@@ -32,7 +32,7 @@ from helpers import EPS, assert_matches_central_difference, within
 import jaxrotor as jr
 from jaxrotor import standards, units
 from jaxrotor.design import api617 as api
-from jaxrotor.design.api617 import response, sensitivity, stability, ucs
+from jaxrotor.design.api617 import response, sensitivity, stability, tracking, ucs
 from jaxrotor.design.api617.cases import case_systems, stack_cases
 from jaxrotor.examples import jeffcott
 
@@ -448,6 +448,67 @@ def test_verdicts_and_clearances(rotor):
         assert v[3].passes == (not lv.screening.level2_required)
 
 
+def _tracking_inputs(model, spec, res):
+    prepared = stability.prepare(case_systems(model.system, spec), spec)
+    systems = prepared.zero
+    hi = spec.response_span * spec.trip_speed
+    # the analysis' batch: its compiled refinement
+    return systems, stack_cases(systems), hi, dict(size=res.response.batch, n_cc=prepared.n_cc)
+
+
+def test_tracking_does_not_hang_on_rounding(rotor):
+    """The critical speeds do not depend on how the modes were followed: on a grid 10 times
+    coarser than the analysis' (the steps to the crossings are then halved where a step is
+    ambiguous), and from starting pairs perturbed by a few ulps (the rounding of another code
+    generator), the same modes cross at the same speeds. (A rule decided by rounding, e.g. a
+    backward error at the limit where a step is too long for its neighbourhood, lost a mode at
+    LLVM level 0.)"""
+    model, spec, res = rotor
+    systems, stacked, hi, kw = _tracking_inputs(model, spec, res)
+    ref = [(m.case, m.mode, m.critical_speed) for m in res.response.modes]
+    n_track = api.unbalance.N_TRACK
+    coarse = np.linspace(hi / n_track, hi, 4)  # the analysis' lowest speed, 4 points
+    _, crits = tracking.follow_modes(systems, stacked, "rotor", coarse, spec.n_modes, **kw)
+    rng = np.random.default_rng(1)
+    picked = []
+    for s in systems:
+        pairs = tracking.top_modes(s, "rotor", hi, tracking.FOLLOW_FACTOR * spec.n_modes)
+        picked.append(
+            [
+                (lam * (1 + 8 * EPS), phi * (1 + 8 * EPS * rng.standard_normal(phi.shape)))
+                for lam, phi in pairs
+            ]
+        )
+    grid = np.linspace(hi / n_track, hi, n_track)
+    _, crits_p = tracking.follow_modes(
+        systems, stacked, "rotor", grid, spec.n_modes, picked=picked, **kw
+    )
+    for got in (crits, crits_p):
+        assert [(spec.case_names[c.case], c.mode) for c in got] == [(c, m) for c, m, _ in ref]
+        # each run's Illinois bracket is XTOL relative around the same root: 2 XTOL apart at
+        # most, plus the root's rounding (the pairs' ~1e-15 relative, over |g'| ~ 1)
+        for c, (_, _, speed) in zip(got, ref, strict=True):
+            within(abs(c.speed / speed - 1), 2 * tracking.XTOL + 1e-14, "critical speed")
+
+
+def test_tracking_an_ambiguous_mode_is_an_error(rotor):
+    """A mode that cannot be told from another one (here the same pair followed twice: one
+    eigenvalue, one shape) is reported, not followed at random."""
+    model, spec, res = rotor
+    systems, stacked, hi, kw = _tracking_inputs(model, spec, res)
+    pair = tracking.top_modes(systems[0], "rotor", hi, 1)[0]
+    with pytest.raises(ValueError, match="cannot be told from another mode"):
+        tracking.follow_modes(
+            systems,
+            stacked,
+            "rotor",
+            np.linspace(hi / 4, hi, 4),
+            spec.n_modes,
+            picked=[[pair, pair], []],
+            **kw,
+        )
+
+
 def test_margin_gradients_against_central_differences(rotor):
     model, spec, res = rotor
     g = {x.label: x for x in res.gradients}
@@ -508,6 +569,7 @@ def test_margin_gradients_against_central_differences(rotor):
             solver="dense",
             scale=np.ones(1),
             n_cc=1,
+            size=res.response.batch,  # the analysis' compiled batch
         )
         return float(-2 * math.pi * lz[0].real / lz[0].imag)
 

@@ -10,11 +10,8 @@ import numpy as np
 from ... import solve
 from ...analysis.harmonic import force_vectors
 from ...model.case import Model, Probe
-from . import cases, placement, response, sensitivity, stability, tracking, ucs, unbalance
+from . import cases, placement, response, sensitivity, stability, ucs, unbalance
 from .spec import Api617Spec
-
-#: Level I reuses the tracking's batch size (one compile less) when it is at most this.
-SHARED_BATCH_MAX = 16
 
 
 class Verdict(NamedTuple):
@@ -149,17 +146,13 @@ def api617(
             notes.append(f"no undamped critical speed map of shaft {s.name!r}: {err}")
     probes = default_probes(model, spec)
     say(f"[2/4] damped unbalance response, {len(systems)} bearing case(s)")
-    # one batch size for every eigenpair refinement of the tracking (one compiled shape; Level I
-    # refines one pair per case and uses its own, smaller batch)
-    size = len(systems) * tracking.FOLLOW_FACTOR * spec.n_modes
-    resp = unbalance.analyse_response(systems, stacked, spec, probes, n_speeds, size, prepared.n_cc)
+    resp = unbalance.analyse_response(systems, stacked, spec, probes, n_speeds, 0, prepared.n_cc)
     level1 = ()
     if spec.stages:
         say("[3/4] Level I stability")
-        # a small model shares the tracking's compiled batch; a large one refines one pair per
-        # case without the padding (the runtime then outweighs one more compile)
-        shared = size if size <= SHARED_BATCH_MAX else 0
-        level1 = tuple(stability.level1(plain, spec, prepared, shared))
+        # the tracking's batch: one compiled refinement for both (the refinement's time grows
+        # less with the batch than a compile costs)
+        level1 = tuple(stability.level1(plain, spec, prepared, resp.batch))
     grads, rows = (), ()
     if gradients:
         say("[4/4] gradients of the margins")

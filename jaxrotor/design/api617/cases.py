@@ -59,7 +59,10 @@ def case_systems(system: System, spec: Api617Spec) -> list[System]:
 
 def stack_cases(systems: list[System]) -> System:
     """The systems (same structure) as one pytree whose leaves have a leading case axis."""
-    return jax.tree_util.tree_map(lambda *xs: jnp.stack([jnp.asarray(x) for x in xs]), *systems)
+    # stacked on the host, one transfer per leaf (a jnp.stack per leaf dispatches a computation)
+    return jax.tree_util.tree_map(
+        lambda *xs: jnp.asarray(np.stack([np.asarray(x) for x in xs])), *systems
+    )
 
 
 def unstack(tree, index: int):

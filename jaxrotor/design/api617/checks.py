@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import standards
-from .local import N_ZOOM, Sweep, evaluate, largest_in, zoom_maxima, zoom_targets
+from .local import Sweep, evaluate, largest_in, zoom_maxima, zoom_targets
 from .placement import Placement
 
 #: Points of the local grid across the half-power band of each mode's peak (the amplification
@@ -162,13 +162,12 @@ def mode_checks(systems, spec, probes, grid, amp, per_case, placements, sweep: S
     ratios_all = np.abs(np.asarray(system.speed_ratios()))
     groups, windows = half_power_grids(per_case, probes, grid, amp)
     wanted = zoom_targets(spec, grid, amp, per_case, n_p)
-    size = max(len(groups) * N_LOCAL, len(wanted) * N_ZOOM)
     local = {}
     if groups:
-        curves = evaluate(sweep, groups, N_LOCAL, "an amplification factor", size)
+        curves = evaluate(sweep, groups, N_LOCAL, "an amplification factor")
         for (k, j, x), a in zip(groups, curves, strict=True):
             local[(k, j)] = (x, a)
-    zooms = zoom_maxima(sweep, wanted, size)
+    zooms = zoom_maxima(sweep, wanted)
     out = []
     for k, mine in enumerate(per_case):
         for j, c in enumerate(mine):

@@ -4,8 +4,8 @@ and the largest value of a sampled response curve.
 ``Sweep`` holds what every response evaluation of one analysis shares: the stacked case
 systems, the test-unbalance forces and harmonic ratios of every (case, set), the location DOFs
 and the solver. ``evaluate`` computes every location on a list of local grids in one batch of
-``response.point_amplitudes`` (one compiled shape per analysis: the batch is padded to the
-analysis' largest).
+``response.amplitudes_at`` (one compiled shape for every evaluation of the analysis, the
+global grid's included).
 
 The largest responses that the vibration limit and the clearance check read are grid maxima
 zoomed twice (``zoom_maxima``: ``N_ZOOM`` speeds across the two grid intervals of the maximum,
@@ -61,22 +61,15 @@ def largest_in(grid, curve, locals_, lo, hi) -> tuple[float, float]:
     return best
 
 
-def evaluate(sweep: Sweep, groups, n: int, what: str, size: int) -> list[np.ndarray]:
-    """All locations on the local grids ``groups = [(case, set, speeds (n,))]``: one batch
-    (padded to at least ``size`` points: one compiled shape for every call); ValueError naming
-    ``what`` if a solve fails."""
+def evaluate(sweep: Sweep, groups, n: int, what: str) -> list[np.ndarray]:
+    """All locations on the local grids ``groups = [(case, set, speeds (n,))]``: one batch of
+    ``response.amplitudes_at`` (its one compiled shape); ValueError naming ``what`` if a solve
+    fails."""
     case = np.repeat([g[0] for g in groups], n)
     sets = np.repeat([g[1] for g in groups], n)
     pts = np.concatenate([g[2] for g in groups])
-    a, code = response.point_amplitudes(
-        sweep.stacked,
-        case,
-        sweep.forces[case, sets],
-        sweep.set_ratio[case, sets],
-        pts,
-        sweep.dofs,
-        sweep.solver,
-        size,
+    a, code = response.amplitudes_at(
+        sweep.stacked, case, sets, pts, sweep.forces, sweep.set_ratio, sweep.dofs, sweep.solver
     )
     if np.any(st.failed(code)):
         raise ValueError(
@@ -104,7 +97,7 @@ def zoom_targets(spec, grid, amp, per_case, n_p):
     return wanted
 
 
-def zoom_maxima(sweep: Sweep, wanted, size: int) -> dict:
+def zoom_maxima(sweep: Sweep, wanted) -> dict:
     """Local grids around the maxima that the limits and the clearance check read: for each
     (case, set), every interior grid maximum of a probe over [MAS, MCS] or of a clearance from 0
     to trip (``zoom_targets``) is zoomed twice (``N_ZOOM`` points across its two grid
@@ -115,7 +108,7 @@ def zoom_maxima(sweep: Sweep, wanted, size: int) -> dict:
         return out
     for _ in range(2):
         groups = [(k, j, np.linspace(a, b, N_ZOOM)) for k, j, a, b in wanted]
-        curves = evaluate(sweep, groups, N_ZOOM, "a peak", size)
+        curves = evaluate(sweep, groups, N_ZOOM, "a peak")
         nxt = []
         for (k, j, x), y in zip(groups, curves, strict=True):
             out.setdefault((k, j), []).append((x, y))

@@ -5,9 +5,10 @@ refined by ``eigenpair``, for a batch of (case, speed, guess) items in one compi
 and the Level I analysis: every item picks its bearing case from the stacked systems
 (``cases.stack_cases``), assembles ``M``, ``D = G (+ C)``, ``K`` at its speed, optionally scales
 the last ``n_cc`` bearings (the applied cross-coupling of Level I) by its ``scale``, and
-refines its guess. Batches are padded to a power of two (at least ``MIN_BATCH``) so that few
-shapes compile. With the block solver, the pairs whose backward error is not at rounding level
-(a Schur complement of the block LU nearly singular at lambda) are redone with the dense LU.
+refines its guess. Batches are padded to the caller's ``size`` (one shape for all its calls),
+else to a power of two (at least ``MIN_BATCH``), so that few shapes compile. With the block
+solver, the pairs whose backward error is not at rounding level (a Schur complement of the
+block LU nearly singular at lambda) are redone with the dense LU.
 """
 
 from __future__ import annotations
@@ -91,10 +92,10 @@ def refine_pairs(
     """Refine a batch of pairs (host arrays in, numpy out): item k is case ``case[k]`` of the
     stacked systems at driver speed ``speed[k]`` from ``(lam0[k], phi0[k])``, its last ``n_cc``
     bearings scaled by ``scale[k]``. Returns ``(lambda, phi, backward error)``. ``size``: pad
-    the batch to at least this (a caller whose batches shrink passes its largest, so that one
-    shape compiles)."""
+    the batch to this (a caller whose batches shrink passes its largest, so that one shape
+    compiles); a larger batch is padded to a power of two."""
     n = len(case)
-    m = max(MIN_BATCH, 1 << int(np.ceil(np.log2(max(n, size, 1)))))
+    m = size if size >= n else max(MIN_BATCH, 1 << int(np.ceil(np.log2(max(n, 1)))))
     scale = np.ones(n) if scale is None else np.asarray(scale, dtype=np.float64)
 
     def pad(x):

@@ -18,8 +18,8 @@ three solves with one operator, then ``A', A''`` along the Taylor path ``Z + t Z
 A bearing table is piecewise linear in speed, so ``A''`` jumps at its rows (the Newton
 iterations of ``sensitivity.af_points`` use it away from them).
 
-``grid_amplitudes`` evaluates every case's unbalance sets on one grid, ``point_amplitudes`` a
-batch of (case, set, speed) points (the local grids of the amplification factors);
+``amplitudes_at`` evaluates a batch of (case, set, speed) points (the global grid, the local
+grids of the amplification factors, the zooms), all through one compiled program;
 ``z_derivatives`` and ``amplitude_derivatives`` give ``A'`` and ``A''`` for the
 sensitivities (``sensitivity``).
 """
@@ -137,60 +137,68 @@ def _pick(stacked, i):
     return jax.tree_util.tree_map(lambda x: x[i], stacked)
 
 
-@partial(jax.jit, static_argnames=("batch", "solver"))
-def grid_amplitudes(stacked, forces, ratios, speeds, dofs, batch, solver):
-    """Amplitudes ``(n_cases, n_sets, n_speeds, n_loc)`` and status ``(n_cases, n_sets,
-    n_speeds)`` of every unbalance set (``forces (n_cases, n_sets, n_dof)``, harmonic ratios
-    ``(n_cases, n_sets)``) of every case over the speed grid: one compiled sweep, ``vmap``-ed
-    over cases and sets, the speeds in ``lax.map`` batches."""
-
-    def one_case(system, f_c, r_c):
-        obj = solve.solver_object(system, solver)
-
-        def one_set(f, r):
-            def batch_fn(sb):
-                z, code = jax.vmap(lambda s: solve_one(system, f, r, s, obj))(sb)
-                return amplitude(z[:, dofs]), code
-
-            return solve.map_batches(batch_fn, speeds, batch)
-
-        return jax.vmap(one_set)(f_c, r_c)
-
-    return jax.vmap(one_case)(stacked, forces, ratios)
+#: Speeds per chunk of ``amplitudes_at``: the points of one (case, set) go in chunks of this
+#: many (the last padded with its last speed), solved ``CHUNK_BATCH`` at a time.
+CHUNK = 64
+CHUNK_BATCH = 16
+#: Chunks per compiled call (padded with copies of the last).
+CHUNKS = 8
 
 
 @partial(jax.jit, static_argnames=("solver",))
-def _points(stacked, case, forces, ratios, speeds, dofs, solver):
-    def one(c, f, r, s):
+def _chunks(stacked, case, forces, ratios, speeds, dofs, solver):
+    """Amplitudes ``(n_chunks, CHUNK, n_loc)`` and status ``(n_chunks, CHUNK)``: chunk g is case
+    ``case[g]``'s system forced by ``forces[g]`` (harmonic ratio ``ratios[g]``) at the driver
+    speeds ``speeds[g]``; the system and its constant matrices once per chunk, the speeds in
+    ``lax.map`` batches of ``CHUNK_BATCH``."""
+
+    def one(c, f, r, sp):
         system = _pick(stacked, c)
-        z, code = solve_one(system, f, r, s, solve.solver_object(system, solver))
-        return amplitude(z[dofs]), code
+        obj = solve.solver_object(system, solver)
+
+        def batch_fn(sb):
+            z, code = jax.vmap(lambda s: solve_one(system, f, r, s, obj))(sb)
+            return amplitude(z[:, dofs]), code
+
+        return solve.map_batches(batch_fn, sp, CHUNK_BATCH)
 
     return jax.vmap(one)(case, forces, ratios, speeds)
 
 
-def point_amplitudes(stacked, case, forces, ratios, speeds, dofs, solver, size=0):
-    """Amplitudes ``(n_points, n_loc)`` at the locations ``dofs`` and the status of a batch of
-    points (host arrays): point k is case ``case[k]``, force ``forces[k]``, ratio
-    ``ratios[k]``, driver speed ``speeds[k]``. One compiled function per batch size; the batch
-    is padded to a power of two, at least ``size`` (callers pass their largest batch)."""
-    n = len(case)
-    m = max(8, 1 << int(np.ceil(np.log2(max(n, size, 1)))))
-
-    def pad(x):
-        x = np.asarray(x)
-        return np.concatenate([x, np.repeat(x[-1:], m - n, axis=0)]) if m > n else x
-
-    a, code = _points(
-        stacked,
-        pad(np.asarray(case, np.int32)),
-        pad(forces),
-        pad(ratios),
-        pad(speeds),
-        jnp.asarray(dofs),
-        solver,
-    )
-    return np.asarray(a)[:n], np.asarray(code)[:n]
+def amplitudes_at(stacked, case, sets, speeds, forces, ratios, dofs, solver):
+    """Amplitudes ``(n_points, n_loc)`` at the locations ``dofs`` and the status ``(n_points,)``
+    of a batch of points (host arrays): point k is unbalance set ``sets[k]`` of case ``case[k]``
+    (``forces (n_cases, n_sets, n_dof)``, harmonic ratios ``ratios (n_cases, n_sets)``) at the
+    driver speed ``speeds[k]``. The points of each (case, set) go in chunks of ``CHUNK``
+    speeds, ``CHUNKS`` chunks per call: every call has one shape, whatever the points (the
+    global grid, the local grids across the peaks, the zooms: one compiled program)."""
+    case, sets = np.asarray(case, np.int32), np.asarray(sets, np.int32)
+    speeds = np.asarray(speeds, np.float64)
+    rows = []  # chunks (case, set, speeds (CHUNK,)); each point's (chunk, slot) in ``slot``
+    slot = np.zeros((len(case), 2), np.int64)
+    for key in dict.fromkeys(zip(case.tolist(), sets.tolist(), strict=True)):
+        idx = np.flatnonzero((case == key[0]) & (sets == key[1]))
+        for lo in range(0, idx.size, CHUNK):
+            part = idx[lo : lo + CHUNK]
+            sp = np.concatenate([speeds[part], np.full(CHUNK - part.size, speeds[part[-1]])])
+            slot[part] = np.stack([np.full(part.size, len(rows)), np.arange(part.size)], axis=1)
+            rows.append((key[0], key[1], sp))
+    n_rows = len(rows)
+    n_calls = -(-n_rows // CHUNKS)
+    rows += [rows[-1]] * (n_calls * CHUNKS - n_rows)
+    c = np.array([r[0] for r in rows], np.int32)
+    k = np.array([r[1] for r in rows], np.int32)
+    sp = np.stack([r[2] for r in rows])
+    f, r = np.asarray(forces)[c, k], np.asarray(ratios)[c, k]
+    dofs = jnp.asarray(dofs)
+    amp, code = [], []
+    for t in range(n_calls):
+        cut = slice(t * CHUNKS, (t + 1) * CHUNKS)
+        a, s = _chunks(stacked, c[cut], f[cut], r[cut], sp[cut], dofs, solver)
+        amp.append(np.asarray(a))
+        code.append(np.asarray(s))
+    amp, code = np.concatenate(amp), np.concatenate(code)
+    return amp[slot[:, 0], slot[:, 1]], code[slot[:, 0], slot[:, 1]]
 
 
 def location_dofs(system: System, locations) -> np.ndarray:

@@ -6,7 +6,9 @@ ranked table "what to change to pass".
 
 * **Log decrement.** ``delta = -2 pi Re(lambda) / Im(lambda)`` of the pair of ``eigenpair``
   (the first forward mode at the MCS with the cross-coupling at ``Q_A``); its gradient is the
-  implicit derivative of the pair (``eigenpair``), one reverse pass for every leaf.
+  first-order perturbation of the eigenvalue, ``d lambda = -psi^T dQ phi`` with the left
+  eigenvector ``psi`` (``log_dec_gradient``): one reverse pass through the assembly for every
+  leaf.
 * **Amplification factor** of the response ``A(Omega; p)`` at a probe: the continuous peak
   ``Omega_c`` (``A'(Omega_c) = 0``) and half-power speeds ``Omega_1,2``
   (``A(Omega_i) = A(Omega_c)/sqrt(2)``) are refined by Newton's method (``A'``, ``A''`` from
@@ -43,12 +45,10 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from ...assembly import assemble_unjitted, frequency_kinds
+from ...assembly import assemble, assemble_unjitted, frequency_kinds
 from ...model.system import System
 from ..sensitivity import Parameter, flatten, parameters
 from . import response
-from .eigenpair import log_decrement
-from .pairs import system_pair
 
 #: Newton stops when the step is below this (relative speed).
 XTOL = 1e-13
@@ -65,27 +65,56 @@ class Gradient(NamedTuple):
 
 
 # ----------------------------------------------------------------------------- log decrement
-@partial(jax.jit, static_argnames=("solver", "n_cc"))
-def _log_dec_and_grad(system, speed, lam0, phi0, solver, n_cc):
-    def f(s):
-        lam, _, err = system_pair(s, speed, lam0, phi0, 1.0, solver)
-        return log_decrement(lam), err
+@jax.jit
+def _left_form_grad(system, speed, lam, phi, psi):
+    """Gradient w.r.t. the system's leaves of ``[Re, Im] psi^T Q(lambda; p) phi`` with
+    ``Q = lambda^2 M + lambda (C + G) + K`` assembled at ``speed`` (``lam``, ``phi``, ``psi``
+    held fixed): the assembly's reverse pass alone."""
 
-    (value, err), g = jax.value_and_grad(f, has_aux=True)(system)
-    del n_cc
-    return value, err, g
+    def form(s):
+        mats = assemble_unjitted(s, speed)
+        q = lam * lam * mats.M + lam * (mats.C + mats.G) + mats.K
+        v = psi @ (q @ phi)
+        return jnp.stack([jnp.real(v), jnp.imag(v)])
+
+    return jax.jacrev(form)(system)
 
 
 def log_dec_gradient(
     system_cc: System, speed: float, lam0: complex, phi0: np.ndarray, solver: str, n_cc: int
 ) -> tuple[float, float, System]:
-    """``(delta, backward error, d delta / d leaves)`` of the pair refined from
-    ``(lam0, phi0)`` of ``system_cc`` (the system with the cross-coupling bearings at ``Q_A``
-    appended) at ``speed``."""
-    v, err, g = _log_dec_and_grad(
-        system_cc, jnp.asarray(speed), jnp.asarray(lam0), jnp.asarray(phi0), solver, n_cc
-    )
-    return float(v), float(err), g
+    """``(delta, backward error, d delta / d leaves)`` of the converged pair ``(lam0, phi0)``
+    of ``system_cc`` (the system with the cross-coupling bearings at ``Q_A`` appended) at
+    ``speed``: the first-order perturbation of a simple eigenvalue,
+    ``d lambda = -psi^T dQ phi`` with the left eigenvector ``psi`` normalised by
+    ``psi^T Q'(lambda) phi = 1`` (one dense bordered solve of ``eigenpair``'s Jacobian,
+    transposed, on the host), and ``d delta = -2 pi (Re dlam Im lam - Re lam Im dlam) /
+    Im(lam)^2``. ``solver`` and ``n_cc`` are not used (kept for the callers)."""
+    del solver, n_cc
+    mats = assemble(system_cc, speed)
+    M, K = np.asarray(mats.M), np.asarray(mats.K)
+    D = np.asarray(mats.C) + np.asarray(mats.G)
+    lam, phi = complex(lam0), np.asarray(phi0, dtype=complex)
+    q = lam * lam * M + lam * D + K
+    n = phi.size
+    jac = np.zeros((n + 1, n + 1), complex)
+    jac[:n, :n] = q
+    jac[:n, n] = (2.0 * lam * M + D) @ phi
+    jac[n, :n] = np.conj(phi) / np.sum(np.abs(phi) ** 2)
+    rhs = np.zeros(n + 1, complex)
+    rhs[n] = 1.0
+    psi = np.linalg.solve(jac.T, rhs)[:n]
+    scale = (abs(lam) ** 2 * np.abs(M) + abs(lam) * np.abs(D) + np.abs(K)) @ np.abs(phi)
+    err = float(np.max(np.abs(q @ phi)) / max(float(np.max(scale)), np.finfo(float).tiny))
+    g = _left_form_grad(system_cc, jnp.asarray(speed), lam, jnp.asarray(phi), jnp.asarray(psi))
+    re, im = lam.real, lam.imag
+
+    def d_delta(x):
+        d_re, d_im = -x[0], -x[1]  # d lambda = -psi^T dQ phi
+        return -2.0 * np.pi * (d_re * im - re * d_im) / im**2
+
+    grad = jax.tree_util.tree_map(lambda x: d_delta(np.asarray(x)), g)
+    return float(-2.0 * np.pi * re / im), err, grad
 
 
 # ----------------------------------------------------------------------------- AF and SM

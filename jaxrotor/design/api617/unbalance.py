@@ -12,7 +12,7 @@ mode shape, ``2 x 6350 W / N`` each, phased to excite the mode).
 **Response and checks** (every case and mode in one compiled sweep, ``response``): the
 peak-to-peak orbit size (twice the semi-major axis) at each probe and clearance over the grid
 from the lowest speed the bearing tables allow to ``span x trip``, with MAS, MCS and trip on
-the grid; then on local grids (``response.point_amplitudes``, all of them in one batch):
+the grid; then on local grids (``response.amplitudes_at``, all of them in one batch):
 
 * per probe on the mode's shaft: the response peak nearest the mode's critical speed (inside
   the window halfway to the neighbouring critical speeds), on a local grid of ``N_LOCAL``
@@ -77,6 +77,7 @@ class ResponseAnalysis(NamedTuple):
     tracks: dict  #: shaft -> tracking.Track (forward modes over the speed range)
     probes: tuple[Probe, ...]
     notes: tuple[str, ...]
+    batch: int = 0  #: the batch size of the tracking's ``pairs.refine_pairs`` (Level I's too)
 
 
 def speed_limits(system: System, hi: float) -> tuple[float, float]:
@@ -111,6 +112,23 @@ def _grid(lo: float, spec: Api617Spec, n_speeds: int) -> np.ndarray:
     return np.unique(np.concatenate([base, marks]))
 
 
+def _grid_amplitudes(stacked, sets, grid, forces, set_ratio, dofs, solver):
+    """Amplitudes ``(n_cases, n_sets, n_speeds, n_loc)`` and status ``(n_cases, n_sets,
+    n_speeds)`` of the unbalance sets ``sets = [(case, set)]`` on the grid (0 for the others:
+    a case with fewer critical speeds)."""
+    n_c, n_sets = set_ratio.shape
+    k = np.repeat([x[0] for x in sets], grid.size)
+    j = np.repeat([x[1] for x in sets], grid.size)
+    a, c = response.amplitudes_at(
+        stacked, k, j, np.tile(grid, len(sets)), forces, set_ratio, dofs, solver
+    )
+    amp = np.zeros((n_c, n_sets, grid.size, len(dofs)))
+    code = np.zeros((n_c, n_sets, grid.size), c.dtype)
+    amp[k, j, np.tile(np.arange(grid.size), len(sets))] = a
+    code[k, j, np.tile(np.arange(grid.size), len(sets))] = c
+    return amp, code
+
+
 def analyse_response(
     systems: list[System],
     stacked: System,
@@ -122,7 +140,9 @@ def analyse_response(
 ) -> ResponseAnalysis:
     """The damped unbalance response analysis of every case (module docstring); ``size``: the
     batch size of the mode tracking's ``pairs.refine_pairs``; ``n_cc``: the last ``n_cc`` bearings
-    are Level I's cross-coupling placeholders (``stability.prepare``)."""
+    are Level I's cross-coupling placeholders (``stability.prepare``). The tracking refines its
+    pairs in batches of the most pairs followed at once (at least ``size``;
+    ``ResponseAnalysis.batch``)."""
     system = systems[0]
     notes: list[str] = []
     lo, hi = speed_limits(system, spec.response_span * spec.trip_speed)
@@ -147,9 +167,18 @@ def analyse_response(
     shafts = [s.name for s in system.shafts if any(b.shaft == s.name for b in system.bearings)]
     tracks, crits = {}, []
     track_grid = np.linspace(max(lo, hi / N_TRACK), hi, N_TRACK)
+    picks = {
+        shaft: [
+            tracking.top_modes(s, shaft, hi, tracking.FOLLOW_FACTOR * spec.n_modes) for s in systems
+        ]
+        for shaft in shafts
+    }
+    # one batch for every eigenpair refinement (every shaft's, and Level I's: one compile): the
+    # most pairs followed at once, at least ``size``
+    batch = max([size, len(systems), *(sum(len(p) for p in ps) for ps in picks.values())])
     for shaft in shafts:
         tr, cs = tracking.follow_modes(
-            systems, stacked, shaft, track_grid, spec.n_modes, size, n_cc
+            systems, stacked, shaft, track_grid, spec.n_modes, batch, n_cc, picked=picks[shaft]
         )
         tracks[shaft] = tr
         crits += cs
@@ -162,7 +191,7 @@ def analyse_response(
     if n_sets == 0:
         empty = np.zeros((n_c, 0, grid.size, len(locations)))
         notes.append("no critical speed in the analysed range: no unbalance response analysis")
-        return ResponseAnalysis(grid, names, empty, (), tracks, tuple(probes), tuple(notes))
+        return ResponseAnalysis(grid, names, empty, (), tracks, tuple(probes), tuple(notes), batch)
     forces = np.zeros((n_c, n_sets, system.n_dof), complex)
     set_ratio = np.ones((n_c, n_sets))
     placements = {}
@@ -176,17 +205,11 @@ def analyse_response(
             set_ratio[k, j] = ratios_all[h]
     dofs = response.location_dofs(system, locations)
     solver = response.solver_name(system)
-    batch = min(32, grid.size)
-    amp, code = (
-        np.asarray(x)
-        for x in response.grid_amplitudes(stacked, forces, set_ratio, grid, dofs, batch, solver)
-    )
+    sets = [(k, j) for k, mine in enumerate(per_case) for j in range(len(mine))]
+    amp, code = _grid_amplitudes(stacked, sets, grid, forces, set_ratio, dofs, solver)
     if solver == "block" and np.any((code & st.BLOCK_UNCHECKED) != 0):
         solver = "dense"  # a block solve failed its check: the whole grid densely (rare)
-        amp, code = (
-            np.asarray(x)
-            for x in response.grid_amplitudes(stacked, forces, set_ratio, grid, dofs, batch, solver)
-        )
+        amp, code = _grid_amplitudes(stacked, sets, grid, forces, set_ratio, dofs, solver)
     failed = st.failed(code)
     if np.any(failed):
         k, j, i = np.argwhere(failed)[0]
@@ -197,4 +220,6 @@ def analyse_response(
         )
     sweep = Sweep(stacked, forces, set_ratio, dofs, solver)
     modes = mode_checks(systems, spec, probes, grid, amp, per_case, placements, sweep)
-    return ResponseAnalysis(grid, names, amp, tuple(modes), tracks, tuple(probes), tuple(notes))
+    return ResponseAnalysis(
+        grid, names, amp, tuple(modes), tracks, tuple(probes), tuple(notes), batch
+    )
