@@ -491,6 +491,36 @@ def test_tracking_does_not_hang_on_rounding(rotor):
             within(abs(c.speed / speed - 1), 2 * tracking.XTOL + 1e-14, "critical speed")
 
 
+def test_tracking_survives_a_step_that_rounding_spoils(rotor, monkeypatch):
+    """One step whose refinements all come back inaccurate (as a step of mode 5 did at LLVM
+    level 0: another code generator's rounding stopped a Newton iteration short) costs a
+    shorter step, not the analysis: the same critical speeds come out. (The rule before ended
+    every track there, above its crossing: an error.)"""
+    model, spec, res = rotor
+    systems, stacked, hi, kw = _tracking_inputs(model, spec, res)
+    spoiled = []
+    real = tracking.refine_pairs
+
+    def refine_pairs(stacked, case, speed, *args, **kwargs):
+        lam, phi, err = real(stacked, case, speed, *args, **kwargs)
+        if not spoiled and np.all(np.asarray(speed) <= 0.75 * hi):
+            spoiled.append(float(speed[0]))
+            err = np.full_like(err, 1e-6)  # far above BACKWARD_TOL: every pair "failed"
+        return lam, phi, err
+
+    monkeypatch.setattr(tracking, "refine_pairs", refine_pairs)
+    n_track = api.unbalance.N_TRACK
+    grid = np.linspace(hi / n_track, hi, n_track)
+    _, crits = tracking.follow_modes(systems, stacked, "rotor", grid, spec.n_modes, **kw)
+    assert spoiled  # the spoiled step is above every crossing of this rotor
+    assert all(c.speed < spoiled[0] for c in crits)
+    ref = [(m.case, m.mode, m.critical_speed) for m in res.response.modes]
+    assert [(spec.case_names[c.case], c.mode) for c in crits] == [(c, m) for c, m, _ in ref]
+    for c, (_, _, speed) in zip(crits, ref, strict=True):
+        # as test_tracking_does_not_hang_on_rounding: 2 XTOL plus the roots' rounding
+        within(abs(c.speed / speed - 1), 2 * tracking.XTOL + 1e-14, "critical speed")
+
+
 def test_tracking_an_ambiguous_mode_is_an_error(rotor):
     """A mode that cannot be told from another one (here the same pair followed twice: one
     eigenvalue, one shape) is reported, not followed at random."""
