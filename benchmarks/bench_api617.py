@@ -190,7 +190,7 @@ def main() -> None:
     text = "\n".join([f"{C.machine_line(info)} {load}; {C.now()}.", "", *rows])
     print(HEADING + "\n\n" + text)
     if args.write:
-        C.write_section(HEADING, text)
+        C.write_section(HEADING, HEADING + "\n\n" + text)
 
 
 if __name__ == "__main__":
