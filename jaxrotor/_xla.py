@@ -21,8 +21,9 @@ ROSS compressor). So:
 default is 3) as well, for runs whose time is mostly compilation: the test suite
 (``tests/conftest.py``). Measured as a compiler option on the sweep, 2026-12-18: level 1
 compiles in 0.7-0.75x the CPU of level 3 and runs as fast; level 0 compiles in 0.3x but runs
-1.6-7x slower (a Reynolds bearing solve 7.7x), and its rounding broke the API 617 mode tracking
-near a crossing (``tests/test_api617.py``), so the suite does not use it. The flags go into
+1.6-7x slower (a Reynolds bearing solve 7.7x), so the suite does not use it (its rounding once
+broke the API 617 mode tracking near a crossing; the tracking no longer depends on rounding,
+``tests/test_api617.py`` passes at levels 0, 1 and 3). The flags go into
 ``XLA_FLAGS``, which JAX reads once, when it starts its backend (the first computation of the
 process), and which then holds for every JAX program of the process; if the backend has started
 already, they have no effect. They are added only for the jaxlib versions measured
