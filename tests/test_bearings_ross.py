@@ -109,7 +109,8 @@ def test_ross_tilting_pad_same_geometry():
     from ross.bearings.tilting_pad import TiltingPad as RossTiltingPad
     from ross.units import Q_
 
-    from jaxrotor.bearings import TiltingPad, condense, tilting
+    from jaxrotor.bearings import TiltingPad, condense
+    from jaxrotor.bearings.tilting import _coefficients, _film
 
     lub = dict(lubricants_dict["ISOVG32"])
     lub["liquid_viscosity2"] = lub["liquid_viscosity1"]
@@ -135,9 +136,9 @@ def test_ross_tilting_pad_same_geometry():
         coefficients: the truncation error of its scheme."""
         speed = w * R / Rp
         u = np.concatenate([[r.x[0] / c, r.y[0] / c], r.tilt[0] * float(b.lever()) / c])
-        phi, e_phi, e_perp = tilting._frames(b)
-        rel = np.asarray(tilting._relative(b, jnp.asarray(u)))
-        force = jax.jit(jax.vmap(lambda p, q, v: tilting._pad_force(b, p, q, v)[0]))
+        phi, e_phi, e_perp = _film.pad_frames(b)
+        rel = np.asarray(_film.relative_positions(b, jnp.asarray(u)))
+        force = jax.jit(jax.vmap(lambda p, q, v: _film.pad_force(b, p, q, v)[0]))
         zero = np.zeros_like(rel)
         F0 = np.asarray(force(phi, rel, zero))
         E = np.stack([np.asarray(e_phi), np.asarray(e_perp)], axis=-1)  # pad frames
@@ -147,7 +148,7 @@ def test_ross_tilting_pad_same_geometry():
         B = np.stack([(np.asarray(force(phi, rel, hv * E[:, :, j])) - F0) / hv
                       for j in range(2)], axis=-1)  # fmt: skip
         A, B = np.einsum("kij,klj->kil", A, E), np.einsum("kij,klj->kil", B, E)
-        Kf, Cf = tilting._full_matrices(b, speed, jnp.asarray(A), jnp.asarray(B))
+        Kf, Cf = _coefficients.full_matrices(b, speed, jnp.asarray(A), jnp.asarray(B))
         K, C = (np.asarray(a) for a in condense(Kf, Cf, w))
         Ke, Ce = (np.asarray(a) for a in condense(r.K_full[0], r.C_full[0], w))
         return np.concatenate([(K - Ke).ravel(), (C - Ce).ravel(), np.zeros(5)])

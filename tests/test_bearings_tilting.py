@@ -4,7 +4,8 @@ differences of the film forces, gradients, and bad input. ROSS's ``TiltingPad`` 
 ``test_bearings_ross.py`` (the test extra).
 
 One bearing geometry (4 pads, 16 x 4 intervals per pad) is shared by most tests, so its
-compiled equilibrium (``tilting._batch``) and force (``tilting._film_force_jit``) are reused.
+compiled equilibrium and force (``jaxrotor.bearings.tilting._coefficients``: ``_batch``,
+``_film_force_jit``) are reused.
 """
 
 from __future__ import annotations
