@@ -60,29 +60,24 @@ Example:
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax import lax
 from jax.typing import ArrayLike
 
 from .._validate import FieldError, any_traced, float_array, is_traced, speed_values
-from ..assembly import _element_dofs, check_speed_range, constant_matrices
-from ..elements import ElementKind
-from ..elements.fluid_film_bearing import FLUID_FILM_BEARING, film_force, film_start
-from ..elements.gear import mesh_vector
+from ..assembly import check_speed_range, constant_matrices
+from ..elements.fluid_film_bearing import FLUID_FILM_BEARING
 from ..model.system import System
+from ._journal_newton import NEWTON_MAX_STEPS as NEWTON_MAX_STEPS
+from ._journal_newton import NEWTON_STEP_TOL as NEWTON_STEP_TOL
+from ._journal_newton import journal_state, solve_journals
+from ._static_terms import element_blocks, linear_kinds, mesh_forces, scatter
 
 #: Standard gravity (m/s^2), ISO 80000-3.
 STANDARD_GRAVITY = 9.80665
-#: Newton's stopping rule: a step of at most this many clearances (quadratic convergence: the
-#: iterate is then accurate to ~(step)^2 plus the rounding of the film forces).
-NEWTON_STEP_TOL = 1e-9
-#: Most Newton steps.
-NEWTON_MAX_STEPS = 40
 
 
 class Statics(NamedTuple):
@@ -133,91 +128,6 @@ class Statics(NamedTuple):
         return "\n".join(rows)
 
 
-# ------------------------------------------------------------------ element blocks
-def _element_blocks(system: System, kind: ElementKind, speed: Any) -> tuple[np.ndarray, Any]:
-    """``(idx (n_el, m), K (n_el, m, m))``: each element's stiffness at driving speed ``speed``
-    (a frequency-dependent kind at zero frequency), in element order; one vmap per group."""
-    items = system.items(kind)
-    topo = system.topology
-    spin = dict(zip(topo.shaft_names, topo.spin, strict=True))
-    ratios = system.speed_ratios()
-    groups: dict = {}
-    for i, it in enumerate(items):
-        groups.setdefault(kind.group(it), []).append(i)
-    m = len(_element_dofs(system, kind, 0, items[0]))
-    blocks = [None] * len(items)
-    for group, members in groups.items():
-        ps = [{**kind.params(items[i]), **kind.constants(items[i], spin)} for i in members]
-        stacked = {k: jnp.stack([jnp.asarray(p[k], dtype=jnp.float64) for p in ps]) for k in ps[0]}
-        owners = np.array(
-            [[system.shaft_index(s) for s in kind.speed_shafts(items[i])] for i in members]
-        )
-        sp = speed if (kind.speed_dependent or kind.frequency_dependent) else None
-
-        def call(p, r, g=group, sp=sp):
-            if kind.frequency_dependent:
-                return kind.kernel(p, r, sp, g, frequency=jnp.zeros(()))
-            return kind.kernel(p, r, sp, g)
-
-        out = jax.vmap(call)(stacked, ratios[owners])
-        k = out.get("K", jnp.zeros((len(members), m, m)))
-        for j, i in enumerate(members):
-            blocks[i] = k[j]
-    idx = np.stack([_element_dofs(system, kind, i, it) for i, it in enumerate(items)])
-    return idx, jnp.stack(blocks)
-
-
-def _scatter(n: int, idx: np.ndarray, blocks: Any) -> Any:
-    rows = np.repeat(idx, idx.shape[1], axis=1).reshape(-1)
-    cols = np.tile(idx, (1, idx.shape[1])).reshape(-1)
-    return jnp.zeros((n, n)).at[rows, cols].add(blocks.reshape(-1))
-
-
-def _linear_kinds(system: System) -> list[ElementKind]:
-    """Kinds whose stiffness is in the static ``K`` beyond the constant matrices: speed- or
-    frequency-dependent ones, except the fluid-film bearings."""
-    return [
-        k
-        for k, _ in system.components()
-        if (k.speed_dependent or k.frequency_dependent) and k is not FLUID_FILM_BEARING
-    ]
-
-
-def _mesh_forces(system: System, speed: Any, power: Any) -> tuple[Any, Any]:
-    """``(f (n_dof,), F (n_gears, 2))``: the mesh loads on the lateral DOFs and each mesh's
-    force on its driving gear (module docstring)."""
-    n = system.n_dof
-    f = jnp.zeros(n)
-    gears = system.gears
-    if not gears:
-        return f, jnp.zeros((0, 2))
-    ratios = system.speed_ratios()
-    spin = dict(zip(system.topology.shaft_names, system.topology.spin, strict=True))
-    out = []
-    for j, g in enumerate(gears):
-        h = mesh_vector(
-            g.driving_base_radius,
-            g.driven_base_radius,
-            g.pressure_angle,
-            g.center_angle,
-            float(spin[g.driving_shaft]),
-        )
-        omega_1 = jnp.abs(ratios[system.shaft_index(g.driving_shaft)]) * speed
-        moving = omega_1 > 0
-        f_n = jnp.where(moving, power[j] / jnp.where(moving, omega_1, 1.0), 0.0)
-        f_n = f_n / g.driving_base_radius
-        force = -f_n * h[:2]  # on the driving gear
-        a = system.dof(g.driving_shaft, g.driving_node, 0)
-        b = system.dof(g.driven_shaft, g.driven_node, 0)
-        f = f.at[a : a + 2].add(force).at[b : b + 2].add(-force)
-        out.append(force)
-    return f, jnp.stack(out)
-
-
-def _stack(trees: Sequence[Any]) -> Any:
-    return jax.tree_util.tree_map(lambda *xs: jnp.stack([jnp.asarray(x) for x in xs]), *trees)
-
-
 # ------------------------------------------------------------------ the solve
 def static_analysis_unjitted(
     system: System, speed: Any, power: Any, gravity: Any
@@ -233,22 +143,21 @@ def static_analysis_unjitted(
     const = constant_matrices(system.with_items(meshes) if meshes else system)
     K = const.K
     blocks = {}
-    for kind in [k for k, _ in system.components() if k.static_load or k in _linear_kinds(system)]:
+    for kind in [k for k, _ in system.components() if k.static_load or k in linear_kinds(system)]:
         if kind is FLUID_FILM_BEARING:
             continue
-        blocks[kind.name] = _element_blocks(system, kind, speed)
-        if kind in _linear_kinds(system):
-            K = K + _scatter(n, *blocks[kind.name])
+        blocks[kind.name] = element_blocks(system, kind, speed)
+        if kind in linear_kinds(system):
+            K = K + scatter(n, *blocks[kind.name])
     # loads
     names = np.array([d for _, _, d in system.dof_table()])  # node and owned DOFs
     gravity = jnp.asarray(gravity, dtype=jnp.float64)
     rigid = jnp.where(names == "u", gravity[0], 0.0) + jnp.where(names == "v", gravity[1], 0.0)
-    f_mesh, mesh_force = _mesh_forces(system, speed, power)
+    f_mesh, mesh_force = mesh_forces(system, speed, power)
     f = const.M @ rigid + f_mesh
     lat = np.flatnonzero(system.dof_mask("lateral"))
     films = system.items(FLUID_FILM_BEARING)
     ratios = system.speed_ratios()
-    spins = dict(zip(system.topology.shaft_names, system.topology.spin, strict=True))
     p_dofs = np.array(
         [system.dof(b.shaft, b.node, d) for b in films for d in (0, 1)], dtype=int
     ).reshape(-1)
@@ -268,77 +177,10 @@ def static_analysis_unjitted(
         X = jnp.linalg.solve(Kii, jnp.concatenate([Kip, f[i_dofs][:, None]], axis=1))
         S = Kpp - Kpi @ X[:, :-1]
         g = f[p_dofs] - Kpi @ X[:, -1]
-        speeds = jnp.stack([jnp.abs(ratios[system.shaft_index(b.shaft)]) * speed for b in films])
-        spin = jnp.asarray([float(spins[b.shaft]) for b in films])
-        groups: dict = {}
-        for j, b in enumerate(films):
-            groups.setdefault(FLUID_FILM_BEARING.group(b), []).append(j)
-        groups = {key: np.array(js) for key, js in groups.items()}
-        geoms = {key: _stack([films[j].geometry for j in js]) for key, js in groups.items()}
-        clear = jnp.stack([b.geometry.clearance for b in films])
-
-        def forces(pp):  # (n_b, 2) -> film forces (n_b, 2) and converged
-            out = [None] * len(films)
-            oks = []
-            for key, js in groups.items():
-                Fg, okg = jax.vmap(film_force)(geoms[key], speeds[js], pp[js], spin[js])
-                oks.append(jnp.all(okg))
-                for j, Fj in zip(js, Fg, strict=True):
-                    out[j] = Fj
-            return jnp.stack(out), jnp.all(jnp.stack(oks))
-
-        def residual(u):  # u = p / c, (n_b, 2)
-            pp = u * clear[:, None]
-            return (S @ pp.reshape(-1) - g).reshape(-1, 2) - forces(pp)[0]
-
-        def start():  # each journal's closed-form equilibrium under its pinned load
-            out = [None] * len(films)
-            for key, js in groups.items():
-                xy = jax.vmap(film_start)(geoms[key], speeds[js], g.reshape(-1, 2)[js], spin[js])
-                for j, vj in zip(js, xy, strict=True):
-                    out[j] = vj
-            return jnp.stack(out) / clear[:, None]
-
-        def newton(f_, u0):
-            def cond(state):
-                _, step, k = state
-                return (step > NEWTON_STEP_TOL) & (k < NEWTON_MAX_STEPS)
-
-            def body(state):
-                u, _, k = state
-                J = jax.jacfwd(lambda v: f_(v.reshape(-1, 2)).reshape(-1))(u.reshape(-1))
-                du = -jnp.linalg.solve(J, f_(u).reshape(-1)).reshape(-1, 2)
-                radius = jnp.sqrt(jnp.sum(u * u, axis=1))
-                new = jnp.sqrt(jnp.sum((u + du) ** 2, axis=1))
-                limit = 0.5 * (1.0 + radius)
-                alpha = jnp.where(
-                    new > limit, (limit - radius) / jnp.maximum(new - radius, 1e-300), 1.0
-                )
-                alpha = jnp.clip(jnp.min(alpha), 0.0, 1.0)
-                step = alpha * jnp.max(jnp.sqrt(jnp.sum(du * du, axis=1)))
-                step = jnp.where(jnp.isfinite(step), step, jnp.inf)
-                return u + alpha * du, step, k + 1
-
-            u, step, _ = lax.while_loop(cond, body, (u0, jnp.array(jnp.inf), jnp.array(0)))
-            return u, step
-
-        def tangent_solve(lin, y):
-            J = jax.jacfwd(lambda v: lin(v.reshape(-1, 2)).reshape(-1))(y.reshape(-1))
-            return jnp.linalg.solve(J, y.reshape(-1)).reshape(-1, 2)
-
-        u0 = lax.stop_gradient(start())
-        u, last = lax.custom_root(residual, u0, newton, tangent_solve, has_aux=True)
-        p = u * clear[:, None]
-        film_F, film_ok = forces(p)
+        u, p, last, film_F, film_ok, spin = solve_journals(system, speed, ratios, S, g)
         q = q.at[p_dofs].set(p.reshape(-1))
         q = q.at[i_dofs].set(X[:, -1] - X[:, :-1] @ p.reshape(-1))
-        # eccentricity and attitude, in each shaft's sense of rotation
-        ecc = jnp.sqrt(jnp.sum(u * u, axis=1))
-        load = -film_F
-        ang = jnp.arctan2(spin * p[:, 1], p[:, 0]) - jnp.arctan2(spin * load[:, 1], load[:, 0])
-        att = jnp.mod(ang + jnp.pi, 2 * jnp.pi) - jnp.pi
-        max_e = jnp.asarray([b.geometry.max_eccentricity for b in films])
-        ok = (lax.stop_gradient(last) <= NEWTON_STEP_TOL) & film_ok & jnp.all(ecc < max_e)
+        ecc, att, ok = journal_state(system, u, p, last, film_F, film_ok, spin)
     # reactions of the supports, in components() order
     reactions, positions, eccs, atts = [], [], [], []
     for kind, items in system.components():

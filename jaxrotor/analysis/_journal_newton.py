@@ -1,0 +1,112 @@
+"""The journals of the fluid-film bearings in the static problem (``jaxrotor.analysis.statics``,
+module docstring): Newton's method on ``r(p) = S p - g - F(p)`` from each journal's closed-form
+equilibrium under its pinned load, differentiated implicitly (``lax.custom_root``)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import lax
+
+from ..elements.fluid_film_bearing import FLUID_FILM_BEARING, film_force, film_start
+from ..model.system import System
+from ._static_terms import stack
+
+#: Newton's stopping rule: a step of at most this many clearances (quadratic convergence: the
+#: iterate is then accurate to ~(step)^2 plus the rounding of the film forces).
+NEWTON_STEP_TOL = 1e-9
+#: Most Newton steps.
+NEWTON_MAX_STEPS = 40
+
+
+def solve_journals(system: System, speed: Any, ratios: Any, S: Any, g: Any) -> tuple[Any, ...]:
+    """The journal positions ``p`` (n_b, 2) (m) of ``S p - g = F(p)`` at driving speed
+    ``speed`` (``ratios``: ``system.speed_ratios()``; ``S``, ``g``: the structure condensed onto
+    the journals' DOFs): ``(u, p, last, F, F_ok, spin)`` with ``u = p
+    / c``, the last Newton step (clearances), the film forces (n_b, 2) at the solution, whether
+    every film solve converged there, and each journal's spin (+-1); ``journal_state`` gives
+    their eccentricities, attitudes and the status."""
+    films = system.items(FLUID_FILM_BEARING)
+    spins = dict(zip(system.topology.shaft_names, system.topology.spin, strict=True))
+    speeds = jnp.stack([jnp.abs(ratios[system.shaft_index(b.shaft)]) * speed for b in films])
+    spin = jnp.asarray([float(spins[b.shaft]) for b in films])
+    groups: dict = {}
+    for j, b in enumerate(films):
+        groups.setdefault(FLUID_FILM_BEARING.group(b), []).append(j)
+    groups = {key: np.array(js) for key, js in groups.items()}
+    geoms = {key: stack([films[j].geometry for j in js]) for key, js in groups.items()}
+    clear = jnp.stack([b.geometry.clearance for b in films])
+
+    def forces(pp):  # (n_b, 2) -> film forces (n_b, 2) and converged
+        out = [None] * len(films)
+        oks = []
+        for key, js in groups.items():
+            Fg, okg = jax.vmap(film_force)(geoms[key], speeds[js], pp[js], spin[js])
+            oks.append(jnp.all(okg))
+            for j, Fj in zip(js, Fg, strict=True):
+                out[j] = Fj
+        return jnp.stack(out), jnp.all(jnp.stack(oks))
+
+    def residual(u):  # u = p / c, (n_b, 2)
+        pp = u * clear[:, None]
+        return (S @ pp.reshape(-1) - g).reshape(-1, 2) - forces(pp)[0]
+
+    def start():  # each journal's closed-form equilibrium under its pinned load
+        out = [None] * len(films)
+        for key, js in groups.items():
+            xy = jax.vmap(film_start)(geoms[key], speeds[js], g.reshape(-1, 2)[js], spin[js])
+            for j, vj in zip(js, xy, strict=True):
+                out[j] = vj
+        return jnp.stack(out) / clear[:, None]
+
+    def newton(f_, u0):
+        def cond(state):
+            _, step, k = state
+            return (step > NEWTON_STEP_TOL) & (k < NEWTON_MAX_STEPS)
+
+        def body(state):
+            u, _, k = state
+            J = jax.jacfwd(lambda v: f_(v.reshape(-1, 2)).reshape(-1))(u.reshape(-1))
+            du = -jnp.linalg.solve(J, f_(u).reshape(-1)).reshape(-1, 2)
+            radius = jnp.sqrt(jnp.sum(u * u, axis=1))
+            new = jnp.sqrt(jnp.sum((u + du) ** 2, axis=1))
+            limit = 0.5 * (1.0 + radius)
+            alpha = jnp.where(
+                new > limit, (limit - radius) / jnp.maximum(new - radius, 1e-300), 1.0
+            )
+            alpha = jnp.clip(jnp.min(alpha), 0.0, 1.0)
+            step = alpha * jnp.max(jnp.sqrt(jnp.sum(du * du, axis=1)))
+            step = jnp.where(jnp.isfinite(step), step, jnp.inf)
+            return u + alpha * du, step, k + 1
+
+        u, step, _ = lax.while_loop(cond, body, (u0, jnp.array(jnp.inf), jnp.array(0)))
+        return u, step
+
+    def tangent_solve(lin, y):
+        J = jax.jacfwd(lambda v: lin(v.reshape(-1, 2)).reshape(-1))(y.reshape(-1))
+        return jnp.linalg.solve(J, y.reshape(-1)).reshape(-1, 2)
+
+    u0 = lax.stop_gradient(start())
+    u, last = lax.custom_root(residual, u0, newton, tangent_solve, has_aux=True)
+    p = u * clear[:, None]
+    film_F, film_ok = forces(p)
+    return u, p, last, film_F, film_ok, spin
+
+
+def journal_state(
+    system: System, u: Any, p: Any, last: Any, film_F: Any, film_ok: Any, spin: Any
+) -> tuple[Any, Any, Any]:
+    """Eccentricities and attitudes (n_b,), in each shaft's sense of rotation, of the journals
+    solved by ``solve_journals``, and whether Newton and every film solve converged with the
+    eccentricities below the bearings' ``max_eccentricity``."""
+    films = system.items(FLUID_FILM_BEARING)
+    ecc = jnp.sqrt(jnp.sum(u * u, axis=1))
+    load = -film_F
+    ang = jnp.arctan2(spin * p[:, 1], p[:, 0]) - jnp.arctan2(spin * load[:, 1], load[:, 0])
+    att = jnp.mod(ang + jnp.pi, 2 * jnp.pi) - jnp.pi
+    max_e = jnp.asarray([b.geometry.max_eccentricity for b in films])
+    ok = (lax.stop_gradient(last) <= NEWTON_STEP_TOL) & film_ok & jnp.all(ecc < max_e)
+    return ecc, att, ok
