@@ -40,7 +40,7 @@ from jax import lax
 
 from .. import _validate
 from .._pytree import pytree_dataclass
-from . import reynolds
+from . import _common, reynolds
 
 _OWNER = "PlainJournal"
 
@@ -93,15 +93,7 @@ class PlainJournal:
     max_eccentricity: float = 0.95
 
     def __post_init__(self) -> None:
-        for name in ("diameter", "length", "clearance"):
-            object.__setattr__(
-                self, name, _validate.positive(getattr(self, name), name, _OWNER, unit="m")
-            )
-        object.__setattr__(
-            self,
-            "viscosity",
-            _validate.positive(self.viscosity, "viscosity", _OWNER, unit="Pa s"),
-        )
+        _common.check_film(self, _OWNER)
         arcs = self.arcs
         if not _validate.is_traced(arcs):
             arcs = _validate.float_array(arcs, "arcs", _OWNER)
@@ -130,19 +122,8 @@ class PlainJournal:
                     field="arcs",
                 )
             object.__setattr__(self, "arcs", arcs)
-        for name, low in (("n_theta", 8), ("n_z", 2)):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < low:
-                raise _validate.FieldError(
-                    f"{_OWNER}: field '{name}' must be an integer >= {low}, got {v!r}.",
-                    field=name,
-                )
-        if self.cavitation not in reynolds.CAVITATION:
-            raise _validate.FieldError(
-                f"{_OWNER}: field 'cavitation' must be one of {reynolds.CAVITATION}, got "
-                f"{self.cavitation!r}.",
-                field="cavitation",
-            )
+        _common.check_counts(self, _OWNER, (("n_theta", 8), ("n_z", 2)))
+        _common.check_cavitation(self, _OWNER)
         if not 0.0 < float(self.max_eccentricity) < 1.0:
             raise _validate.FieldError(
                 f"{_OWNER}: field 'max_eccentricity' must be in (0, 1), got "
@@ -152,17 +133,13 @@ class PlainJournal:
         if not any(_validate.is_traced(v) for v in (self.clearance, self.diameter)):
             ratio = np.asarray(self.clearance) / (0.5 * np.asarray(self.diameter))
             if np.any(ratio >= 0.05):
-                raise _validate.FieldError(
-                    f"{_OWNER}: field 'clearance' is {np.asarray(self.clearance)} m, "
-                    f"{ratio:.3g} of the journal radius; the thin-film (Reynolds) model needs "
-                    f"c/R << 1 (typically 1e-3). Check the value and its units (m).",
-                    field="clearance",
+                _common.raise_thick_film(
+                    _OWNER, f"{np.asarray(self.clearance)} m, {ratio:.3g} of the journal radius"
                 )
 
     def scale(self, speed: Any) -> jax.Array:
         """The force scale ``mu speed R L (R/c)^2`` (N) of ``Fbar``."""
-        R = 0.5 * self.diameter
-        return self.viscosity * speed * R * self.length * (R / self.clearance) ** 2
+        return _common.force_scale(self, speed)
 
 
 def dimensionless_force(bearing: PlainJournal, q: jax.Array) -> tuple[jax.Array, jax.Array]:
@@ -205,7 +182,7 @@ def film_force(
     """
     c = bearing.clearance
     if not _validate.any_traced((speed, x, y, c)):
-        _check_speed(speed)
+        _common.check_speed(speed)
         e = math.hypot(float(x), float(y)) / float(np.asarray(c))
         if e >= 1.0:
             raise _validate.FieldError(
@@ -271,13 +248,18 @@ def _ocvirk_start(bearing: PlainJournal, w_bar: jax.Array) -> jax.Array:
     return jnp.stack([e0 * jnp.cos(psi0), e0 * jnp.sin(psi0)])
 
 
+def equilibrium_start(bearing: PlainJournal, speed: Any, load: Any) -> jax.Array:
+    """A closed-form estimate (m, (2,)) of the journal centre under ``load`` (2,) N at ``speed``
+    rad/s: the short-bearing (Ocvirk) equilibrium, its eccentricity ratio capped at 0.9. It
+    starts Newton's method in ``operating_point`` and in coupled static problems
+    (``jaxrotor.analysis.statics``, through ``jaxrotor.elements.fluid_film_bearing``).
+    Traceable; no checks."""
+    return _ocvirk_start(bearing, load / bearing.scale(speed)) * bearing.clearance
+
+
 def _newton(residual, u0: jax.Array):
     """Newton's method on ``residual(u) = 0`` (u = (x/c, y/c)), each step shortened to stay
     half-way inside the clearance circle; returns (u, size of the last step)."""
-
-    def cond(state):
-        _, step, k = state
-        return (step > NEWTON_STEP_TOL) & (k < NEWTON_MAX_STEPS)
 
     def body(state):
         u, _, k = state
@@ -292,8 +274,7 @@ def _newton(residual, u0: jax.Array):
         step = jnp.where(jnp.isfinite(step), step, jnp.inf)
         return u + alpha * du, step, k + 1
 
-    u, step, _ = lax.while_loop(cond, body, (u0, jnp.array(jnp.inf), jnp.array(0)))
-    return u, step
+    return _common.newton_loop(body, u0, NEWTON_STEP_TOL, NEWTON_MAX_STEPS)
 
 
 def operating_point(bearing: PlainJournal, speed: Any, load: Any) -> Equilibrium:
@@ -310,11 +291,8 @@ def operating_point(bearing: PlainJournal, speed: Any, load: Any) -> Equilibrium
     def solve(f, u0):
         return _newton(f, u0)
 
-    def tangent_solve(g, y):
-        return jnp.linalg.solve(jax.jacfwd(g)(y), y)
-
     u0 = lax.stop_gradient(_ocvirk_start(bearing, w_bar))
-    u, last_step = lax.custom_root(residual, u0, solve, tangent_solve, has_aux=True)
+    u, last_step = lax.custom_root(residual, u0, solve, _common.tangent_solve, has_aux=True)
     newton_ok = lax.stop_gradient(last_step) <= NEWTON_STEP_TOL
     x, y = u[0] * c, u[1] * c
 
@@ -323,22 +301,7 @@ def operating_point(bearing: PlainJournal, speed: Any, load: Any) -> Equilibrium
 
     J, film_ok = jax.jacfwd(force, has_aux=True)(jnp.stack([x, y, 0.0 * x, 0.0 * y]))
     K, C = -J[:, :2], -J[:, 2:]
-    e = jnp.sqrt(u @ u)
-    attitude = (
-        jnp.mod(jnp.arctan2(u[1], u[0]) - jnp.arctan2(load[1], load[0]) + jnp.pi, 2 * jnp.pi)
-        - jnp.pi
-    )
-    wmag = jnp.sqrt(load @ load)
-    R = 0.5 * bearing.diameter
-    sommerfeld = (
-        bearing.viscosity
-        * speed
-        / (2 * jnp.pi)
-        * bearing.length
-        * bearing.diameter
-        * (R / c) ** 2
-        / wmag
-    )
+    e, attitude, sommerfeld = _common.summary(bearing, speed, u, load)
     converged = newton_ok & film_ok & (e < bearing.max_eccentricity)
     return Equilibrium(K, C, x, y, e, attitude, sommerfeld, converged)
 
@@ -354,18 +317,6 @@ def film_force_unchecked(bearing: PlainJournal, speed: Any, s: jax.Array):
 @jax.jit
 def _batch(bearing: PlainJournal, speeds: jax.Array, loads: jax.Array) -> Equilibrium:
     return jax.vmap(operating_point, in_axes=(None, 0, 0))(bearing, speeds, loads)
-
-
-def _check_speed(speed: Any) -> np.ndarray:
-    s = _validate.speed_values(speed, "coefficients", "speeds")
-    if s.size == 0 or not np.all(np.isfinite(s)) or np.any(s <= 0):
-        raise _validate.FieldError(
-            f"coefficients: field 'speeds' must be finite and > 0 rad/s (the journal spins "
-            f"counter-clockwise, from x towards y; mirror the model for the other sense); got "
-            f"{s.tolist()}.",
-            field="speeds",
-        )
-    return s
 
 
 def coefficients(bearing: PlainJournal, speeds: Any, load: Any) -> Equilibrium:
@@ -392,26 +343,8 @@ def coefficients(bearing: PlainJournal, speeds: Any, load: Any) -> Equilibrium:
     """
     concrete = not _validate.any_traced((bearing, speeds, load))
     if concrete:
-        speeds_h = _check_speed(speeds)
-        speeds_h = np.atleast_1d(speeds_h)
-        load_h = _validate.float_array(load, "load", "coefficients")
-        load_h = (
-            np.broadcast_to(np.asarray(load_h), (speeds_h.size, 2))
-            if np.ndim(load_h) in (1, 2) and np.shape(load_h)[-1] == 2
-            else None
-        )
-        if load_h is None:
-            raise _validate.FieldError(
-                "coefficients: field 'load' must have shape (2,) or (n_speeds, 2) (N).",
-                field="load",
-            )
-        if np.any(np.hypot(load_h[:, 0], load_h[:, 1]) == 0):
-            raise _validate.FieldError(
-                "coefficients: field 'load' is zero; give the static load the bearing carries "
-                "(N), e.g. (0, -m g): it sets the eccentricity, on which the coefficients "
-                "depend.",
-                field="load",
-            )
+        speeds_h = np.atleast_1d(_common.check_speed(speeds))
+        load_h = _common.check_load(load, speeds_h.size)
         out = _batch(bearing, jnp.asarray(speeds_h), jnp.asarray(load_h))
         bad = np.flatnonzero(~np.asarray(out.converged))
         if bad.size:
@@ -428,6 +361,4 @@ def coefficients(bearing: PlainJournal, speeds: Any, load: Any) -> Equilibrium:
                 field="load",
             )
         return jax.tree_util.tree_map(np.asarray, out)
-    speeds = jnp.atleast_1d(jnp.asarray(speeds, dtype=jnp.float64))
-    load = jnp.broadcast_to(jnp.asarray(load, dtype=jnp.float64), (speeds.shape[0], 2))
-    return _batch(bearing, speeds, load)
+    return _common.traced_batch(_batch, bearing, speeds, load)

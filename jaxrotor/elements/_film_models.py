@@ -56,12 +56,6 @@ def _plain_rotation_frame(geometry: PlainJournal, spin: Any) -> PlainJournal:
     return out
 
 
-def _plain_start(geometry: PlainJournal, speed: Any, load: Any) -> jax.Array:
-    """The short-bearing (Ocvirk) equilibrium, eccentricity capped at 0.9 (the start of
-    ``jaxrotor.bearings.journal.operating_point``)."""
-    return journal._ocvirk_start(geometry, load / geometry.scale(speed)) * geometry.clearance
-
-
 #: The bearing types, by model-file ``type``.
 MODELS: dict[str, FilmModel] = {
     "plain": FilmModel(
@@ -70,7 +64,7 @@ MODELS: dict[str, FilmModel] = {
         _plain_rotation_frame,
         journal.operating_point,
         journal.film_force_unchecked,
-        _plain_start,
+        journal.equilibrium_start,
     ),
 }
 

@@ -14,7 +14,7 @@ import numpy as np
 from jax import lax
 
 from ... import _validate
-from .. import journal
+from .. import _common
 from ._equilibrium import (
     NEWTON_STEP_TOL,
     newton_pinned,
@@ -59,11 +59,8 @@ def operating_point(bearing: TiltingPad, speed: Any, load: Any) -> TiltingEquili
             return u, (step, full_film(bearing))
         return newton_tilting(bearing, w_bar, u0)
 
-    def tangent_solve(g, y):
-        return jnp.linalg.solve(jax.jacfwd(g)(y), y)
-
     u0 = lax.stop_gradient(newton_start(bearing, w_bar))
-    u, (last_step, film) = lax.custom_root(residual, u0, solve, tangent_solve, has_aux=True)
+    u, (last_step, film) = lax.custom_root(residual, u0, solve, _common.tangent_solve, has_aux=True)
     newton_ok = lax.stop_gradient(last_step) <= NEWTON_STEP_TOL
 
     phi, _, e_perp = pad_frames(bearing)
@@ -90,16 +87,7 @@ def operating_point(bearing: TiltingPad, speed: Any, load: Any) -> TiltingEquili
     x, y = u[0] * c, u[1] * c
     rp = bearing.lever()
     tilt = jnp.where(loaded, u[2:] * c / rp, 0.0) if not bearing.pinned else jnp.zeros_like(phi)
-    e = jnp.sqrt(u[:2] @ u[:2])
-    attitude = (
-        jnp.mod(jnp.arctan2(u[1], u[0]) - jnp.arctan2(load[1], load[0]) + jnp.pi, 2 * jnp.pi)
-        - jnp.pi
-    )
-    wmag = jnp.sqrt(load @ load)
-    R = 0.5 * bearing.diameter
-    sommerfeld = (
-        bearing.viscosity * speed / (2 * jnp.pi) * bearing.length * bearing.diameter * (R / c) ** 2
-    ) / wmag
+    e, attitude, sommerfeld = _common.summary(bearing, speed, u, load)
     h_min = jnp.where(loaded, thinnest_film(bearing, r), jnp.inf)
     film_ok = jnp.all(jnp.where(loaded, film_ok, True))
     converged = newton_ok & film_ok & jnp.all(h_min > bearing.min_film)
@@ -196,22 +184,9 @@ def coefficients(bearing: TiltingPad, speeds: Any, load: Any) -> TiltingEquilibr
     """
     concrete = not _validate.any_traced((bearing, speeds, load))
     if not concrete:
-        speeds = jnp.atleast_1d(jnp.asarray(speeds, dtype=jnp.float64))
-        load = jnp.broadcast_to(jnp.asarray(load, dtype=jnp.float64), (speeds.shape[0], 2))
-        return _batch(bearing, speeds, load)
-    speeds_h = np.atleast_1d(journal._check_speed(speeds))
-    load_h = _validate.float_array(load, "load", "coefficients")
-    if not (np.ndim(load_h) in (1, 2) and np.shape(load_h)[-1] == 2):
-        raise _validate.FieldError(
-            "coefficients: field 'load' must have shape (2,) or (n_speeds, 2) (N).", field="load"
-        )
-    load_h = np.broadcast_to(np.asarray(load_h), (speeds_h.size, 2))
-    if np.any(np.hypot(load_h[:, 0], load_h[:, 1]) == 0):
-        raise _validate.FieldError(
-            "coefficients: field 'load' is zero; give the static load the bearing carries (N), "
-            "e.g. (0, -m g): it sets the eccentricity, on which the coefficients depend.",
-            field="load",
-        )
+        return _common.traced_batch(_batch, bearing, speeds, load)
+    speeds_h = np.atleast_1d(_common.check_speed(speeds))
+    load_h = _common.check_load(load, speeds_h.size)
     out = jax.tree_util.tree_map(
         np.asarray, _batch(bearing, jnp.asarray(speeds_h), jnp.asarray(load_h))
     )

@@ -8,7 +8,7 @@ import jax
 import jax.numpy as jnp
 from jax import lax
 
-from .. import journal
+from .. import _common, journal
 from ._film import full_film, pad_force, pad_frames, relative_positions, thinnest_film
 from ._geometry import TiltingPad
 
@@ -78,10 +78,6 @@ def newton_pinned(bearing: TiltingPad, w_bar: jax.Array, u0: jax.Array):
     step shortened so that no pad's film falls below half its current minimum; returns (u,
     size of the last step)."""
 
-    def cond(state):
-        _, step, k = state
-        return (step > NEWTON_STEP_TOL) & (k < NEWTON_MAX_STEPS)
-
     def body(state):
         u, _, k = state
         res, J, _, _ = static_equations(bearing, u, w_bar)
@@ -104,8 +100,7 @@ def newton_pinned(bearing: TiltingPad, w_bar: jax.Array, u0: jax.Array):
         u_new = jnp.where(finite, u + alpha * du, u)
         return u_new, jnp.where(finite, step, jnp.inf), jnp.where(finite, k + 1, NEWTON_MAX_STEPS)
 
-    u, step, _ = lax.while_loop(cond, body, (u0, jnp.array(jnp.inf), jnp.array(0)))
-    return u, step
+    return _common.newton_loop(body, u0, NEWTON_STEP_TOL, NEWTON_MAX_STEPS)
 
 
 def pad_tilt(bearing: TiltingPad, phi, e_phi, e_perp, r_par, s0, film0):

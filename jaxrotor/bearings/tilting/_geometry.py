@@ -12,7 +12,7 @@ import numpy as np
 
 from ... import _validate
 from ..._pytree import pytree_dataclass
-from .. import reynolds
+from .. import _common
 
 _OWNER = "TiltingPad"
 
@@ -83,13 +83,7 @@ class TiltingPad:
     min_film: float = 0.05
 
     def __post_init__(self) -> None:
-        for name in ("diameter", "length", "clearance"):
-            object.__setattr__(
-                self, name, _validate.positive(getattr(self, name), name, _OWNER, unit="m")
-            )
-        object.__setattr__(
-            self, "viscosity", _validate.positive(self.viscosity, "viscosity", _OWNER, unit="Pa s")
-        )
+        _common.check_film(self, _OWNER)
         for name, unit in (("pad_inertia", "kg m^2"), ("pad_thickness", "m")):
             object.__setattr__(
                 self,
@@ -100,13 +94,7 @@ class TiltingPad:
             object.__setattr__(
                 self, name, _validate.float_array(getattr(self, name), name, _OWNER, shape=())
             )
-        for name, low in (("n_pads", 1), ("n_theta", 8), ("n_z", 2)):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < low:
-                raise _validate.FieldError(
-                    f"{_OWNER}: field '{name}' must be an integer >= {low}, got {v!r}.",
-                    field=name,
-                )
+        _common.check_counts(self, _OWNER, (("n_pads", 1), ("n_theta", 8), ("n_z", 2)))
         if not self.pinned and self.n_pads < 3:
             raise _validate.FieldError(
                 f"{_OWNER}: field 'n_pads' is {self.n_pads}; a tilting-pad bearing needs at "
@@ -115,12 +103,7 @@ class TiltingPad:
                 f"equilibrium is not unique). Use pinned=True for fixed pads.",
                 field="n_pads",
             )
-        if self.cavitation not in reynolds.CAVITATION:
-            raise _validate.FieldError(
-                f"{_OWNER}: field 'cavitation' must be one of {reynolds.CAVITATION}, got "
-                f"{self.cavitation!r}.",
-                field="cavitation",
-            )
+        _common.check_cavitation(self, _OWNER)
         if not isinstance(self.pinned, bool):
             raise _validate.FieldError(
                 f"{_OWNER}: field 'pinned' must be True or False, got {self.pinned!r}.",
@@ -173,18 +156,15 @@ class TiltingPad:
             cp = float(np.asarray(self.clearance)) / (1 - float(np.asarray(self.preload)))
             ratio = cp / (0.5 * float(np.asarray(self.diameter)))
             if ratio >= 0.05:
-                raise _validate.FieldError(
-                    f"{_OWNER}: field 'clearance' is {float(np.asarray(self.clearance)):.3g} m "
-                    f"(pad clearance c / (1 - preload) = {cp:.3g} m, {ratio:.3g} of the journal "
-                    f"radius); the thin-film (Reynolds) model needs c/R << 1 (typically 1e-3). "
-                    f"Check the value and its units (m).",
-                    field="clearance",
+                _common.raise_thick_film(
+                    _OWNER,
+                    f"{float(np.asarray(self.clearance)):.3g} m (pad clearance c / (1 - preload) "
+                    f"= {cp:.3g} m, {ratio:.3g} of the journal radius)",
                 )
 
     def scale(self, speed: Any) -> jax.Array:
         """The force scale ``mu speed R L (R/c)^2`` (N) of the dimensionless pad forces."""
-        R = 0.5 * self.diameter
-        return self.viscosity * speed * R * self.length * (R / self.clearance) ** 2
+        return _common.force_scale(self, speed)
 
     def pivots(self) -> jax.Array:
         """(n_pads,) pivot angles (rad)."""
