@@ -472,6 +472,49 @@ def small_geared_system() -> jr.System:
     )
 
 
+# ------------------------------------------------------------------ geared rotor (time domain)
+#: Gear base radius of its driving gear (m) and its ratio |Omega_driven / Omega_driver|
+#: (non-integer): the driven gear's base radius is ``GEARED_RB1 / GEARED_RATIO``.
+GEARED_RB1 = 0.08
+GEARED_RATIO = 3.46
+
+
+def small_geared_rotor() -> jr.System:
+    """Two shafts (ratio 3.46, the driven one counter-rotating), damped anisotropic bearings
+    with cross-coupling, a damped mesh: 30 DOFs. The train of the time-domain checks
+    (test_time_domain, test_transient): one builder, so both check the same model."""
+    steel = jr.Material(rho=7850.0, E=200e9, G=200e9 / 2.6)
+    driver = jr.Shaft("driver", lengths=[0.15, 0.15], outer_diameters=[0.04, 0.04], material=steel)
+    driven = jr.Shaft(
+        "driven", lengths=[0.08, 0.08], outer_diameters=[0.025, 0.025], material=steel
+    )
+    return jr.System(
+        shafts=[driver, driven],
+        disks=[
+            jr.Disk("driver", 1, mass=4.0, Ip=0.013, It=0.0065),
+            jr.Disk("driven", 1, mass=0.6, Ip=3.6e-4, It=1.8e-4),
+        ],
+        bearings=[
+            jr.Bearing("driver", 0, kxx=2e7, kyy=3e7, kxy=1e6, kyx=-1e6, cxx=6e3, cyy=7.2e3),
+            jr.Bearing("driver", 2, kxx=2.5e7, kyy=2e7, cxx=6e3, cyy=6e3),
+            jr.Bearing("driven", 0, kxx=8e6, kyy=1e7, cxx=2.5e3, cyy=2.5e3),
+            jr.Bearing("driven", 2, kxx=1e7, kyy=8e6, cxx=2.5e3, cyy=2.75e3),
+        ],
+        gears=[
+            jr.GearMesh(
+                "driver",
+                1,
+                "driven",
+                1,
+                driving_base_radius=GEARED_RB1,
+                driven_base_radius=GEARED_RB1 / GEARED_RATIO,
+                stiffness=2e8,
+                damping=1.5e4,
+            )
+        ],
+    )
+
+
 # ------------------------------------------------------------------ fluid-film Jeffcott rotor
 #: Plain journal of the fluid-film tests (test_fluid_film_element, test_statics): L/D = 0.5, a
 #: small Reynolds mesh (24 x 6 on the half length; both sides of every comparison use it).

@@ -31,12 +31,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import GEARED_RATIO, GEARED_RB1, small_geared_rotor
 
 import jaxrotor as jr
 
-STEEL = jr.Material(rho=7850.0, E=200e9, G=200e9 / 2.6)
-RB1 = 0.08  # driving gear base radius (m)
-RATIO = 3.46  # |Omega_driven / Omega_driver|, non-integer
+RB1 = GEARED_RB1  # driving gear base radius (m)
+RATIO = GEARED_RATIO  # |Omega_driven / Omega_driver|, non-integer
 RB2 = RB1 / RATIO
 SPEED = 300.0  # driver speed (rad/s); the driven shaft turns at -1038 rad/s
 #: (shaft, node, m e (kg m), angle (rad)): two on the driver, one on the driven shaft.
@@ -45,38 +45,6 @@ T_END = 0.25  # s
 STEP = 1e-5  # s; |lambda_max| h = 1.4 is inside RK4's stability region (2.8 on the imag. axis)
 RTOL = 1e-8
 NODES = [("driver", 1), ("driven", 2)]
-
-
-def small_geared_rotor() -> jr.System:
-    driver = jr.Shaft("driver", lengths=[0.15, 0.15], outer_diameters=[0.04, 0.04], material=STEEL)
-    driven = jr.Shaft(
-        "driven", lengths=[0.08, 0.08], outer_diameters=[0.025, 0.025], material=STEEL
-    )
-    return jr.System(
-        shafts=[driver, driven],
-        disks=[
-            jr.Disk("driver", 1, mass=4.0, Ip=0.013, It=0.0065),
-            jr.Disk("driven", 1, mass=0.6, Ip=3.6e-4, It=1.8e-4),
-        ],
-        bearings=[
-            jr.Bearing("driver", 0, kxx=2e7, kyy=3e7, kxy=1e6, kyx=-1e6, cxx=6e3, cyy=7.2e3),
-            jr.Bearing("driver", 2, kxx=2.5e7, kyy=2e7, cxx=6e3, cyy=6e3),
-            jr.Bearing("driven", 0, kxx=8e6, kyy=1e7, cxx=2.5e3, cyy=2.5e3),
-            jr.Bearing("driven", 2, kxx=1e7, kyy=8e6, cxx=2.5e3, cyy=2.75e3),
-        ],
-        gears=[
-            jr.GearMesh(
-                "driver",
-                1,
-                "driven",
-                1,
-                driving_base_radius=RB1,
-                driven_base_radius=RB2,
-                stiffness=2e8,
-                damping=1.5e4,
-            )
-        ],
-    )
 
 
 def rk4(A: np.ndarray, b_of_t, t_end: float, h: float) -> tuple[np.ndarray, np.ndarray]:

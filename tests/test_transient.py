@@ -21,7 +21,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import EPS, assert_matches_central_difference, assert_no_recompile, within
+from helpers import (
+    EPS,
+    assert_matches_central_difference,
+    assert_no_recompile,
+    small_geared_rotor,
+    within,
+)
 from scipy.integrate import solve_ivp
 
 import jaxrotor as jr
@@ -121,40 +127,8 @@ def test_waterfall_and_envelope_of_a_known_signal():
 
 
 # ----------------------------------------------------------------------------- models
-def small_geared_rotor() -> jr.System:
-    """Two shafts (ratio 3.46, the driven one counter-rotating), damped anisotropic bearings
-    with cross-coupling, a damped mesh: 30 DOFs (as in test_time_domain)."""
-    driver = jr.Shaft("driver", lengths=[0.15, 0.15], outer_diameters=[0.04, 0.04], material=STEEL)
-    driven = jr.Shaft(
-        "driven", lengths=[0.08, 0.08], outer_diameters=[0.025, 0.025], material=STEEL
-    )
-    return jr.System(
-        shafts=[driver, driven],
-        disks=[
-            jr.Disk("driver", 1, mass=4.0, Ip=0.013, It=0.0065),
-            jr.Disk("driven", 1, mass=0.6, Ip=3.6e-4, It=1.8e-4),
-        ],
-        bearings=[
-            jr.Bearing("driver", 0, kxx=2e7, kyy=3e7, kxy=1e6, kyx=-1e6, cxx=6e3, cyy=7.2e3),
-            jr.Bearing("driver", 2, kxx=2.5e7, kyy=2e7, cxx=6e3, cyy=6e3),
-            jr.Bearing("driven", 0, kxx=8e6, kyy=1e7, cxx=2.5e3, cyy=2.5e3),
-            jr.Bearing("driven", 2, kxx=1e7, kyy=8e6, cxx=2.5e3, cyy=2.75e3),
-        ],
-        gears=[
-            jr.GearMesh(
-                "driver",
-                1,
-                "driven",
-                1,
-                driving_base_radius=0.08,
-                driven_base_radius=0.08 / 3.46,
-                stiffness=2e8,
-                damping=1.5e4,
-            )
-        ],
-    )
-
-
+# small_geared_rotor (helpers): two shafts (ratio 3.46, the driven one counter-rotating), damped
+# anisotropic bearings with cross-coupling, a damped mesh, 30 DOFs (as in test_time_domain).
 GEARED_UNBALANCES = (
     jr.Unbalance("driver", 1, 2.0e-4, 0.0),
     jr.Unbalance("driver", 2, 0.5e-4, 2.0),
