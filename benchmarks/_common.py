@@ -29,6 +29,28 @@ RESULTS = HERE / "RESULTS.md"
 RESULT_TAG = "@@RESULT@@ "
 
 
+def quiet_ross() -> Any:
+    """Import ROSS without the REFPROP chatter its dependency ``ccp`` prints (C level) on import
+    (file descriptors 1 and 2 muted while it imports; warnings ignored from then on)."""
+    import warnings
+
+    warnings.filterwarnings("ignore")
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
+        import ross
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (devnull, *saved):
+            os.close(fd)
+    return ross
+
+
 def version(dist: str) -> str:
     try:
         return importlib.metadata.version(dist)

@@ -172,7 +172,7 @@ def compressor(args) -> None:
     if cache.exists():
         system = pickle.loads(cache.read_bytes())
     else:
-        rs = bench_ross._quiet_ross()
+        rs = C.quiet_ross()
         from jaxrotor.io.ross import from_ross
 
         factory, opts, *_ = bench_ross.CASES["compressor_example"]

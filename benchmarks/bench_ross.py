@@ -53,7 +53,6 @@ import pickle
 import sys
 import tempfile
 import time
-import warnings
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -85,29 +84,10 @@ def _speeds(case: str, n: int) -> np.ndarray:
     return np.linspace(*CASES[case][5], n)
 
 
-def _quiet_ross():
-    """Import ROSS without the REFPROP chatter its dependency ``ccp`` prints (C level) on import."""
-    warnings.filterwarnings("ignore")
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = os.dup(1), os.dup(2)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        os.dup2(devnull, 2)
-        import ross
-    finally:
-        os.dup2(saved[0], 1)
-        os.dup2(saved[1], 2)
-        for fd in (devnull, *saved):
-            os.close(fd)
-    return ross
-
-
 # ============================================================================= workers
 def worker_ross(args) -> None:
     t0 = time.perf_counter()
-    rs = _quiet_ross()
+    rs = C.quiet_ross()
     t_import = time.perf_counter() - t0
     factory, _, node, mag, phase, _, _ = CASES[args.case]
     t0 = time.perf_counter()
@@ -382,7 +362,7 @@ def main() -> None:
     )
 
     # Models: from_ross in this process (timed once), pickled for the fresh jax workers.
-    rs = _quiet_ross()
+    rs = C.quiet_ross()
     from jaxrotor.io.ross import from_ross
 
     tmp = Path(tempfile.mkdtemp(prefix="bench_ross_"))

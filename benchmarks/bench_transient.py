@@ -41,7 +41,6 @@ import json
 import os
 import sys
 import time
-import warnings
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -58,25 +57,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import _common as C  # noqa: E402
 import numpy as np  # noqa: E402
-
-
-def _quiet_ross():
-    """Import ROSS without the REFPROP chatter its dependency prints at C level."""
-    warnings.filterwarnings("ignore")
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = os.dup(1), os.dup(2)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        os.dup2(devnull, 2)
-        import ross
-    finally:
-        os.dup2(saved[0], 1)
-        os.dup2(saved[1], 2)
-        for fd in (devnull, *saved):
-            os.close(fd)
-    return ross
 
 
 def _silent(fn):
@@ -96,7 +76,7 @@ def ross_case(name: str, n_t: int, duration: float, speed: float, repeats: int) 
     import jaxrotor as jr
     from jaxrotor.io.ross import from_ross
 
-    rs = _quiet_ross()
+    rs = C.quiet_ross()
     rotor = getattr(rs, name)()
     model = from_ross(rotor, **({"layers": "lump"} if name == "compressor_example" else {}))
     system = model.system
