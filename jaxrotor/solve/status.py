@@ -11,8 +11,10 @@ name                value  meaning
                            and was redone with the dense LU (information, not an error)
 ``NEAR_SINGULAR``      2   estimated relative error above the tolerance (an undamped
                            resonance on the grid, or a free body with no support)
-``OUT_OF_TABLE``       4   a speed outside a bearing's coefficient table (no ``clamp``):
-                           the coefficients are NaN there; or non-finite matrices of a
+``OUT_OF_TABLE``       4   non-finite element coefficients (NaN in traced code): a speed
+                           outside a bearing's coefficient table (no ``clamp``), a
+                           fluid-film bearing with no film equilibrium at its shaft's
+                           speed (zero speed, or a load beyond its capacity), or a
                            frequency-dependent element at a harmonic's frequency
 ``NON_FINITE``         8   the result holds NaN or inf
 ``BLOCK_UNCHECKED``   16   a block solve failed its check and was NOT redone (only from
@@ -82,7 +84,8 @@ def describe(code: int) -> str:
 
 class SingularResponseError(ValueError):
     """The dynamic stiffness is singular or nearly so at some speeds (an undamped resonance),
-    or the result is otherwise untrustworthy (a speed outside a bearing table, non-finite)."""
+    or the result is otherwise untrustworthy (non-finite element coefficients: a speed outside
+    a bearing table, a fluid film beyond its capacity; a non-finite result)."""
 
 
 def raise_if_failed(
@@ -133,8 +136,12 @@ def raise_if_failed(
         )
     if any_code & OUT_OF_TABLE:
         hints.append(
-            "A bearing's coefficient table does not cover the speed there: extend the table or "
-            "build the bearing with clamp=True."
+            "An element's coefficients are not finite there (the status does not say which "
+            "element): a speed outside a bearing's coefficient table (extend the table or build "
+            "the bearing with clamp=True), a fluid-film bearing whose film has no equilibrium at "
+            "its shaft's speed (zero speed, or a load beyond its capacity: start the grid higher "
+            "or raise the capacity), or a frequency-dependent element outside its table at a "
+            "harmonic's frequency."
         )
     hints.append("Pass throw=False (formerly check=False) to get the raw numbers and their status.")
     raise SingularResponseError(
