@@ -1,8 +1,8 @@
 """TOML model files: read and write a ``jaxrotor.model.case.Model`` (format: docs/model-format.md).
 
-A model file holds engineering units (mm, rpm, deg, g mm; every key without a unit suffix is SI:
-kg, kg m^2, N/m, N s/m, Pa, kg/m^3) and 0-based node numbers, exactly as the Python API numbers
-them. Values are converted to SI only through ``jaxrotor.units``.
+A model file holds engineering units (mm, rpm, deg, g mm, µm, cSt, degC; every key without a unit
+suffix is SI: kg, kg m^2, N/m, N s/m, Pa, Pa s, kg/m^3) and 0-based node numbers, exactly as the
+Python API numbers them. Values are converted to SI only through ``jaxrotor.units``.
 
 * ``load(path)`` / ``loads(text)`` -> ``Model``: reads with the standard-library ``tomllib`` and
   validates everything before building the model. A mistake raises ``ModelFileError`` (a

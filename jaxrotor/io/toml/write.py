@@ -157,10 +157,9 @@ def dumps(model: Model, *, strict: bool = False) -> str:
 
     w.lines += [
         f"# jaxrotor model file, format {FORMAT_VERSION} (docs/model-format.md).",
-        "# Units: keys ending in _mm are mm, _rpm rpm, _deg degrees, _g_mm g mm; every other "
-        "number is SI",
-        "# (kg, kg m^2, N/m, N s/m, Pa, kg/m^3). Nodes are numbered from 0 at each shaft's "
-        "start.",
+        "# Units: keys ending in _mm are mm, _rpm rpm, _deg degrees, _g_mm g mm, _um µm, _cSt cSt",
+        "# (mm^2/s), _degC degrees Celsius; every other number is SI (kg, kg m^2, N/m, N s/m, Pa,",
+        "# Pa s, kg/m^3). Nodes are numbered from 0 at each shaft's start.",
         "",
         "[model]",
     ]
