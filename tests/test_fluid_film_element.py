@@ -335,7 +335,8 @@ def test_model_file_round_trip_and_errors(rotor, tmp_path):
     for bad, key, words in (
         (text.replace("clearance_um = 50.0", "clearance_um = -50.0", 1), "clearance_um", "> 0"),
         (text.replace("clearance_um = 50.0", "clearance_um = 5000.0", 1), "clearance_um", "c/R"),
-        (text.replace('type = "plain"', 'type = "tilting"', 1), "type", "must be one of"),
+        (text.replace('type = "plain"', 'type = "journal"', 1), "type", "must be one of"),
+        (text.replace('type = "plain"', 'type = "tilting"', 1), "max_eccentricity", "'plain'"),
         (text.replace("viscosity = 0.02\n", "", 1), None, "give the viscosity"),
         (
             text.replace("viscosity = 0.02\n", "viscosity = 0.02\n" + oil, 1),

@@ -11,7 +11,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from ..elements.fluid_film_bearing import FLUID_FILM_BEARING, film_force, film_start
+from .._validate import FieldError
+from ..elements.fluid_film_bearing import FLUID_FILM_BEARING, film_force, film_start, model_of
 from ..model.system import System
 from ._static_terms import stack
 
@@ -30,6 +31,17 @@ def solve_journals(system: System, speed: Any, ratios: Any, S: Any, g: Any) -> t
     every film solve converged there, and each journal's spin (+-1); ``journal_state`` gives
     their eccentricities, attitudes and the status."""
     films = system.items(FLUID_FILM_BEARING)
+    for b in films:
+        if model_of(b.geometry).film_force is None:
+            raise FieldError(
+                f"static_analysis: {FLUID_FILM_BEARING.owner(b)} is a {type(b.geometry).__name__}"
+                f" ({model_of(b.geometry).name!r}); the static analysis solves the journals of "
+                f"plain fluid-film bearings only (a tilting-pad journal's static force needs "
+                f"its pads' tilt equilibria, not part of the static solve). Give its static "
+                f"load (field 'load', N), e.g. from a static analysis with a linear support "
+                f"(jaxrotor.Bearing) in its place.",
+                field="load",
+            )
     spins = dict(zip(system.topology.shaft_names, system.topology.spin, strict=True))
     speeds = jnp.stack([jnp.abs(ratios[system.shaft_index(b.shaft)]) * speed for b in films])
     spin = jnp.asarray([float(spins[b.shaft]) for b in films])

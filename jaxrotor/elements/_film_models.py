@@ -2,22 +2,28 @@
 (``jaxrotor.elements.fluid_film_bearing``) and its film at one speed in the global frame.
 
 A type is one entry of ``MODELS`` (``FilmModel``: its geometry class of ``jaxrotor.bearings``,
-its frame mirror, its ``operating_point``, ``film_force`` and closed-form ``start``).
+its frame mirror, its ``operating_point``, ``film_force`` and closed-form ``start``): ``"plain"``
+(``PlainJournal``) and ``"tilting"`` (``TiltingPad``: the synchronously reduced coefficients, the
+pad tilts condensed at the journal's own speed, ``TiltingEquilibrium.K``, ``C``).
 ``film_state``, ``film_force`` and ``film_start`` mirror a shaft spinning about -Z into the
 solver's frame (journal spinning from x towards y) and back (``S = diag(1, -1)``: ``K = S K' S``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, NoReturn
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .._validate import FieldError
-from ..bearings import journal
+from ..bearings import journal, tilting
 from ..bearings.journal import PlainJournal
+from ..bearings.tilting import TiltingPad
+from ..bearings.viscosity import walther_viscosity
 
 
 class FilmModel(NamedTuple):
@@ -32,17 +38,18 @@ class FilmModel(NamedTuple):
       operating_point: ``(geometry, speed, load) -> jaxrotor.bearings.Equilibrium`` at one
         speed (rad/s > 0), traceable and differentiable.
       film_force: ``(geometry, speed, s) -> (F (2,), converged)``, the film force on the
-        journal at ``s = (x, y, xdot, ydot)`` (SI) in the solver's frame.
+        journal at ``s = (x, y, xdot, ydot)`` (SI) in the solver's frame; ``None`` for a type
+        the static analysis does not solve (its ``load`` must be given).
       start: ``(geometry, speed, load) -> (x, y)`` (m, solver's frame): a closed-form estimate
-        of the equilibrium (a start for Newton's method).
+        of the equilibrium (a start for Newton's method); ``None`` with ``film_force``.
     """
 
     name: str
     geometry: type
     rotation_frame: Callable[[Any, Any], Any]
     operating_point: Callable[[Any, Any, Any], Any]
-    film_force: Callable[[Any, Any, Any], Any]
-    start: Callable[[Any, Any, Any], Any]
+    film_force: Callable[[Any, Any, Any], Any] | None
+    start: Callable[[Any, Any, Any], Any] | None
 
 
 def _plain_rotation_frame(geometry: PlainJournal, spin: Any) -> PlainJournal:
@@ -56,6 +63,18 @@ def _plain_rotation_frame(geometry: PlainJournal, spin: Any) -> PlainJournal:
     return out
 
 
+def _tilting_rotation_frame(geometry: TiltingPad, spin: Any) -> TiltingPad:
+    """Pivots ``phi -> -phi`` for a shaft spinning about -Z: the pads ``pivot_angle + 2 pi k /
+    n`` (from +X towards +Y) are the pads ``-pivot_angle + 2 pi k / n`` of the mirror image.
+    ``offset`` is measured from each pad's leading edge in the shaft's direction of rotation (a
+    physical property of the pad), so it is the same in the mirror image."""
+    pivot = jnp.asarray(geometry.pivot_angle, dtype=jnp.float64)
+    leaves, treedef = jax.tree_util.tree_flatten(geometry)
+    out = jax.tree_util.tree_unflatten(treedef, leaves)  # a copy, not re-validated
+    object.__setattr__(out, "pivot_angle", jnp.where(spin > 0, pivot, -pivot))
+    return out
+
+
 #: The bearing types, by model-file ``type``.
 MODELS: dict[str, FilmModel] = {
     "plain": FilmModel(
@@ -65,6 +84,9 @@ MODELS: dict[str, FilmModel] = {
         journal.operating_point,
         journal.film_force_unchecked,
         journal.equilibrium_start,
+    ),
+    "tilting": FilmModel(
+        "tilting", TiltingPad, _tilting_rotation_frame, tilting.operating_point, None, None
     ),
 }
 
@@ -91,7 +113,8 @@ class FilmState(NamedTuple):
       attitude: attitude angle (rad) from the load to the line of centres, in the direction of
         the shaft's rotation.
       converged: speed > 0, Newton and the cavitation solves converged, eccentricity below the
-        geometry's ``max_eccentricity``.
+        geometry's ``max_eccentricity`` (tilting pads: every loaded pad's film above
+        ``min_film``, see ``jaxrotor.bearings.TiltingEquilibrium``).
     """
 
     K: jax.Array
@@ -147,3 +170,59 @@ def film_start(geometry: Any, speed: Any, load: Any, spin: Any) -> jax.Array:
 
 #: ``film_state`` compiled on its own (one speed): the host-side capacity check.
 film_state_jit = jax.jit(film_state)
+
+
+def geometry_from_file(
+    values: dict[str, Any], keys: dict[str, str], fail: Callable[[str | None, str], NoReturn]
+) -> Any:
+    """The geometry of a ``[[fluid_film_bearing]]`` table from its SI ``values`` (the schema's
+    field names; ``keys``: their file keys, for ``fail(key, reason)``): the type's class from
+    ``type``, the viscosity from ``viscosity`` (Pa s) or from the Walther line (ASTM D341)
+    through ``nu_40_cSt`` and ``nu_100_cSt`` at the effective ``temperature_degC``, with
+    ``oil_density`` (kg/m^3). A key of another type is an error naming it."""
+    kind = values.pop("type")
+    if kind not in MODELS:
+        fail("type", f"must be one of {list(MODELS)}, got {kind!r}.")
+    walther = ("nu_40", "nu_100", "oil_density", "temperature")
+    given = [k for k in walther if k in values]
+    if "viscosity" in values:
+        if given:
+            fail(
+                keys[given[0]],
+                "give either 'viscosity' (Pa s) or the oil's Walther line "
+                "(nu_40_cSt, nu_100_cSt, oil_density, temperature_degC), not both.",
+            )
+    elif len(given) == len(walther):
+        t = values["temperature"]
+        if not t > 0:
+            fail("temperature_degC", "is below absolute zero.")
+        values["viscosity"] = float(
+            walther_viscosity(
+                t, values["nu_40"], 313.15, values["nu_100"], 373.15, values["oil_density"]
+            )
+        )
+    else:
+        missing = [keys[k] for k in walther if k not in values]
+        fail(
+            None,
+            "give the viscosity: 'viscosity' (Pa s), or the oil's Walther line with all of "
+            f"nu_40_cSt, nu_100_cSt, oil_density, temperature_degC (missing: {missing}).",
+        )
+    for k in walther:
+        values.pop(k, None)
+    model = MODELS[kind]
+    own = model.geometry.__dataclass_fields__
+    for k in values:
+        if k not in own:
+            types = [t for t, m in MODELS.items() if k in m.geometry.__dataclass_fields__]
+            fail(keys[k], f"is a key of type {' or '.join(map(repr, types))}, not {kind!r}.")
+    for k, f in own.items():
+        if f.default is dataclasses.MISSING and k not in values:
+            fail(None, f"type {kind!r} needs the key '{keys[k]}' ({model.geometry.__name__}).")
+    if "arcs" in values:
+        arcs = np.asarray(values["arcs"], dtype=np.float64)
+        if arcs.size % 2:
+            fail("arcs_deg", "must hold [leading edge, extent] pairs (an even count).")
+        values["arcs"] = arcs.reshape(-1, 2)
+    # a geometry's FieldError names its field, which the reader places at the file key
+    return model.geometry(**values)

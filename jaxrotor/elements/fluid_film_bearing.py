@@ -21,12 +21,13 @@ because it has no interpolation error, no table to keep consistent with the geom
 file holds the geometry only.
 
 **Frames.** The load and the geometry's angles (``PlainJournal.arcs``: leading edge and extent
-of each arc) are in the global frame, from +X towards +Y, whatever the shaft's spin. The
-solver of ``jaxrotor.bearings`` takes a journal spinning from x towards y; for a shaft
-spinning about -Z (a counter-rotating pinion) the element solves the mirror image (``y -> -y``,
-``S = diag(1, -1)``): arcs ``[a, e] -> [-(a + e), e]``, load ``W -> S W``, and gives
-``K = S K' S``, ``C = S C' S``. So the default 360-degree arc (groove at +Y, at the top) stays
-at the top for both senses of rotation.
+of each arc; ``TiltingPad.pivot_angle``) are in the global frame, from +X towards +Y, whatever
+the shaft's spin. The solver of ``jaxrotor.bearings`` takes a journal spinning from x towards y;
+for a shaft spinning about -Z (a counter-rotating pinion) the element solves the mirror image
+(``y -> -y``, ``S = diag(1, -1)``): arcs ``[a, e] -> [-(a + e), e]``, pivots ``phi -> -phi``,
+load ``W -> S W``, and gives ``K = S K' S``, ``C = S C' S``. So the default 360-degree arc
+(groove at +Y, at the top) stays at the top for both senses of rotation. A tilting pad's
+``offset`` is measured from its leading edge in the shaft's direction of rotation.
 
 **The static load** ``load`` (N, (2,), global x, y) is the force the rotor applies TO the
 journal (gravity on a horizontal rotor: ``(0, -W)``), as in ``jaxrotor.bearings``. Give it, or
@@ -34,16 +35,24 @@ fill it from the static analysis of the train (``jaxrotor.analysis.statics``:
 ``with_static_loads``). It is constant over a sweep.
 
 **Where the film has no solution** (zero speed, or a load beyond what the film carries at that
-speed: eccentricity above ``geometry.max_eccentricity``), ``K`` and ``C`` are NaN in traced code,
+speed: eccentricity above ``geometry.max_eccentricity``, or a pad film below
+``geometry.min_film``), ``K`` and ``C`` are NaN in traced code,
 which the solves flag (``status.OUT_OF_TABLE``); with concrete speeds every entry point raises
 before computing (``check_speeds``: ``FieldError`` naming the field), never a silent NaN. The
 capacity check evaluates the equilibrium at the lowest requested shaft speed (the film's
 capacity grows with speed: the Sommerfeld number is proportional to it).
 
-**Bearing types.** ``geometry`` holds a ``jaxrotor.bearings.PlainJournal`` today (model-file
-``type = "plain"``); a type is one entry of ``MODELS`` (its geometry class, its frame mirror,
-its ``operating_point`` and ``film_force``; ``jaxrotor.elements._film_models``), so a
-tilting-pad bearing is one more entry.
+**Bearing types.** ``geometry`` holds a ``jaxrotor.bearings.PlainJournal`` (model-file
+``type = "plain"``) or a ``jaxrotor.bearings.TiltingPad`` (``type = "tilting"``); a type is one
+entry of ``MODELS`` (its geometry class, its frame mirror, its ``operating_point`` and
+``film_force``; ``jaxrotor.elements._film_models``). A tilting-pad bearing gives its
+*synchronously reduced* coefficients: the pad tilts condensed at the frequency of its own
+shaft's speed (``TiltingEquilibrium.K``, ``C``), at every speed of a sweep and for every
+harmonic. For an excitation at another frequency (the harmonic of another shaft) the exact
+condensation differs (``jaxrotor.bearings.frequency_coefficients``); it is not used here, since
+the element kind is not frequency-dependent (its plain journals do not depend on the
+frequency). The static analysis solves plain journals only: give a tilting-pad bearing's
+``load``.
 """
 
 from __future__ import annotations
@@ -60,7 +69,6 @@ from .. import dofs
 from .._pytree import pytree_dataclass
 from .._validate import FieldError, float_array, is_traced
 from ..bearings.journal import PlainJournal
-from ..bearings.viscosity import walther_viscosity
 from ._film_models import MODELS as MODELS
 from ._film_models import FilmModel as FilmModel
 from ._film_models import FilmState as FilmState
@@ -68,11 +76,18 @@ from ._film_models import film_force as film_force
 from ._film_models import film_start as film_start
 from ._film_models import film_state as film_state
 from ._film_models import film_state_jit as film_state_jit
+from ._film_models import geometry_from_file
 from ._film_models import model_of as model_of
-from .bearing import Bearing
+from ._film_table import tabulate_fluid_film as tabulate_fluid_film
 from .protocol import ElementKind, Field, register
 
+
 # ------------------------------------------------------------------ the component
+def _geometry_field(name: str) -> property:
+    """A read-only view of the geometry's field ``name`` (``None`` where its type has none)."""
+    return property(lambda self: getattr(self.geometry, name, None))
+
+
 _DEFAULT_ARCS = np.asarray(PlainJournal.__dataclass_fields__["arcs"].default, dtype=np.float64)
 
 
@@ -83,8 +98,10 @@ class FluidFilmBearing:
 
     Attributes:
       shaft, node: where the journal is.
-      geometry: the bearing (``jaxrotor.bearings.PlainJournal``: diameter, length, clearance,
-        viscosity, arcs, mesh). Its angles are in the global frame, from +X towards +Y.
+      geometry: the bearing: a ``jaxrotor.bearings.PlainJournal`` (diameter, length,
+        clearance, viscosity, arcs, mesh) or a ``jaxrotor.bearings.TiltingPad`` (pads: number,
+        arc, pivot angle, preload, offset, inertia, thickness). Its angles are in the global
+        frame, from +X towards +Y.
       load: (2,) static load on the journal (N, global x, y), e.g. ``(0, -m g)``; ``None`` until
         filled by the static analysis (``jaxrotor.analysis.statics.with_static_loads``).
 
@@ -154,8 +171,11 @@ class FluidFilmBearing:
 
     @property
     def arcs(self) -> Any:
-        """The arcs (rad), or ``None`` for the default 360-degree arc (not written to files)."""
-        a = self.geometry.arcs
+        """The arcs (rad), or ``None`` for the default 360-degree arc (not written to files)
+        and for a tilting-pad bearing."""
+        a = getattr(self.geometry, "arcs", None)
+        if a is None:
+            return None
         if (
             not is_traced(a)
             and np.asarray(a, dtype=np.float64).tobytes() == _DEFAULT_ARCS.tobytes()
@@ -176,8 +196,20 @@ class FluidFilmBearing:
         return self.geometry.cavitation
 
     @property
-    def max_eccentricity(self) -> float:
-        return self.geometry.max_eccentricity
+    def max_eccentricity(self) -> float | None:
+        """The plain journal's limit (``None`` for a tilting-pad bearing: ``min_film``)."""
+        return getattr(self.geometry, "max_eccentricity", None)
+
+    # the tilting-pad fields (``None`` for a plain journal, not written to its file table)
+    n_pads = _geometry_field("n_pads")
+    pad_arc = _geometry_field("pad_arc")
+    pivot_angle = _geometry_field("pivot_angle")
+    preload = _geometry_field("preload")
+    offset = _geometry_field("offset")
+    pad_inertia = _geometry_field("pad_inertia")
+    pad_thickness = _geometry_field("pad_thickness")
+    pinned = _geometry_field("pinned")
+    min_film = _geometry_field("min_film")
 
 
 # ------------------------------------------------------------------ the kind
@@ -195,7 +227,12 @@ class FluidFilmBearingKind(ElementKind):
     schema = (
         Field("shaft", "shaft", required=True),
         Field("node", "node", required=True),
-        Field("type", "str", default="plain", doc='bearing type: "plain" (PlainJournal)'),
+        Field(
+            "type",
+            "str",
+            default="plain",
+            doc='bearing type: "plain" (PlainJournal) or "tilting" (TiltingPad)',
+        ),
         Field("diameter", "num", unit="mm", required=True, check="positive"),
         Field("length", "num", unit="mm", required=True, check="positive"),
         Field("clearance", "num", unit="um", required=True, check="positive", doc="radial"),
@@ -205,15 +242,21 @@ class FluidFilmBearingKind(ElementKind):
         Field("oil_density", "num", check="positive", write=False, doc="kg/m^3"),
         Field("temperature", "num", unit="degC", write=False, doc="effective film temperature"),
         Field("load", "nums", doc="N, (x, y) on the journal"),
-        Field("arcs", "nums", unit="deg", doc="[leading edge, extent] pairs"),
-        Field("n_theta", "int", default=PlainJournal.__dataclass_fields__["n_theta"].default),
-        Field("n_z", "int", default=PlainJournal.__dataclass_fields__["n_z"].default),
-        Field("cavitation", "str", default="reynolds"),
-        Field(
-            "max_eccentricity",
-            "num",
-            default=PlainJournal.__dataclass_fields__["max_eccentricity"].default,
-        ),
+        Field("arcs", "nums", unit="deg", doc="plain: [leading edge, extent] pairs"),
+        Field("n_pads", "int", doc="tilting: number of pads"),
+        Field("pad_arc", "num", unit="deg", check="positive", doc="tilting: arc of each pad"),
+        Field("pivot_angle", "num", unit="deg", doc="tilting: pivot of the first pad"),
+        Field("preload", "num", doc="tilting: 1 - c / c_pad, in [0, 1)"),
+        Field("offset", "num", doc="tilting: pivot from the leading edge, fraction of the arc"),
+        Field("pad_inertia", "num", doc="tilting: kg m^2 about the pivot"),
+        Field("pad_thickness", "num", unit="mm", doc="tilting: pad surface to pivot"),
+        Field("pinned", "bool", doc="tilting: pads held at zero tilt"),
+        Field("min_film", "num", doc="tilting: thinnest film (units of c) carried"),
+        # the mesh and cavitation: the type's own defaults when absent
+        Field("n_theta", "int", doc="intervals along each arc or pad"),
+        Field("n_z", "int", doc="intervals along the half length"),
+        Field("cavitation", "str"),
+        Field("max_eccentricity", "num", doc="plain: largest eccentricity ratio carried"),
     )
 
     def owner(self, item: FluidFilmBearing) -> str:
@@ -267,6 +310,24 @@ class FluidFilmBearingKind(ElementKind):
             )
         spin = 1.0 if ratios[0] > 0 else -1.0
         st = film_state_jit(item.geometry, jnp.asarray(low), jnp.asarray(item.load), spin)
+        if not bool(st.converged) and not isinstance(item.geometry, PlainJournal):
+            # the type's own message (pads' films, pads that cannot hold the journal)
+            from .. import bearings
+
+            s = np.array([1.0, spin])
+            frame = model_of(item.geometry).rotation_frame(item.geometry, spin)
+            try:
+                bearings.coefficients(frame, low, s * np.asarray(item.load))
+            except FieldError as exc:
+                raise FieldError(
+                    f"{owner}: at its shaft's lowest requested speed {low:.6g} rad/s: {exc}",
+                    field=exc.field,
+                ) from None
+            raise FieldError(
+                f"{owner}: field 'load' {np.asarray(item.load).tolist()} N: no film "
+                f"equilibrium at its shaft's lowest requested speed {low:.6g} rad/s.",
+                field="load",
+            )
         if not bool(st.converged):
             raise FieldError(
                 f"{owner}: field 'load' {np.asarray(item.load).tolist()} N is more than the film "
@@ -296,97 +357,14 @@ class FluidFilmBearingKind(ElementKind):
         """The geometry from the file's fields; the viscosity from ``viscosity`` (Pa s) or from
         the Walther line (ASTM D341) through ``nu_40_cSt`` and ``nu_100_cSt`` at the effective
         ``temperature_degC``, with ``oil_density`` (kg/m^3)."""
-        kind = values.pop("type")
-        if kind not in MODELS:
-            fail("type", f"must be one of {list(MODELS)}, got {kind!r}.")
-        walther = ("nu_40", "nu_100", "oil_density", "temperature")
-        given = [k for k in walther if k in values]
-        keys = {f.name: f.file_key for f in self.schema}
-        if "viscosity" in values:
-            if given:
-                fail(
-                    keys[given[0]],
-                    "give either 'viscosity' (Pa s) or the oil's Walther line "
-                    "(nu_40_cSt, nu_100_cSt, oil_density, temperature_degC), not both.",
-                )
-        elif len(given) == len(walther):
-            t = values["temperature"]
-            if not t > 0:
-                fail("temperature_degC", "is below absolute zero.")
-            values["viscosity"] = float(
-                walther_viscosity(
-                    t, values["nu_40"], 313.15, values["nu_100"], 373.15, values["oil_density"]
-                )
-            )
-        else:
-            missing = [keys[k] for k in walther if k not in values]
-            fail(
-                None,
-                "give the viscosity: 'viscosity' (Pa s), or the oil's Walther line with all of "
-                f"nu_40_cSt, nu_100_cSt, oil_density, temperature_degC (missing: {missing}).",
-            )
-        for k in walther:
-            values.pop(k, None)
-        if "arcs" in values:
-            arcs = np.asarray(values["arcs"], dtype=np.float64)
-            if arcs.size % 2:
-                fail("arcs_deg", "must hold [leading edge, extent] pairs (an even count).")
-            values["arcs"] = arcs.reshape(-1, 2)
         load = values.pop("load", None)
-        # a PlainJournal FieldError names its field, which the reader places at the file key
-        geometry = PlainJournal(**{k: v for k, v in values.items() if k not in _SITE})
-        return FluidFilmBearing(values["shaft"], values["node"], geometry=geometry, load=load)
+        site = {k: values.pop(k) for k in _SITE}
+        keys = {f.name: f.file_key for f in self.schema}
+        geometry = geometry_from_file(values, keys, fail)
+        return FluidFilmBearing(site["shaft"], site["node"], geometry=geometry, load=load)
 
 
 _SITE = ("shaft", "node")
-
-
-# ------------------------------------------------------------------ tabulated mode
-def tabulate_fluid_film(system: Any, speeds: Any, *, clamp: bool = False) -> Any:
-    """``system`` with every ``FluidFilmBearing`` replaced by a tabulated ``Bearing``: the
-    tabulated mode (see the module docstring).
-
-    ``speeds``: driving speeds (rad/s, > 0, strictly increasing); each bearing's table is at
-    its own shaft's speeds ``|r_s| speeds`` (one compiled call of
-    ``jaxrotor.bearings.coefficients`` per bearing, in the shaft's frame of rotation). With
-    concrete inputs, a speed or load the film cannot carry raises ``ValueError`` naming it.
-    Called inside a differentiated function, the tables are differentiable functions of the
-    geometry. ``clamp``: the tables' ``clamp`` (hold the end values outside them).
-    """
-    from .. import bearings
-
-    items = system.items(FLUID_FILM_BEARING)
-    if not items:
-        return system
-    ratios = np.asarray(system.speed_ratios())
-    spins = dict(zip(system.topology.shaft_names, system.topology.spin, strict=True))
-    grid = np.asarray(speeds, dtype=np.float64) if not is_traced(speeds) else speeds
-    out = []
-    for b in items:
-        owner = FLUID_FILM_BEARING.owner(b)
-        if b.load is None:
-            FLUID_FILM_BEARING.params(b)  # raises, naming 'load'
-        own = abs(float(ratios[system.shaft_index(b.shaft)])) * grid
-        spin = spins[b.shaft]
-        model = model_of(b.geometry, owner)
-        s = np.array([1.0, float(spin)])
-        geometry = model.rotation_frame(b.geometry, float(spin))
-        try:
-            eq = bearings.coefficients(geometry, own, s * b.load)
-        except FieldError as exc:
-            raise FieldError(f"{owner}: {exc}", field=exc.field) from None
-        mirror = np.outer(s, s)
-        K, C = eq.K * mirror, eq.C * mirror
-        coeffs = {
-            f"{m}{i}{j}": X[:, a, c]
-            for m, X in (("k", K), ("c", C))
-            for a, i in enumerate("xy")
-            for c, j in enumerate("xy")
-        }
-        out.append(Bearing(b.shaft, b.node, speeds=own, clamp=clamp, **coeffs))
-    return system.replace_components(
-        {"fluid_film_bearing": (), "bearing": (*system.bearings, *out)}
-    )
 
 
 FLUID_FILM_BEARING = register(FluidFilmBearingKind())
