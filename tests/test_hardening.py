@@ -301,7 +301,12 @@ RATED_LINE = 1 + TEXT.split("\n").index("rated_speed_rpm = 3420.0")
     "case, data, line, match",
     [
         ("latin-1", TEXT.replace("# Units", "# µ Units", 1).encode("latin-1"), 2, "0xB5"),
-        ("stray 0xFF", TEXT.encode().replace(b"[model]", b"[model]\xff", 1), 5, "0xFF"),
+        (
+            "stray 0xFF",
+            TEXT.encode().replace(b"[model]", b"[model]\xff", 1),
+            TEXT.splitlines().index("[model]") + 1,  # the line of [model] in the shipped file
+            "0xFF",
+        ),
         ("UTF-16", TEXT.encode("utf-16"), 1, "UTF-16 encoded"),
         # the nesting starts on the line after the shipped file's last
         (
