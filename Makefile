@@ -24,7 +24,9 @@ ISA_MODULES := tests/test_harmonic.py tests/test_objectives.py tests/test_sweeps
 	tests/test_frequency_elements.py tests/test_bearings.py tests/test_bearings_ross.py \
 	tests/test_bearings_tilting.py \
 	tests/test_element_dofs.py tests/test_fluid_film_element.py tests/test_statics.py \
-	tests/test_api617.py tests/test_transient.py
+	tests/test_api617.py tests/test_transient.py tests/test_gear_excitation.py \
+	tests/test_mesh_variation.py tests/test_bearing_tables.py tests/test_ross_gears.py \
+	tests/test_uncertainty.py tests/test_fit_bearing_geometry.py
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
