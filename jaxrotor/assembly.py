@@ -150,7 +150,7 @@ def _kind_matrices(
             blocks.setdefault(key, []).append(b)
         order += members
         by_group.append((members, out_g))
-    rows = [_element_dofs(system, kind, i, it) for i, it in enumerate(items)]
+    rows = [element_dof_indices(system, kind, i, it) for i, it in enumerate(items)]
     if len({len(r) for r in rows}) > 1:  # groups of different sizes (owned DOFs): one scatter each
         return _scatter_groups(out, rows, by_group)
     idx = np.stack(rows)
@@ -163,7 +163,7 @@ def _kind_matrices(
     return result
 
 
-def _element_dofs(system: System, kind: ElementKind, index: int, item: Any) -> np.ndarray:
+def element_dof_indices(system: System, kind: ElementKind, index: int, item: Any) -> np.ndarray:
     """The global DOFs of one element's kernel matrices (``ElementKind.element_dofs``), with its
     owned DOFs (``System.own_dofs``) for a kind that can own some."""
     first = tuple(system.dof(s, n, 0) for s, n in kind.node_refs(item))

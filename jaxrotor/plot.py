@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     from .report import Results
 
 
-def _plt():
+def lazy_pyplot():
     import matplotlib
 
     if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
@@ -36,10 +36,10 @@ def _plt():
 
 def close(fig: Figure) -> None:
     """Release a figure made here (``matplotlib.pyplot.close``)."""
-    _plt().close(fig)
+    lazy_pyplot().close(fig)
 
 
-def _margins(fig, left=0.85, right=0.2, bottom=0.6, top=0.4, wspace=None, hspace=None) -> None:
+def axis_margins(fig, left=0.85, right=0.2, bottom=0.6, top=0.4, wspace=None, hspace=None) -> None:
     """Fixed margins (inches) around the axes, instead of ``tight_layout``: that measures every
     text's extent and leaves a layout engine on the figure, which makes ``savefig`` draw it
     twice; together about half the time of writing a report's figures."""
@@ -63,7 +63,7 @@ def _yscale(ax) -> str:
 
 def response_curves(res: Results, shaft: str) -> Figure:
     """p-p response against driver speed at the probes of one shaft, coupled vs uncoupled."""
-    plt = _plt()
+    plt = lazy_pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     rpm = units.rad_s_to_rpm(res.speeds)
     for i, p in enumerate(p for p in res.model.probes if p.shaft == shaft):
@@ -85,14 +85,14 @@ def response_curves(res: Results, shaft: str) -> Figure:
     )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
-    _margins(fig)
+    axis_margins(fig)
     return fig
 
 
 def cross_response(res: Results) -> Figure:
     """Each probe's response to the unbalances of the OTHER shafts alone, with the torsional
     resonances marked where the other shaft's running frequency meets them (seed Fig. 8)."""
-    plt = _plt()
+    plt = lazy_pyplot()
     shafts = [s.name for s in res.model.system.shafts]
     fig, ax = plt.subplots(figsize=(8, 4.5))
     rpm = units.rad_s_to_rpm(res.speeds)
@@ -129,7 +129,7 @@ def cross_response(res: Results) -> Figure:
     )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
-    _margins(fig)
+    axis_margins(fig)
     return fig
 
 
@@ -137,7 +137,7 @@ def orbit_grid(
     res: Results, n_revolutions: int | None = None, samples_per_rev: int = 200
 ) -> Figure:
     """Orbits at the rated speed with the exact r_max circle and the Eq. (26) circle."""
-    plt = _plt()
+    plt = lazy_pyplot()
     probes = res.model.probes
     if not probes:
         raise ValueError("orbit_grid: the model has no probes; add a probe to plot orbits.")
@@ -171,7 +171,7 @@ def orbit_grid(
     fig.suptitle(
         f"Orbits at the rated speed ({revs} driver revolutions, ratio {ratio:.5f})", fontsize=10
     )
-    _margins(fig, left=0.7, right=0.15, bottom=0.5, top=0.55, wspace=0.45, hspace=0.45)
+    axis_margins(fig, left=0.7, right=0.15, bottom=0.5, top=0.55, wspace=0.45, hspace=0.45)
     return fig
 
 
@@ -180,7 +180,7 @@ def campbell_diagram(
 ) -> Figure:
     """Damped natural frequencies (cpm) against driver speed, whirl and torsion marked, with the
     1x running-speed line of every shaft."""
-    plt = _plt()
+    plt = lazy_pyplot()
     fig, ax = plt.subplots(figsize=(8, 5))
     rpm = units.rad_s_to_rpm(camp.speeds)
     f = units.rad_s_to_rpm(camp.frequencies)  # rad/s -> cpm
@@ -217,13 +217,13 @@ def campbell_diagram(
     )
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
-    _margins(fig)
+    axis_margins(fig)
     return fig
 
 
 def eq26_vs_exact(res: Results) -> Figure:
     """Eq. (26) p-p over the exact p-p against speed at each probe (1 = exact; always >= 1)."""
-    plt = _plt()
+    plt = lazy_pyplot()
     fig, ax = plt.subplots(figsize=(8, 4))
     rpm = units.rad_s_to_rpm(res.speeds)
     for i, p in enumerate(res.model.probes):
@@ -240,7 +240,7 @@ def eq26_vs_exact(res: Results) -> Figure:
     )
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
-    _margins(fig)
+    axis_margins(fig)
     return fig
 
 

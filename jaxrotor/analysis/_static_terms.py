@@ -11,7 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..assembly import _element_dofs
+from ..assembly import element_dof_indices
 from ..elements import ElementKind
 from ..elements.fluid_film_bearing import FLUID_FILM_BEARING
 from ..elements.gear import mesh_vector
@@ -28,7 +28,7 @@ def element_blocks(system: System, kind: ElementKind, speed: Any) -> tuple[np.nd
     groups: dict = {}
     for i, it in enumerate(items):
         groups.setdefault(kind.group(it), []).append(i)
-    m = len(_element_dofs(system, kind, 0, items[0]))
+    m = len(element_dof_indices(system, kind, 0, items[0]))
     blocks = [None] * len(items)
     for group, members in groups.items():
         ps = [{**kind.params(items[i]), **kind.constants(items[i], spin)} for i in members]
@@ -47,7 +47,7 @@ def element_blocks(system: System, kind: ElementKind, speed: Any) -> tuple[np.nd
         k = out.get("K", jnp.zeros((len(members), m, m)))
         for j, i in enumerate(members):
             blocks[i] = k[j]
-    idx = np.stack([_element_dofs(system, kind, i, it) for i, it in enumerate(items)])
+    idx = np.stack([element_dof_indices(system, kind, i, it) for i, it in enumerate(items)])
     return idx, jnp.stack(blocks)
 
 

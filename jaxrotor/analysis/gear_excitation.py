@@ -51,7 +51,7 @@ from jax.typing import ArrayLike
 from .. import solve
 from .._pytree import pytree_dataclass
 from .._validate import any_traced, is_traced
-from ..assembly import _element_dofs
+from ..assembly import element_dof_indices
 from ..elements.bearing import BEARING
 from ..elements.gear import GEAR, mesh_vector
 from ..model.excitations import GearRunout, TransmissionError
@@ -112,7 +112,7 @@ def harmonic_plan(
     return tuple(labels), tuple(groups), tuple(orders)
 
 
-def _mesh_data(system: System, j: int) -> dict[str, Any]:
+def mesh_data(system: System, j: int) -> dict[str, Any]:
     """Mesh j through its element kind: params and constants, global DOFs, ``h`` and ``n``."""
     item = system.gears[j]
     spin = dict(zip(system.topology.shaft_names, system.topology.spin, strict=True))
@@ -121,7 +121,7 @@ def _mesh_data(system: System, j: int) -> dict[str, Any]:
     return {
         "item": item,
         "p": p,
-        "idx": _element_dofs(system, GEAR, j, item),
+        "idx": element_dof_indices(system, GEAR, j, item),
         "f0": f0,
         "f1": f1,
         "n": GEAR.line_of_action(p),
@@ -154,7 +154,7 @@ def excitation(
     defl = jnp.zeros((n_h, n_g), jnp.complex128)
     spin = system.topology.spin
     used = sorted({it.mesh for it in (*runouts, *transmission_errors)})
-    meshes = {j: _mesh_data(system, j) for j in used}
+    meshes = {j: mesh_data(system, j) for j in used}
     for r in runouts:
         m = meshes[r.mesh]
         shaft = m["item"].driving_shaft if r.gear == "driving" else m["item"].driven_shaft
@@ -291,13 +291,13 @@ class GearResponse:
         r = system.speed_ratios()[owners]
         group = BEARING.group(item)
         kc = jax.vmap(lambda s: BEARING.coefficients(p, r, s, group))(self.speeds)
-        z = self.response.amplitudes[:, :, _element_dofs(system, BEARING, index, item)]
+        z = self.response.amplitudes[:, :, element_dof_indices(system, BEARING, index, item)]
         w = self.frequencies[..., None, None]
         d = kc[0][:, None] + 1j * w * kc[1][:, None]
         return jnp.einsum("shij,shj->shi", d, z)
 
     def _mesh_force(self, mesh: int) -> jax.Array:
-        m = _mesh_data(self.system, mesh)
+        m = mesh_data(self.system, mesh)
         z = self.response.amplitudes[:, :, m["idx"]]
         delta = z @ m["h"].astype(z.dtype) + self.deflections[None, :, mesh]
         w = self.frequencies

@@ -63,7 +63,7 @@ def _peak_over_groups(forces: jax.Array, groups: tuple, orders: tuple, sign: flo
         idx = np.flatnonzero(g == gid)
         c = sign * forces[..., idx]
         if idx.size == 1:
-            total = total + orbits._safe_sqrt(c.real[..., 0] ** 2 + c.imag[..., 0] ** 2)
+            total = total + orbits.safe_sqrt(c.real[..., 0] ** 2 + c.imag[..., 0] ** 2)
         else:
             total = total + _trig_max(c, o[idx])
     return total
@@ -108,7 +108,7 @@ def _grouped_value(x, Mv, groups, orders):
     total = 0.0
     if single.size:
         v = jnp.einsum("...kij,...i->...kj", Mv[..., single, :, :], u)
-        total = total + jnp.sum(orbits._safe_sqrt(jnp.sum(v * v, axis=-1)), axis=-1)
+        total = total + jnp.sum(orbits.safe_sqrt(jnp.sum(v * v, axis=-1)), axis=-1)
     for gi, idx in enumerate(locked):
         th = x[..., 1 + gi][..., None] * jnp.asarray(o[idx], jnp.float64)  # (..., n)
         p = jnp.stack([jnp.cos(th), jnp.sin(th)], axis=-1)  # (..., n, 2)

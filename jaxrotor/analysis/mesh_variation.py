@@ -52,7 +52,7 @@ from ..assembly import bearing_matrices, combine, constant_matrices, frequency_k
 from ..model.excitations import GearRunout, MeshStiffnessVariation
 from ..model.system import System
 from ..solve import Dense, dynamic_stiffness, grid, linear_solve, stiffness_bound
-from .gear_excitation import _mesh_data, check_excitations, excitation
+from .gear_excitation import check_excitations, excitation, mesh_data
 from .harmonic import check_unbalances
 
 
@@ -67,7 +67,7 @@ def _kappa(var: MeshStiffnessVariation) -> jax.Array:
 
 def _mesh_matrix(system: System, var: MeshStiffnessVariation) -> tuple[jax.Array, jax.Array]:
     """``(H (n, n), h (n,))``: ``h h^T`` and ``h`` of the varying mesh on the global DOFs."""
-    m = _mesh_data(system, var.mesh)
+    m = mesh_data(system, var.mesh)
     h = jnp.zeros(system.n_dof).at[m["idx"]].set(m["h"])
     return jnp.outer(h, h), h
 
@@ -337,7 +337,7 @@ def stability_margin(
     eigenvalues' rounding, ``n eps ||A||``, is far below it)."""
     from ..assembly import assemble
 
-    m = _mesh_data(system, variation.mesh)  # on the host: no small programs to compile
+    m = mesh_data(system, variation.mesh)  # on the host: no small programs to compile
     h = np.zeros(system.n_dof)
     h[m["idx"]] = np.asarray(m["h"])
     H = np.outer(h, h)

@@ -90,7 +90,7 @@ def _coeffs(M, name: str) -> Array:
     return M
 
 
-def _safe_sqrt(x: Array) -> Array:
+def safe_sqrt(x: Array) -> Array:
     """sqrt(max(x, 0)) with a finite (zero) gradient at x <= 0 (double-where trick)."""
     pos = x > 0
     return jnp.where(pos, jnp.sqrt(jnp.where(pos, x, 1.0)), 0.0)
@@ -115,7 +115,7 @@ def _support_vectors(Ms: Array, phi: Array) -> tuple[Array, Array, Array, Array]
 def _support_sum(Ms: Array, w: Array, phi: Array) -> Array:
     """F(phi) = sum_k w_k |M_k^T u(phi)|; w (..., K), phi (..., P) -> (..., P). Differentiable."""
     v0, v1, _, _ = _support_vectors(Ms, phi)
-    return jnp.sum(w[..., None, :] * _safe_sqrt(v0 * v0 + v1 * v1), axis=-1)
+    return jnp.sum(w[..., None, :] * safe_sqrt(v0 * v0 + v1 * v1), axis=-1)
 
 
 def _support_derivs(Ms: Array, w: Array, phi: Array) -> tuple[Array, Array, Array]:
@@ -341,20 +341,20 @@ def closed_form_radii(A: ArrayLike, B: ArrayLike) -> ClosedFormRadii:
     a1, b1, a2, b2 = (Ms[..., 0, i, j] for i in (0, 1) for j in (0, 1))
     c1, d1, c2, d2 = (Ms[..., 1, i, j] for i in (0, 1) for j in (0, 1))
     S = a1**2 + b1**2 + c1**2 + d1**2 + a2**2 + b2**2 + c2**2 + d2**2
-    root1 = _safe_sqrt((a1**2 - b1**2 + a2**2 - b2**2) ** 2 + 4 * (a1 * b1 + a2 * b2) ** 2)
-    root2 = _safe_sqrt((c1**2 - d1**2 + c2**2 - d2**2) ** 2 + 4 * (c1 * d1 + c2 * d2) ** 2)
+    root1 = safe_sqrt((a1**2 - b1**2 + a2**2 - b2**2) ** 2 + 4 * (a1 * b1 + a2 * b2) ** 2)
+    root2 = safe_sqrt((c1**2 - d1**2 + c2**2 - d2**2) ** 2 + 4 * (c1 * d1 + c2 * d2) ** 2)
     ac, bd = a1 * c1 + a2 * c2, b1 * d1 + b2 * d2
     ad, bc = a1 * d1 + a2 * d2, b1 * c1 + b2 * c2
     al, be, ga, de = ac - bd, ad + bc, ac + bd, bc - ad
-    n_ab, n_gd = _safe_sqrt(al**2 + be**2), _safe_sqrt(ga**2 + de**2)
+    n_ab, n_gd = safe_sqrt(al**2 + be**2), safe_sqrt(ga**2 + de**2)
     ra, rb = _safe_div(al, n_ab), _safe_div(be, n_ab)  # 0/0 -> 0
     rg, rd = _safe_div(ga, n_gd), _safe_div(de, n_gd)
     cross = 2 * ac * (ra + rg) - 2 * bd * (ra - rg) + 2 * ad * (rb - rd) + 2 * bc * (rb + rd)
     rad_max = S + root1 + root2 + cross
     rad_min = S - root1 - root2 - cross
     real = rad_min >= -1e-12 * S
-    r_max = _safe_sqrt(rad_max) / jnp.sqrt(2.0)
-    r_min = jnp.where(real, _safe_sqrt(rad_min) / jnp.sqrt(2.0), jnp.nan)
+    r_max = safe_sqrt(rad_max) / jnp.sqrt(2.0)
+    r_min = jnp.where(real, safe_sqrt(rad_min) / jnp.sqrt(2.0), jnp.nan)
     return ClosedFormRadii(r_max, r_min, real)
 
 
@@ -389,7 +389,7 @@ def _sampled(A, B, speed_ratio, phase, samples_per_rev: int, revolutions: int, r
         turns2 = ratio * (rev + frac1)  # th2 / 2pi, reduced mod 1 before the trig functions
         th2 = 2 * jnp.pi * (turns2 - jnp.floor(turns2)) + phase
         q = orbit_displacement(A_, B_, th1, th2)
-        r = _safe_sqrt(jnp.sum(q * q, axis=-1))
+        r = safe_sqrt(jnp.sum(q * q, axis=-1))
         return jnp.maximum(best, r.max(-1)) if reduce_max else jnp.minimum(best, r.min(-1))
 
     init = jnp.full(lead, -jnp.inf if reduce_max else jnp.inf)
@@ -457,8 +457,8 @@ def ellipse_axes(A: ArrayLike, *, line_rtol: float = 1e-10) -> EllipseAxes:
     """
     A = _coeffs(A, "A")
     a1, b1, a2, b2 = A[..., 0, 0], A[..., 0, 1], A[..., 1, 0], A[..., 1, 1]
-    r_fwd = 0.5 * _safe_sqrt((a1 + b2) ** 2 + (a2 - b1) ** 2)
-    r_bwd = 0.5 * _safe_sqrt((a1 - b2) ** 2 + (a2 + b1) ** 2)
+    r_fwd = 0.5 * safe_sqrt((a1 + b2) ** 2 + (a2 - b1) ** 2)
+    r_bwd = 0.5 * safe_sqrt((a1 - b2) ** 2 + (a2 + b1) ** 2)
     major = r_fwd + r_bwd
     det = a1 * b2 - a2 * b1
     minor = _safe_div(jnp.abs(det), major)

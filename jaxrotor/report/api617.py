@@ -14,7 +14,7 @@ from typing import Any
 
 from .. import _atomic, units
 from . import pages
-from .summary import NonFiniteResultError, _non_finite
+from .summary import NonFiniteResultError, non_finite
 from .write import check_out_dir
 
 RPM = units.rad_s_to_rpm
@@ -147,7 +147,7 @@ def summary_dict(res) -> dict[str, Any]:
                 "sensitivity": r.sensitivity,
             }
         )
-    bad = _non_finite(out, "summary")
+    bad = non_finite(out, "summary")
     if bad:
         raise NonFiniteResultError(
             f"api617 report of model {m.name!r}: {len(bad)} result(s) are not finite: "

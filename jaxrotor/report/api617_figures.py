@@ -10,7 +10,7 @@ import numpy as np
 
 from .. import units
 from ..design import standards
-from ..plot import _margins, _plt
+from ..plot import axis_margins, lazy_pyplot
 
 RPM = units.rad_s_to_rpm
 
@@ -18,7 +18,7 @@ RPM = units.rad_s_to_rpm
 def ucs_figure(maps: dict, shaft: str, cases: tuple[str, ...]):
     """The UCS map of ``shaft`` (each case's bearing curves and intersections) and the mode
     shapes at the nominal case's intersections."""
-    plt = _plt()
+    plt = lazy_pyplot()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.6), width_ratios=(3, 2))
     m0 = maps[(shaft, cases[0])]
     for j in range(m0.frequencies.shape[1]):
@@ -63,7 +63,7 @@ def ucs_figure(maps: dict, shaft: str, cases: tuple[str, ...]):
     ax2.grid(True, alpha=0.3)
     if shown:
         ax2.legend(fontsize=7)
-    _margins(fig, left=0.8, right=0.2, wspace=0.25)
+    axis_margins(fig, left=0.8, right=0.2, wspace=0.25)
     return fig
 
 
@@ -71,7 +71,7 @@ def campbell_figure(res, shaft: str):
     """The followed lateral modes of ``shaft`` against the driver speed, every case, with the
     shaft's 1x line, the operating range, the trip speed and each critical speed's required
     separation margin."""
-    plt = _plt()
+    plt = lazy_pyplot()
     spec = res.spec
     tr = res.response.tracks[shaft]
     fig, ax = plt.subplots(figsize=(8, 5))
@@ -108,7 +108,7 @@ def campbell_figure(res, shaft: str):
     ax.set_ylim(0, RPM(tr.ratio * tr.speeds[-1]) * 1.2)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
-    _margins(fig)
+    axis_margins(fig)
     return fig
 
 
@@ -116,7 +116,7 @@ def bode_figure(res, probe_index: int):
     """The p-p response at one probe to each mode's test unbalance (every case) against its
     shaft's speed, with the AF markers (peak, half-power points), the vibration limit and the
     operating range."""
-    plt = _plt()
+    plt = lazy_pyplot()
     resp, spec = res.response, res.spec
     probe = resp.probes[probe_index]
     ratio = abs(
@@ -174,14 +174,14 @@ def bode_figure(res, probe_index: int):
         ax.set_yscale("log")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    _margins(fig)
+    axis_margins(fig)
     return fig
 
 
 def level1_figure(res):
     """Log decrement of the first forward mode against the applied cross-coupling (every
     case) with Q_A, Q_0 and the 0.1 limit; the CSR chart."""
-    plt = _plt()
+    plt = lazy_pyplot()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.6))
     for ci, lv in enumerate(res.level1):
         ax.plot(lv.q / 1e3, lv.log_dec, "-", color=f"C{ci}", label=lv.case)
@@ -210,7 +210,7 @@ def level1_figure(res):
     ax2.set_ylim(0, 4)
     ax2.grid(True, alpha=0.3)
     ax2.legend(fontsize=7)
-    _margins(fig, wspace=0.25)
+    axis_margins(fig, wspace=0.25)
     return fig
 
 

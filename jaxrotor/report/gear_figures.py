@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import units
-from ..plot import _margins, _plt
+from ..plot import axis_margins, lazy_pyplot
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -44,7 +44,7 @@ def campbell_mesh(
     """Damped natural frequencies (Hz) against driver speed with the shafts' 1x lines and the
     tooth-mesh lines ``n z_1 |Omega_1|``: crossings of a mesh line are the speeds where the
     transmission error excites a mode."""
-    plt = _plt()
+    plt = lazy_pyplot()
     fig, ax = plt.subplots(figsize=(8, 5))
     rpm = units.rad_s_to_rpm(np.asarray(camp.speeds))
     f = np.asarray(camp.frequencies) / (2 * np.pi)
@@ -70,13 +70,13 @@ def campbell_mesh(
     )
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
-    _margins(fig)
+    axis_margins(fig)
     return fig
 
 
 def dynamic_factor(resp: GearResponse, torque: float, mesh: int = 0) -> Figure:
     """The dynamic factor ``K_v = max_t W / W_s`` and the contact margin against driver speed."""
-    plt = _plt()
+    plt = lazy_pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     rpm = units.rad_s_to_rpm(np.asarray(resp.speeds))
     kv = np.asarray(resp.dynamic_factor(torque, mesh, throw=False))
@@ -93,14 +93,14 @@ def dynamic_factor(resp: GearResponse, torque: float, mesh: int = 0) -> Figure:
     )
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
-    _margins(fig)
+    axis_margins(fig)
     return fig
 
 
 def waterfall(resp: GearResponse, shaft: str, node: int) -> Figure:
     """Amplitude of each harmonic (µm, the larger semi-axis of its ellipse) at a node against
     driver speed and frequency: a waterfall of the steady states."""
-    plt = _plt()
+    plt = lazy_pyplot()
     fig, ax = plt.subplots(figsize=(8, 5))
     c = np.asarray(resp.response.coefficients(shaft, node))  # (S, H, 2, 2)
     amp = np.linalg.svd(c, compute_uv=False)[..., 0]  # (S, H)
@@ -121,5 +121,5 @@ def waterfall(resp: GearResponse, shaft: str, node: int) -> Figure:
         title=f"waterfall at '{shaft}' node {node} (3 rows of bar = {units.m_to_um(top):.3g} um)",
     )
     ax.grid(True, alpha=0.3)
-    _margins(fig, top=0.6)
+    axis_margins(fig, top=0.6)
     return fig

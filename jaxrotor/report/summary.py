@@ -17,12 +17,12 @@ class NonFiniteResultError(ValueError):
     an overflow): no report is written, the message names the quantity."""
 
 
-def _non_finite(tree: Any, where: str) -> list[str]:
+def non_finite(tree: Any, where: str) -> list[str]:
     """Paths of the non-finite numbers in a JSON-like tree."""
     if isinstance(tree, dict):
-        return [b for k, v in tree.items() for b in _non_finite(v, f"{where}.{k}")]
+        return [b for k, v in tree.items() for b in non_finite(v, f"{where}.{k}")]
     if isinstance(tree, list | tuple):
-        return [b for j, v in enumerate(tree) for b in _non_finite(v, f"{where}[{j}]")]
+        return [b for j, v in enumerate(tree) for b in non_finite(v, f"{where}[{j}]")]
     if isinstance(tree, float) and not math.isfinite(tree):
         return [f"{where} = {tree}"]
     return []
@@ -102,7 +102,7 @@ def summary_dict(res: Results) -> dict[str, Any]:
         "probes": probes,
         "assumptions": list(m.assumptions),
     }
-    bad = _non_finite(out, "summary")
+    bad = non_finite(out, "summary")
     if bad:
         _raise_non_finite(res, bad)
     return out

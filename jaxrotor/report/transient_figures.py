@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 
 
 def _plt():
-    from ..plot import _plt as plt
+    from ..plot import lazy_pyplot as plt
 
     return plt()
 

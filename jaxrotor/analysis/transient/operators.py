@@ -95,7 +95,9 @@ def speed_dofs(system: System) -> tuple[int, ...]:
             if not (isinstance(kind, CoefficientKind) and kind.speed_table(it)[0] is None):
                 varies = True
             # the element's kernel DOFs, its owned DOFs included (as the assembly scatters them)
-            out.update(int(j) for j in np.asarray(assembly._element_dofs(system, kind, i, it)))
+            out.update(
+                int(j) for j in np.asarray(assembly.element_dof_indices(system, kind, i, it))
+            )
     return tuple(sorted(out)) if varies else ()
 
 

@@ -21,7 +21,7 @@ from ..._validate import any_traced, float_array, is_traced
 from ...model.system import System
 from . import integrator, operators, reduction
 from .profiles import Ramp, Table
-from .runup import _check_int, check_run, divisor_segments
+from .runup import check_int, check_run, divisor_segments
 from .schemes import GeneralizedAlpha, Scheme, check_scheme
 
 
@@ -124,13 +124,13 @@ def time_response(
             raise ValueError(f"{owner}: speed must be a number (rad/s) or a Ramp/Table profile.")
         end = float(np.asarray(t)[-1]) if not is_traced(t) else 1.0
         profile = Ramp(w, w, end)
-    substeps = _check_int(substeps, "substeps", owner)
-    corrections = _check_int(corrections, "corrections", owner)
+    substeps = check_int(substeps, "substeps", owner)
+    corrections = check_int(corrections, "corrections", owner)
     n_save = np.shape(t)[0] - 1
     if segment_samples is None:  # at most 64 factorisations
         seg = divisor_segments(n_save)
     else:
-        seg = _check_int(segment_samples, "segment_samples", owner)
+        seg = check_int(segment_samples, "segment_samples", owner)
     if n_save % seg:
         raise ValueError(f"{owner}: the {n_save} intervals must split into segments of {seg}.")
     plan = integrator.Plan(n_save // seg, seg, substeps, corrections)

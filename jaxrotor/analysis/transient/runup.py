@@ -170,7 +170,7 @@ class RunUp:
         return signals.waterfall(np.asarray(self.times), np.asarray(self.speeds), x, window)
 
 
-def _check_int(value, name: str, owner: str, low: int = 1) -> int:
+def check_int(value, name: str, owner: str, low: int = 1) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
         raise ValueError(f"{owner}: {name} must be an integer >= {low}, got {value!r}.")
     return int(value)
@@ -321,7 +321,7 @@ def run_up(
     names = tuple(
         getattr(p, "name", f"{s}:{n}") for p, (s, n) in zip(_as_list(probes), keys, strict=True)
     )
-    corrections = _check_int(corrections, "corrections", owner)
+    corrections = check_int(corrections, "corrections", owner)
     duration = profile.end
     concrete = not any_traced((profile, system))
     red = None
@@ -337,7 +337,7 @@ def run_up(
             lo, hi = profile.speed_bounds()
             red = reduction.modal_basis(
                 system,
-                _check_int(modes, "modes", owner),
+                check_int(modes, "modes", owner),
                 speed=0.5 * (lo + hi),
                 loads=reduction.load_patterns(system, unbalances),
             )
@@ -355,8 +355,8 @@ def run_up(
             decimate = max(1, int(2 * math.pi / (w_max * h_max) / 10))
         plan = make_plan(float(duration), h_max, decimate, segment_samples, corrections)
     else:
-        n_steps = _check_int(n_steps, "n_steps", owner)
-        decimate = _check_int(1 if decimate is None else decimate, "decimate", owner)
+        n_steps = check_int(n_steps, "n_steps", owner)
+        decimate = check_int(1 if decimate is None else decimate, "decimate", owner)
         if n_steps % decimate:
             raise ValueError(f"{owner}: n_steps={n_steps} must be a multiple of decimate.")
         n_save = n_steps // decimate

@@ -48,7 +48,7 @@ from ...model.system import System
 from . import integrator, reduction, signals
 from .operators import Operators, check_time_domain, speed_dofs
 from .profiles import Table
-from .runup import _check_int, check_run, make_plan
+from .runup import check_int, check_run, make_plan
 from .schemes import GeneralizedAlpha, Scheme, check_scheme, step_size
 from .torques import LOADS, MOTORS, SynchronousMotor
 
@@ -346,7 +346,7 @@ def start_up(
     (motor,) = _drives(system, [motor], MOTORS, "motor", owner)
     loads = _drives(system, loads, LOADS, "load", owner)
     scheme = check_scheme(GeneralizedAlpha(0.9) if scheme is None else scheme, owner)
-    newton = _check_int(newton, "newton", owner)
+    newton = check_int(newton, "newton", owner)
     concrete = not any_traced((system, motor, loads, duration))
     red = None
     tz = torsional_dofs(system)
@@ -363,7 +363,7 @@ def start_up(
                 loads_t[list(tz).index(system.dof(d.shaft, d.node, "theta_z")), j] = 1.0
             red = reduction.modal_basis(
                 system,
-                _check_int(modes, "modes", owner),
+                check_int(modes, "modes", owner),
                 loads=loads_t,
                 M=np.asarray(mats.M)[pick],
                 K=np.asarray(mats.K)[pick],
@@ -387,8 +387,8 @@ def start_up(
             decimate = max(1, int(2 * math.pi / (w_max * h_max) / 10))
         plan = make_plan(float(duration), h_max, decimate, None, 1, newton)
     else:
-        n_steps = _check_int(n_steps, "n_steps", owner)
-        decimate = _check_int(1 if decimate is None else decimate, "decimate", owner)
+        n_steps = check_int(n_steps, "n_steps", owner)
+        decimate = check_int(1 if decimate is None else decimate, "decimate", owner)
         if n_steps % decimate:
             raise ValueError(f"{owner}: n_steps={n_steps} must be a multiple of decimate.")
         plan = integrator.Plan(1, n_steps // decimate, decimate, 1, newton)

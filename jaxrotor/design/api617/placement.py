@@ -29,7 +29,7 @@ import numpy as np
 from ...model.components import Unbalance
 from ...model.system import System
 from .. import standards
-from ..tolerance.loads import _mass_points, shaft_mass
+from ..tolerance.loads import mass_points, shaft_mass
 from . import tracking, ucs
 from .spec import Api617Spec
 
@@ -75,7 +75,7 @@ def _journal_loads(system: System, shaft: str, supports: tuple[int, ...]) -> dic
             f"mode with several antinodes need exactly two (give [api617] supports)."
         )
     x = system.shafts[system.shaft_index(shaft)].node_positions()
-    pts = _mass_points(system, shaft)
+    pts = mass_points(system, shaft)
     total = sum(m for _, m in pts)
     rb = sum(m * (xi - x[nodes[0]]) for xi, m in pts) / (x[nodes[1]] - x[nodes[0]])
     return {nodes[0]: total - rb, nodes[1]: rb}
@@ -123,7 +123,7 @@ def place_unbalance(
     anti = [n for n in anti if a[n] >= ANTINODE_MIN * a.max()]
     sup_nodes = sorted({system.bearings[j].node for j in supports})
     x_lo, x_hi = x[sup_nodes[0]], x[sup_nodes[-1]]
-    pts = _mass_points(system, shaft)
+    pts = mass_points(system, shaft)
     loads, outboard = [], False
     for n in anti:
         if x[n] < x_lo or x[n] > x_hi:

@@ -9,7 +9,7 @@ import numpy as np
 from ..._validate import is_traced
 
 
-def _check_positive(x: Any, name: str, owner: str) -> None:
+def check_positive(x: Any, name: str, owner: str) -> None:
     """ValueError naming the argument when a concrete input is not finite and > 0."""
     if is_traced(x):
         return

@@ -13,7 +13,7 @@ import numpy as np
 from jax.typing import ArrayLike
 
 from ... import units
-from ._checks import _check_positive
+from ._checks import check_positive
 
 #: API residual-unbalance constant (g mm rpm / kg): ``Ub [g mm] = 6350 W [kg] / N [rpm]``
 #: (US customary: ``4 W [lb] / N [rpm]`` oz in) **[std]**.
@@ -66,12 +66,12 @@ def api_unbalance(
         1145.0
     """
     owner = "api_unbalance"
-    _check_positive(mass, "mass", owner)
-    _check_positive(speed, "speed", owner)
-    _check_positive(multiplier, "multiplier", owner)
+    check_positive(mass, "mass", owner)
+    check_positive(speed, "speed", owner)
+    check_positive(multiplier, "multiplier", owner)
     omega = jnp.asarray(speed, dtype=jnp.float64)
     if speed_cap is not None:
-        _check_positive(speed_cap, "speed_cap", owner)
+        check_positive(speed_cap, "speed_cap", owner)
         omega = jnp.minimum(omega, speed_cap)
     return multiplier * API_UNBALANCE_VELOCITY * jnp.asarray(mass, dtype=jnp.float64) / omega
 
@@ -94,10 +94,10 @@ def api_vibration_limit(speed: ArrayLike, *, cap: ArrayLike | None = None) -> ja
         47.6
     """
     owner = "api_vibration_limit"
-    _check_positive(speed, "speed", owner)
+    check_positive(speed, "speed", owner)
     a1 = 25.4 * units.UM * jnp.sqrt(API_A1_REFERENCE_SPEED / jnp.asarray(speed, jnp.float64))
     if cap is not None:
-        _check_positive(cap, "cap", owner)
+        check_positive(cap, "cap", owner)
         a1 = jnp.minimum(a1, cap)
     return a1
 

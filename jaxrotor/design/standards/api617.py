@@ -19,7 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.typing import ArrayLike
 
-from ._checks import _check_positive
+from ._checks import check_positive
 
 #: The damped unbalance response is analysed over ``0 .. API_RESPONSE_SPAN x trip speed`` and
 #: covers every critical speed in that range (API 617 7th ed. 2.6.2.5, "125 % of trip").
@@ -88,8 +88,8 @@ def api617_cross_coupling(
             f"{owner}: machine must be one of {list(API_CROSS_COUPLING_B)}, got {machine!r}."
         )
     for name, v in (("power", power), ("speed", speed), ("diameter", diameter), ("width", width)):
-        _check_positive(v, name, owner)
-    _check_positive(density_ratio, "density_ratio", owner)
+        check_positive(v, name, owner)
+    check_positive(density_ratio, "density_ratio", owner)
     q = API_CROSS_COUPLING_B[machine] * jnp.asarray(power, jnp.float64)
     q = q / (jnp.asarray(speed, jnp.float64) * jnp.asarray(diameter) * jnp.asarray(width))
     return q * jnp.asarray(density_ratio, jnp.float64) if machine == "compressor" else q

@@ -14,7 +14,7 @@ import numpy as np
 from jax.typing import ArrayLike
 
 from ... import units
-from ._checks import _check_positive
+from ._checks import check_positive
 
 # ----------------------------------------------------------------------------- ISO 21940-11
 #: ISO 21940-11 (ISO 1940-1) balance quality grades: name -> G = e_per Omega (m/s).
@@ -67,7 +67,7 @@ def iso_grade(grade: str | float) -> float:
                 f"{list(ISO_GRADES)} (or give G in m/s, e.g. 2.5e-3)."
             )
         return ISO_GRADES[key]
-    _check_positive(grade, "grade", "iso_grade")
+    check_positive(grade, "grade", "iso_grade")
     return grade
 
 
@@ -84,14 +84,14 @@ def iso_permissible_unbalance(grade: str | float, mass: ArrayLike, speed: ArrayL
     11845 rpm -> 37.0 g mm.
     """
     g = iso_grade(grade)
-    _check_positive(mass, "mass", "iso_permissible_unbalance")
-    _check_positive(speed, "speed", "iso_permissible_unbalance")
+    check_positive(mass, "mass", "iso_permissible_unbalance")
+    check_positive(speed, "speed", "iso_permissible_unbalance")
     return g * jnp.asarray(mass, jnp.float64) / jnp.asarray(speed, jnp.float64)
 
 
 def iso_permissible_eccentricity(grade: str | float, speed: ArrayLike) -> jax.Array:
     """ISO 21940-11 permissible specific unbalance ``e_per = G / Omega`` (m)."""
-    _check_positive(speed, "speed", "iso_permissible_eccentricity")
+    check_positive(speed, "speed", "iso_permissible_eccentricity")
     return iso_grade(grade) / jnp.asarray(speed, jnp.float64)
 
 
@@ -183,7 +183,7 @@ def iso7919_3_boundaries(speed: ArrayLike) -> tuple[jax.Array, jax.Array, jax.Ar
     ``S_p-p = (4800, 9000, 13200) / sqrt(n) um``, n in rpm **[std]**. Pinion at 11845 rpm:
     44 / 83 / 121 um (notes section 4).
     """
-    _check_positive(speed, "speed", "iso7919_3_boundaries")
+    check_positive(speed, "speed", "iso7919_3_boundaries")
     n = jnp.asarray(speed, jnp.float64) / units.RPM
     return tuple(c * units.UM / jnp.sqrt(n) for c in ISO7919_3_CONSTANTS_UM)
 

@@ -13,10 +13,10 @@ from .influence import Plane
 
 def shaft_mass(system: System, shaft: str) -> float:
     """Mass (kg) of a shaft's elements plus the disks on it."""
-    return float(sum(m for _, m in _mass_points(system, shaft)))
+    return float(sum(m for _, m in mass_points(system, shaft)))
 
 
-def _mass_points(system: System, shaft: str) -> list[tuple[float, float]]:
+def mass_points(system: System, shaft: str) -> list[tuple[float, float]]:
     s = system.shafts[system.shaft_index(shaft)]
     x = s.node_positions()
     n = s.n_elements
@@ -56,7 +56,7 @@ def journal_loads(system: System, shaft: str) -> dict[int, float]:
         )
     x = system.shafts[system.shaft_index(shaft)].node_positions()
     xa, xb = x[nodes[0]], x[nodes[1]]
-    pts = _mass_points(system, shaft)
+    pts = mass_points(system, shaft)
     total = sum(m for _, m in pts)
     rb = sum(m * (xi - xa) for xi, m in pts) / (xb - xa)
     return {nodes[0]: total - rb, nodes[1]: rb}

@@ -60,9 +60,9 @@ from ...elements.bearing import COEFFICIENTS, Bearing, coefficient_fields
 from ...model.case import Model
 from .fields import TableReader
 from .locate import Locator, ModelFileError
-from .read import _decode, loads
+from .read import decode_toml, loads
 from .sections import register_tables
-from .write import _float, _quote, _Writer
+from .write import Writer, toml_float, toml_quote
 
 _BEARING_KEYS = {f.file_key: (f.type, False) for f in coefficient_fields()}
 
@@ -122,7 +122,7 @@ def load_api617(path: str | Path):
         data = p.read_bytes()
     except OSError as exc:
         raise ModelFileError(f"cannot read the file: {exc.strerror or exc}.", path=str(p)) from None
-    return loads_api617(_decode(data, str(p)), path=str(p))
+    return loads_api617(decode_toml(data, str(p)), path=str(p))
 
 
 def loads_api617(text: str, *, path: str = "<string>"):
@@ -289,13 +289,13 @@ class _Api617Reader(TableReader):
 def dumps_api617(spec, model: Model) -> str:
     """The ``[api617]`` tables of ``spec`` (append to ``dumps(model)``); floats written so that
     they read back bit for bit (as ``dumps``)."""
-    w = _Writer(strict=False)
+    w = Writer(strict=False)
     rpm = (units.rad_s_to_rpm, units.rpm_to_rad_s)
     mm = (units.m_to_mm, units.mm_to_m)
 
     def num(x, conv=None, where=""):
         v = float(x) if conv is None else w.eng(x, conv[0], conv[1], where)
-        return _float(v)
+        return toml_float(v)
 
     lines = ["", "[api617]"]
     for key, attr in (
@@ -304,23 +304,23 @@ def dumps_api617(spec, model: Model) -> str:
         ("trip_speed_rpm", "trip_speed"),
     ):
         lines.append(f"{key} = {num(getattr(spec, attr), rpm, key)}")
-    lines.append(f"machine = {_quote(spec.machine)}")
+    lines.append(f"machine = {toml_quote(spec.machine)}")
     if spec.mean_gas_density is not None:
         lines.append(f"mean_gas_density = {num(spec.mean_gas_density)}")
-    lines.append(f"placement = {_quote(spec.placement)}")
+    lines.append(f"placement = {toml_quote(spec.placement)}")
     if spec.supports is not None:
         lines.append(f"supports = [{', '.join(str(i) for i in spec.supports)}]")
     lines.append(f"ucs_stiffness = [{num(spec.ucs_stiffness[0])}, {num(spec.ucs_stiffness[1])}]")
     lines.append(f"response_span = {num(spec.response_span)}")
     lines.append(f"unbalance_multiplier = {num(spec.unbalance_multiplier)}")
     lines.append(f"n_modes = {int(spec.n_modes)}")
-    lines.append(f"nominal_case = {_quote(spec.nominal_name)}")
+    lines.append(f"nominal_case = {toml_quote(spec.nominal_name)}")
     for s in spec.stages:
         lines += [
             "",
             "[[api617_stage]]",
-            f"name = {_quote(s.name)}",
-            f"shaft = {_quote(s.shaft)}",
+            f"name = {toml_quote(s.name)}",
+            f"shaft = {toml_quote(s.shaft)}",
             f"node = {s.node}",
             f"power = {num(s.power)}",
             f"diameter_mm = {num(s.diameter, mm, 'diameter_mm')}",
@@ -332,14 +332,19 @@ def dumps_api617(spec, model: Model) -> str:
         lines += [
             "",
             "[[api617_clearance]]",
-            f"name = {_quote(c.name)}",
-            f"shaft = {_quote(c.shaft)}",
+            f"name = {toml_quote(c.name)}",
+            f"shaft = {toml_quote(c.shaft)}",
             f"node = {c.node}",
             f"diametral_clearance_mm = {num(c.diametral, mm, 'diametral_clearance_mm')}",
         ]
     for case in spec.cases:
         for idx, b in sorted(case.replace.items()):
-            lines += ["", "[[api617_bearing]]", f"case = {_quote(case.name)}", f"bearing = {idx}"]
+            lines += [
+                "",
+                "[[api617_bearing]]",
+                f"case = {toml_quote(case.name)}",
+                f"bearing = {idx}",
+            ]
             for c in COEFFICIENTS:
                 v = np.asarray(getattr(b, c), dtype=np.float64)
                 if v.ndim == 0:
@@ -351,7 +356,7 @@ def dumps_api617(spec, model: Model) -> str:
                 lines.append(f"speeds_rpm = [{sp}]")
             lines.append(f"clamp = {'true' if b.clamp else 'false'}")
             if b.interpolation != "linear":
-                lines.append(f"interpolation = {_quote(b.interpolation)}")
+                lines.append(f"interpolation = {toml_quote(b.interpolation)}")
             if b.extrapolate:
                 lines.append("extrapolate = true")
     return "\n".join(lines) + "\n"

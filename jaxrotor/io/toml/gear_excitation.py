@@ -35,9 +35,9 @@ from ...model.case import Model
 from ...model.excitations import GearRunout, TransmissionError
 from .fields import TableReader
 from .locate import Locator, ModelFileError
-from .read import _decode, loads
+from .read import decode_toml, loads
 from .sections import register_tables
-from .write import _float, _quote, _Writer
+from .write import Writer, toml_float, toml_quote
 
 TABLES: dict[str, tuple[bool, dict[str, tuple[str, bool]]]] = {
     "gear_excitation": (False, {"torque": ("num", False)}),
@@ -79,7 +79,7 @@ def load_gear_excitations(path: str | Path) -> tuple[Model, GearExcitations]:
         data = p.read_bytes()
     except OSError as exc:
         raise ModelFileError(f"cannot read the file: {exc.strerror or exc}.", path=str(p)) from None
-    return loads_gear_excitations(_decode(data, str(p)), path=str(p))
+    return loads_gear_excitations(decode_toml(data, str(p)), path=str(p))
 
 
 def loads_gear_excitations(text: str, *, path: str = "<string>") -> tuple[Model, GearExcitations]:
@@ -154,22 +154,22 @@ class _Reader(TableReader):
 def dumps_gear_excitations(ex: GearExcitations) -> str:
     """The tables of ``ex`` (append to ``dumps(model)``); floats written so that they read back
     bit for bit (as ``dumps``)."""
-    w = _Writer(strict=False)
+    w = Writer(strict=False)
     um = (units.m_to_um, units.um_to_m)
     deg = (units.rad_to_deg, units.deg_to_rad)
 
     def num(x, conv, where):
-        return _float(w.eng(x, conv[0], conv[1], where))
+        return toml_float(w.eng(x, conv[0], conv[1], where))
 
     lines = []
     if ex.torque is not None:
-        lines += ["", "[gear_excitation]", f"torque = {_float(float(ex.torque))}"]
+        lines += ["", "[gear_excitation]", f"torque = {toml_float(float(ex.torque))}"]
     for r in ex.runouts:
         lines += [
             "",
             "[[gear_runout]]",
             f"mesh = {r.mesh}",
-            f"gear = {_quote(r.gear)}",
+            f"gear = {toml_quote(r.gear)}",
             f"eccentricity_um = {num(r.magnitude, um, 'eccentricity_um')}",
             f"angle_deg = {num(r.angle, deg, 'angle_deg')}",
         ]

@@ -38,7 +38,7 @@ def load(path: str | Path) -> Model:
         ) from None
     except OSError as exc:
         raise ModelFileError(f"cannot read the file: {exc.strerror or exc}.", path=str(p)) from None
-    return loads(_decode(data, str(p)), path=str(p))
+    return loads(decode_toml(data, str(p)), path=str(p))
 
 
 _BOMS = {
@@ -49,7 +49,7 @@ _BOMS = {
 }
 
 
-def _decode(data: bytes, path: str) -> str:
+def decode_toml(data: bytes, path: str) -> str:
     """UTF-8 text of a model file (a UTF-8 byte-order mark is dropped), or ModelFileError."""
     for bom, name in _BOMS.items():
         if data.startswith(bom):

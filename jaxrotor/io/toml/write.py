@@ -29,7 +29,7 @@ def _same(a: float, b: float) -> bool:
     return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
 
 
-class _Writer:
+class Writer:
     def __init__(self, strict: bool) -> None:
         self.strict = strict
         self.inexact: list[str] = []
@@ -46,7 +46,7 @@ class _Writer:
             cands += [up, down]
         exact = [v for v in cands if _same(float(to_si(v)), si)]
         if exact:
-            return min(exact, key=lambda v: (len(_float(v)), abs(v - v0)))
+            return min(exact, key=lambda v: (len(toml_float(v)), abs(v - v0)))
         self.inexact.append(f"{where} = {si!r}")
         return v0
 
@@ -85,7 +85,7 @@ class _Writer:
             self.lines.append(f"{key} = {text}")
 
 
-def _quote(s: str) -> str:
+def toml_quote(s: str) -> str:
     out = ['"']
     esc = {
         '"': '\\"',
@@ -107,7 +107,7 @@ def _quote(s: str) -> str:
     return "".join(out)
 
 
-def _float(x: float) -> str:
+def toml_float(x: float) -> str:
     """``repr(x)``, or a shorter exponent form that reads back to the same double (2.0e11)."""
     s = repr(x)
     m = re.fullmatch(r"(-?)(\d{7,})\.0", s)
@@ -125,9 +125,9 @@ def _toml_value(v: Any) -> str:
     if isinstance(v, int):
         return str(v)
     if isinstance(v, float):
-        return _float(v)
+        return toml_float(v)
     if isinstance(v, str):
-        return _quote(v)
+        return toml_quote(v)
     if isinstance(v, list | tuple):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {type(v).__name__} to TOML")  # pragma: no cover
@@ -146,7 +146,7 @@ def _material_key(m: Material) -> tuple:
 def dumps(model: Model, *, strict: bool = False) -> str:
     """The model-file text of ``model`` (see the module docstring for exactness)."""
     s = model.system
-    w = _Writer(strict)
+    w = Writer(strict)
     mm = lambda x, where: w.values(x, units.m_to_mm, units.mm_to_m, where)  # noqa: E731
     rpm = lambda x, where: w.values(x, units.rad_s_to_rpm, units.rpm_to_rad_s, where)  # noqa: E731
     si = lambda x, where: w.values(x, None, None, where)  # noqa: E731
@@ -169,7 +169,7 @@ def dumps(model: Model, *, strict: bool = False) -> str:
         w.kv("description", model.description)
     if model.assumptions:
         w.lines.append("assumptions = [")
-        w.lines += [f"    {_quote(a)}," for a in model.assumptions]
+        w.lines += [f"    {toml_quote(a)}," for a in model.assumptions]
         w.lines.append("]")
     if model.speed_range is not None:
         w.kv("speed_range_rpm", rpm(list(model.speed_range), "model.speed_range"))
