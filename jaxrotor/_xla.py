@@ -17,31 +17,43 @@ ROSS compressor). So:
   numerically sensitive modules under XLA's defaults, so the shipped code generator is tested.
 
 ``JAXROTOR_XLA_FAST_COMPILE=1`` asks for the classic emitters anywhere, ``=0`` never, and
-``=suite`` adds LLVM's optimisation level 1 (``--xla_backend_optimization_level=1``; XLA's
+``=suite`` adds LLVM's optimisation level 0 (``--xla_backend_optimization_level=0``; XLA's
 default is 3) as well, for runs whose time is mostly compilation: the test suite
-(``tests/conftest.py``). Measured as a compiler option on the sweep, 2026-12-18: level 1
-compiles in 0.7-0.75x the CPU of level 3 and runs as fast; level 0 compiles in 0.3x but runs
-1.6-7x slower (a Reynolds bearing solve 7.7x), so the suite does not use it (its rounding once
-broke the API 617 mode tracking near a crossing; the tracking no longer depends on rounding,
-``tests/test_api617.py`` passes at levels 0, 1 and 3). The flags go into
-``XLA_FLAGS``, which JAX reads once, when it starts its backend (the first computation of the
-process), and which then holds for every JAX program of the process; if the backend has started
-already, they have no effect. They are added only for the jaxlib versions measured
+(``tests/conftest.py``). Measured as a compiler option, 2026-12-18: level 1 compiles in
+0.7-0.75x the CPU of level 3 and runs as fast; level 0 compiles in 0.3x and runs 1.6-3x slower
+on the sweeps, which in the suite run on a few speeds each (whole test files side by side on
+the 2-core machine: 0.67-0.68x the CPU of level 1 for the block-solver and solve tests). Its
+code is unoptimised, though, and the programs that iterate over large arrays run 5-20x slower
+at level 0 (a Reynolds solve of a bearing's film on a fine mesh: 0.31 s against 0.06 s at
+level 1): those are marked **hot** (``jit_hot``, e.g. ``jaxrotor.bearings``' batched
+equilibria) and compiled at level 1 (``HOT_LEVEL``, a per-program XLA option) in a process
+where ``suite`` lowered the level. Everywhere else ``jit_hot`` is ``jax.jit``, unchanged.
+(Level 0 once broke the API 617 mode tracking near a crossing by its rounding; the tracking no
+longer depends on rounding, ``tests/test_api617.py`` passes at levels 0, 1 and 3.) The flags go
+into ``XLA_FLAGS``, which JAX reads once, when it starts its backend (the first computation of
+the process), and which then holds for every JAX program of the process; if the backend has
+started already, they have no effect. They are added only for the jaxlib versions measured
 (``TESTED``: XLA aborts on a flag it does not know, and another jaxlib may have removed one), and
-never when ``XLA_FLAGS`` names the flag already. Results: another code generator rounds
-differently in the last bits, as another CPU would; they agree to the solves' own error estimates.
+never when ``XLA_FLAGS`` names the flag already (nor is a hot program's level raised then: the
+user's level holds). Results: another code generator or level rounds differently in the last
+bits, as another CPU would; they agree to the solves' own error estimates.
 """
 
 from __future__ import annotations
 
+import functools
 import os
 import re
+from collections.abc import Callable
 from importlib import metadata
+from typing import Any
 
 ENV = "JAXROTOR_XLA_FAST_COMPILE"
 FLAG = "--xla_cpu_use_fusion_emitters=false"
 #: Added with ``JAXROTOR_XLA_FAST_COMPILE=suite`` (module docstring), unless XLA_FLAGS names it.
-SUITE_FLAG = "--xla_backend_optimization_level=1"
+SUITE_FLAG = "--xla_backend_optimization_level=0"
+#: LLVM level of the programs marked hot (``jit_hot``) where ``SUITE_FLAG`` was added.
+HOT_LEVEL = 1
 #: jaxlib (major, minor) versions on which ``FLAG`` was measured.
 TESTED: tuple[tuple[int, int], ...] = ((0, 10),)
 _SUITE = "suite"
@@ -50,6 +62,8 @@ _OFF = {"0", "off", "false", "no"}
 
 #: Why ``FLAG`` was or was not added (``configure``).
 reason = "not configured yet"
+#: True where ``configure`` added ``SUITE_FLAG`` (then ``jit_hot`` raises hot programs' level).
+lowered = False
 
 
 def _major_minor(version: str) -> tuple[int, ...]:
@@ -63,7 +77,8 @@ def _major_minor(version: str) -> tuple[int, ...]:
 def configure(default: bool = False) -> bool:
     """Add ``FLAG`` to ``XLA_FLAGS`` if asked (``JAXROTOR_XLA_FAST_COMPILE``, else ``default``)
     and it applies (module docstring); True if added."""
-    global reason
+    global reason, lowered
+    lowered = False
     asked = os.environ.get(ENV, "").strip().lower()
     if asked in _OFF or (asked not in _ON and not default):
         reason = "XLA's default code generator"
@@ -83,6 +98,44 @@ def configure(default: bool = False) -> bool:
     added = [FLAG]
     if asked == _SUITE and "xla_backend_optimization_level" not in current:
         added.append(SUITE_FLAG)
+        lowered = True
     os.environ["XLA_FLAGS"] = " ".join([current, *added]).strip()
     reason = f"added {' '.join(added)} to XLA_FLAGS (jaxlib {version})"
     return True
+
+
+def hot_options() -> dict[str, int] | None:
+    """The XLA compile options of a hot program (module docstring): LLVM level ``HOT_LEVEL``
+    where ``configure`` lowered the process's level, else None (XLA's and the user's settings)."""
+    return {"xla_backend_optimization_level": HOT_LEVEL} if lowered else None
+
+
+def jit_hot(fun: Callable | None = None, **jit_kwargs: Any) -> Any:
+    """``jax.jit`` for a program whose run time, not its compile time, dominates (a Reynolds
+    solve on a fine mesh, a long iteration): called at the top level, compiled with
+    ``hot_options()``. Also usable as ``@jit_hot(static_argnames=...)``. The options are read
+    when the function is wrapped (``import jaxrotor`` configures the level before its modules
+    are imported). JAX accepts compile options only on a top-level program: called inside a
+    trace (another ``jit``, ``scan``, ``eval_shape``, or a transformation), the plain
+    ``jax.jit`` is used, inlined into that program, whose options hold."""
+    if fun is None:
+        return functools.partial(jit_hot, **jit_kwargs)
+    import jax
+
+    plain = jax.jit(fun, **jit_kwargs)
+    options = hot_options()
+    if options is None:
+        return plain
+    # the top-level test is JAX's own (jax._src.core); ``options`` is not None only on the
+    # jaxlib versions ``configure`` was measured on (``TESTED``)
+    from jax._src import core
+
+    hot = jax.jit(fun, compiler_options=options, **jit_kwargs)
+
+    @functools.wraps(fun)
+    def call(*args: Any, **kwargs: Any) -> Any:
+        return (hot if core.trace_state_clean() else plain)(*args, **kwargs)
+
+    call.lower = hot.lower  # type: ignore[attr-defined]
+    call.eval_shape = plain.eval_shape  # type: ignore[attr-defined]
+    return call

@@ -9,12 +9,13 @@
   pytest-xdist workers and the notebooks (run in child kernels) share it, so each reuses what
   the others compiled. Set
   ``JAXROTOR_TEST_CACHE=user`` to run against your own per-user cache instead (faster reruns).
-* XLA's classic CPU code generator and LLVM's optimisation level 1 (``jaxrotor._xla``;
+* XLA's classic CPU code generator and LLVM's optimisation level 0 (``jaxrotor._xla``;
   ``JAXROTOR_XLA_FAST_COMPILE=suite``, also for the workers, notebook kernels and CLI
-  subprocesses): the suite is compile-bound, and these compile with about 0.5x the CPU of XLA's
-  defaults while the code runs as fast. ``make test-isa`` reruns the numerically sensitive
-  modules with XLA's defaults (``JAXROTOR_XLA_FAST_COMPILE=0``), what the library uses, and
-  under other instruction sets.
+  subprocesses): the suite is compile-bound, and these compile with about 0.3x the CPU of XLA's
+  defaults. The programs that run long at level 0 (the Reynolds solves) are marked hot and
+  compiled at level 1 (``jaxrotor._xla.jit_hot``). ``make test-isa`` reruns the numerically
+  sensitive modules with XLA's defaults (``JAXROTOR_XLA_FAST_COMPILE=0``), what the library
+  uses, and under other instruction sets.
 """
 
 import atexit

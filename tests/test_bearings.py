@@ -9,7 +9,6 @@ Raimondi & Boyd's, and ROSS solves its own finite-volume model.
 
 from __future__ import annotations
 
-import functools
 import math
 
 import jax
@@ -19,6 +18,7 @@ import pytest
 from helpers import EPS, assert_matches_central_difference, assert_no_recompile, within
 from scipy import integrate, optimize
 
+from jaxrotor import _xla
 from jaxrotor.bearings import PlainJournal, _lines, coefficients, film_force, journal, reynolds
 
 
@@ -37,7 +37,8 @@ def _arc_force(q, kappa, theta_0, extent, n_theta, n_z, cavitation):
     return -0.5 * s.loads[1:], s.converged
 
 
-@functools.partial(jax.jit, static_argnames=("n_theta", "n_z", "cavitation"))
+# Reynolds solves on meshes up to 480 x 48: run-time bound, compiled as hot (jaxrotor._xla)
+@_xla.jit_hot(static_argnames=("n_theta", "n_z", "cavitation"))
 def _force_jac(q, kappa, theta_0, extent, *, n_theta, n_z, cavitation="reynolds"):
     """Dimensionless force Fbar(q) of one arc and its Jacobian."""
 
@@ -48,7 +49,7 @@ def _force_jac(q, kappa, theta_0, extent, *, n_theta, n_z, cavitation="reynolds"
     return F, J, ok
 
 
-@functools.partial(jax.jit, static_argnames=("n_theta", "n_z", "cavitation"))
+@_xla.jit_hot(static_argnames=("n_theta", "n_z", "cavitation"))
 def _force(q, kappa, theta_0, extent, *, n_theta, n_z, cavitation="reynolds"):
     """``_force_jac`` without the Jacobian (a smaller program, for the tests that use only F)."""
     return _arc_force(q, kappa, theta_0, extent, n_theta, n_z, cavitation)

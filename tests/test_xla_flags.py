@@ -17,6 +17,7 @@ _USER_FLAGS = os.environ.get("JAXROTOR_TEST_USER_XLA_FLAGS", "")
 def env(monkeypatch):
     monkeypatch.delenv("XLA_FLAGS", raising=False)
     monkeypatch.delenv(_xla.ENV, raising=False)
+    monkeypatch.setattr(_xla, "lowered", _xla.lowered)  # configure() sets it: restored after
     return monkeypatch
 
 
@@ -38,9 +39,50 @@ def test_suite_adds_its_llvm_level_unless_named(env):
     env.setenv(_xla.ENV, "suite")
     assert _xla.configure()
     assert os.environ["XLA_FLAGS"] == f"{_xla.FLAG} {_xla.SUITE_FLAG}"
+    assert _xla.lowered and _xla.hot_options() == {"xla_backend_optimization_level": 1}
     env.setenv("XLA_FLAGS", "--xla_backend_optimization_level=2")
     assert _xla.configure()  # the user's level is kept; the emitters flag is still added
     assert os.environ["XLA_FLAGS"] == f"--xla_backend_optimization_level=2 {_xla.FLAG}"
+    assert not _xla.lowered and _xla.hot_options() is None  # nor is a hot program's raised
+    env.setenv(_xla.ENV, "1")
+    env.delenv("XLA_FLAGS")
+    assert _xla.configure() and _xla.hot_options() is None  # only the suite lowers the level
+
+
+def test_a_hot_program_asks_xla_for_the_hot_level_only_where_the_level_was_lowered(env):
+    """``jit_hot`` is ``jax.jit`` with ``compiler_options=hot_options()`` at the top level: the
+    options reach ``jax.jit`` (recorded), the program compiles and runs with them (XLA accepts
+    the option) to the same values as the plain program, and inside another ``jit`` (where
+    JAX refuses compile options) the plain program is used."""
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+
+    def f(x):
+        return jnp.sin(x) * 2.0
+
+    seen = []
+    real_jit = jax.jit
+
+    def recording_jit(fun, **kwargs):
+        seen.append(kwargs.get("compiler_options"))
+        return real_jit(fun, **kwargs)
+
+    env.setattr(jax, "jit", recording_jit)
+    x = jnp.linspace(0.0, 1.0, 5)
+    env.setattr(_xla, "lowered", True)
+    hot = _xla.jit_hot(f)
+    env.setattr(_xla, "lowered", False)
+    plain = _xla.jit_hot(f)
+    # the hot wrapper holds a plain program for nested calls, then the options' one
+    assert seen == [None, {"xla_backend_optimization_level": _xla.HOT_LEVEL}, None]
+    # XLA's sin is a polynomial evaluated in a few operations; another LLVM level may contract
+    # them into FMAs differently, each changing the result by an ulp or so: 16 eps bounds it
+    eps = np.finfo(np.float64).eps
+    np.testing.assert_allclose(np.asarray(hot(x)), np.asarray(plain(x)), rtol=16 * eps, atol=0)
+    # inside another program JAX refuses compile options: the plain program is inlined there
+    nested = real_jit(lambda v: hot(v) + 1.0)(x)
+    np.testing.assert_allclose(np.asarray(nested), np.asarray(plain(x)) + 1.0, rtol=16 * eps)
 
 
 @pytest.mark.parametrize("version", ["0.9.1", "0.11.0", "1.0.0", "dev"])

@@ -38,7 +38,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from .. import _validate
+from .. import _validate, _xla
 from .._pytree import pytree_dataclass
 from . import _common, reynolds
 
@@ -195,7 +195,7 @@ def film_force(
     return _film_force_jit(bearing, jnp.asarray(speed, dtype=jnp.float64), s)
 
 
-@jax.jit
+@_xla.jit_hot  # a Reynolds solve: run-time bound (jaxrotor._xla)
 def _film_force_jit(bearing: PlainJournal, speed: jax.Array, s: jax.Array) -> jax.Array:
     return film_force_unchecked(bearing, speed, s)[0]
 
@@ -314,7 +314,7 @@ def film_force_unchecked(bearing: PlainJournal, speed: Any, s: jax.Array):
     return bearing.scale(speed) * F_bar, ok
 
 
-@jax.jit
+@_xla.jit_hot  # Newton over Reynolds solves: run-time bound (jaxrotor._xla)
 def _batch(bearing: PlainJournal, speeds: jax.Array, loads: jax.Array) -> Equilibrium:
     return jax.vmap(operating_point, in_axes=(None, 0, 0))(bearing, speeds, loads)
 

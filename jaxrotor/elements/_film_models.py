@@ -19,6 +19,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _xla
 from .._validate import FieldError
 from ..bearings import journal, tilting
 from ..bearings.journal import PlainJournal
@@ -169,7 +170,7 @@ def film_start(geometry: Any, speed: Any, load: Any, spin: Any) -> jax.Array:
 
 
 #: ``film_state`` compiled on its own (one speed): the host-side capacity check.
-film_state_jit = jax.jit(film_state)
+film_state_jit = _xla.jit_hot(film_state)  # Reynolds solves: run-time bound (jaxrotor._xla)
 
 
 def geometry_from_file(

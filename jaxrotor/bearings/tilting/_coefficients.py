@@ -13,7 +13,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from ... import _validate
+from ... import _validate, _xla
 from .. import _common
 from ._equilibrium import (
     NEWTON_STEP_TOL,
@@ -161,7 +161,7 @@ def frequency_coefficients(bearing: TiltingPad, result: TiltingEquilibrium, freq
     return np.asarray(K), np.asarray(C)
 
 
-@jax.jit
+@_xla.jit_hot  # Newton over Reynolds solves: run-time bound (jaxrotor._xla)
 def _batch(bearing: TiltingPad, speeds: jax.Array, loads: jax.Array) -> TiltingEquilibrium:
     return jax.vmap(operating_point, in_axes=(None, 0, 0))(bearing, speeds, loads)
 
@@ -246,7 +246,7 @@ def film_force(
     return _film_force_jit(bearing, jnp.asarray(speed, dtype=jnp.float64), q, qdot)
 
 
-@jax.jit
+@_xla.jit_hot  # Reynolds solves of every pad: run-time bound (jaxrotor._xla)
 def _film_force_jit(bearing: TiltingPad, speed, q, qdot):
     c = bearing.clearance
     phi, _, e_perp = pad_frames(bearing)

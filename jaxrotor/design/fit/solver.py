@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from functools import partial
 from typing import NamedTuple
 
 import jax
@@ -14,7 +13,7 @@ import numpy as np
 import optax
 from jax.typing import ArrayLike
 
-from ... import solve
+from ... import _xla, solve
 from ...analysis.harmonic import SingularResponseError, check_unbalances
 from ...model.components import Unbalance
 from ...model.system import System
@@ -57,7 +56,8 @@ class Problem(NamedTuple):
 ADAM = optax.inject_hyperparams(optax.adam)(learning_rate=0.05)
 
 
-@partial(jax.jit, static_argnames=("treedef", "sel", "probes", "batch_size"))
+# called once per iteration, its Jacobian sweep run many times: run-time bound (jaxrotor._xla)
+@_xla.jit_hot(static_argnames=("treedef", "sel", "probes", "batch_size"))
 def fit_step(
     state: StepState,
     is_lm: jax.Array,
