@@ -62,6 +62,10 @@ _OFF = {"0", "off", "false", "no"}
 
 #: Why ``FLAG`` was or was not added (``configure``).
 reason = "not configured yet"
+#: The flags ``configure`` added, in the environment of the processes this one starts (pytest's
+#: workers, notebook kernels, CLI subprocesses), which inherit ``XLA_FLAGS`` with them: there
+#: they are recognised as jaxrotor's, not the user's (``lowered`` holds in the child too).
+MARK = "JAXROTOR_XLA_ADDED"
 #: True where ``configure`` added ``SUITE_FLAG`` (then ``jit_hot`` raises hot programs' level).
 lowered = False
 
@@ -84,6 +88,12 @@ def configure(default: bool = False) -> bool:
         reason = "XLA's default code generator"
         return False
     current = os.environ.get("XLA_FLAGS", "")
+    inherited = os.environ.get(MARK, "").split()
+    if inherited and set(inherited) <= set(current.split()):
+        # a process started by one that jaxrotor configured: the same settings, already in force
+        lowered = asked == _SUITE and SUITE_FLAG in inherited
+        reason = f"{' '.join(inherited)} inherited from the parent process"
+        return True
     if "xla_cpu_use_fusion_emitters" in current:
         reason = "XLA_FLAGS names xla_cpu_use_fusion_emitters already: yours is kept"
         return False
@@ -100,6 +110,7 @@ def configure(default: bool = False) -> bool:
         added.append(SUITE_FLAG)
         lowered = True
     os.environ["XLA_FLAGS"] = " ".join([current, *added]).strip()
+    os.environ[MARK] = " ".join(added)
     reason = f"added {' '.join(added)} to XLA_FLAGS (jaxlib {version})"
     return True
 

@@ -17,6 +17,7 @@ _USER_FLAGS = os.environ.get("JAXROTOR_TEST_USER_XLA_FLAGS", "")
 def env(monkeypatch):
     monkeypatch.delenv("XLA_FLAGS", raising=False)
     monkeypatch.delenv(_xla.ENV, raising=False)
+    monkeypatch.delenv(_xla.MARK, raising=False)
     monkeypatch.setattr(_xla, "lowered", _xla.lowered)  # configure() sets it: restored after
     return monkeypatch
 
@@ -40,6 +41,14 @@ def test_suite_adds_its_llvm_level_unless_named(env):
     assert _xla.configure()
     assert os.environ["XLA_FLAGS"] == f"{_xla.FLAG} {_xla.SUITE_FLAG}"
     assert _xla.lowered and _xla.hot_options() == {"xla_backend_optimization_level": 1}
+    # a process it starts (an xdist worker, a notebook kernel) inherits XLA_FLAGS and the mark:
+    # the same settings, recognised as jaxrotor's (the hot level holds there too), not re-added
+    flags = os.environ["XLA_FLAGS"]
+    env.setattr(_xla, "lowered", False)
+    assert _xla.configure() and _xla.lowered and os.environ["XLA_FLAGS"] == flags
+    assert "inherited" in _xla.reason
+    env.delenv(_xla.MARK)  # the same flags without the mark: the user's, kept as they are
+    assert not _xla.configure() and not _xla.lowered and os.environ["XLA_FLAGS"] == flags
     env.setenv("XLA_FLAGS", "--xla_backend_optimization_level=2")
     assert _xla.configure()  # the user's level is kept; the emitters flag is still added
     assert os.environ["XLA_FLAGS"] == f"--xla_backend_optimization_level=2 {_xla.FLAG}"
@@ -109,3 +118,5 @@ def test_it_is_in_force_in_this_test_process():
     assert _xla.FLAG in os.environ["XLA_FLAGS"]
     if os.environ.get(_xla.ENV) == "suite" and "optimization_level" not in _USER_FLAGS:
         assert _xla.SUITE_FLAG in os.environ["XLA_FLAGS"]
+        # and the hot programs' level is raised here too, in an xdist worker as in pytest itself
+        assert _xla.lowered and _xla.hot_options() is not None
