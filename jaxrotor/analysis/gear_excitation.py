@@ -56,7 +56,7 @@ from ..elements.bearing import BEARING
 from ..elements.gear import GEAR, mesh_vector
 from ..model.excitations import GearRunout, TransmissionError
 from ..model.system import System
-from ..solve import Harmonics, SpeedSolution, grid
+from ..solve import Harmonics, grid
 from .grouped_radius import extremes, max_radius_grouped
 from .harmonic import Response, check_unbalances, force_vectors, raise_if_singular
 
@@ -367,41 +367,26 @@ def gear_response(
             "singular); drop the zero speed from the grid."
         )
     labels, groups, orders = harmonic_plan(system, tes)
-    n_h = len(labels)
     solver = solve.choose_solver(system, solver)
-    layout = solve.blocktri.block_layout(system) if solver == "block" else None
-    if batch_size is None:
-        batch_size = solve.default_batch_size(system.n_dof, n_h, layout=layout)
-    n = speeds.shape[0]
-    if traced:
-        padded, batch_size = speeds, solve.equal_batches(n, int(batch_size))
-    else:
-        n_pad = solve.grid_bucket(n)
-        padded = grid.pad_rows(speeds, n_pad)
-        batch_size = solve.bucket_batch(n_pad, int(batch_size))
-    concrete = not traced and not any_traced((system, unbalances, runouts, tes))
-    out, forces, defl = _sweep_jit(
+
+    def run(padded, **static):
+        out, forces, defl = _sweep_jit(
+            system, unbalances, runouts, tes, padded, **static, tol=singular_tol
+        )
+        return out, (forces, defl)
+
+    out, label, speeds, (forces, defl), concrete = solve.grid_sweep(
         system,
-        unbalances,
-        runouts,
-        tes,
-        jnp.asarray(padded, jnp.float64),
-        batch_size=batch_size,
+        speeds,
+        run,
+        lambda aux: aux[0],
+        inputs=(unbalances, runouts, tes),
         solver=solver,
-        fallback=solver == "block" and not concrete,
-        tol=singular_tol,
+        n_harmonics=len(labels),
+        batch_size=batch_size,
+        singular_tol=singular_tol,
+        backward_tol=solve.BLOCK_BACKWARD_TOL,
     )
-    label = solver
-    if not concrete:
-        out = SpeedSolution(*(x[:n] for x in out))
-    else:
-        out = SpeedSolution(*(np.asarray(x)[:n] for x in out))
-        if solver == "block":
-            out, label = solve.redo_dense(
-                system, forces, speeds, out, batch_size, singular_tol, solve.BLOCK_BACKWARD_TOL
-            )
-        out = SpeedSolution(*(jax.device_put(x) for x in out))
-    speeds = speeds if traced else jax.device_put(speeds)
     resp = Response.from_solution(system, speeds, out, label)
     object.__setattr__(resp, "ratios", forces.ratios)
     if throw and concrete:

@@ -382,49 +382,24 @@ def unbalance_response(
     if not coupled:
         system = uncoupled(system)
     unbalances = check_unbalances(system, unbalances)
-    traced = is_traced(speeds)
     speeds = grid.check_grid(system, speeds, "unbalance_response")  # numpy unless traced
-    n_h = len(system.shafts)
     solver = choose_solver(system, solver)
-    layout = solve.blocktri.block_layout(system) if solver == "block" else None
-    if batch_size is None:
-        batch_size = default_batch_size(system.n_dof, n_h, layout=layout)
-    n = speeds.shape[0]
-    if traced:  # the shape is fixed by the caller's trace: no padding needed
-        padded, batch_size = speeds, equal_batches(n, int(batch_size))
-    else:  # pad to a bucket size, so that nearby grid lengths share one compiled sweep
-        n_pad = grid_bucket(n)
-        padded = grid.pad_rows(speeds, n_pad)
-        batch_size = bucket_batch(n_pad, int(batch_size))
-    concrete = not traced and not any_traced((system, unbalances))
-    out = _sweep_jit(
+
+    def run(padded, **static):
+        return _sweep_jit(system, unbalances, padded, **static, singular_tol=singular_tol), None
+
+    out, label, speeds, _, concrete = solve.grid_sweep(
         system,
-        unbalances,
-        jnp.asarray(padded, jnp.float64),
-        batch_size=batch_size,
+        speeds,
+        run,
+        lambda _: force_vectors(system, unbalances),
+        inputs=unbalances,
         solver=solver,
-        fallback=solver == "block" and not concrete,
+        n_harmonics=len(system.shafts),
+        batch_size=batch_size,
         singular_tol=singular_tol,
+        backward_tol=BLOCK_BACKWARD_TOL,  # read at call time (tests set it)
     )
-    label = solver
-    if not concrete:
-        out = SpeedSolution(*(x[:n] for x in out))
-    else:
-        # On the host, so that a fresh process compiles nothing after the sweep: slicing a JAX
-        # array, and jnp.asarray of a numpy one, each compile a small program per shape.
-        out = SpeedSolution(*(np.asarray(x)[:n] for x in out))
-        if solver == "block":
-            out, label = solve.redo_dense(
-                system,
-                lambda: force_vectors(system, unbalances),
-                speeds,
-                out,
-                batch_size,
-                singular_tol,
-                BLOCK_BACKWARD_TOL,
-            )
-        out = SpeedSolution(*(jax.device_put(x) for x in out))
-    speeds = speeds if traced else jax.device_put(speeds)
     resp = Response.from_solution(system, speeds, out, label)
     if throw and concrete:
         raise_if_singular(resp, singular_tol)

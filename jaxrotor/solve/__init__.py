@@ -7,7 +7,7 @@
   status, the one error estimate; differentiable by implicit differentiation).
 * ``blocktri``: the block-tridiagonal storage and its block LU kernels.
 * ``speed``: the solves of one speed, of a batch and of a grid (``sweep``), with the dense redo
-  of failed block solves.
+  of failed block solves, and the grid driver of the response entry points (``grid_sweep``).
 * ``grid``: grid checks, padding to compiled sizes, batches, probe normalisation.
 * ``status``: the status codes computed in the traced code, and the host-side raise.
 * ``host``: ``Dense`` on the host (numpy and LAPACK), for the analyses that run outside XLA.
@@ -34,14 +34,17 @@ from .solvers import Dense as Dense
 from .solvers import Solution as Solution
 from .solvers import linear_solve as linear_solve
 from .speed import SOLVERS as SOLVERS
+from .speed import GridSweep as GridSweep
 from .speed import Harmonics as Harmonics
 from .speed import SpeedSolution as SpeedSolution
 from .speed import choose_solver as choose_solver
 from .speed import default_batch_size as default_batch_size
+from .speed import grid_sweep as grid_sweep
 from .speed import lateral_mask as lateral_mask
 from .speed import redo_dense as redo_dense
 from .speed import solve_at_speed as solve_at_speed
 from .speed import solve_batch as solve_batch
+from .speed import solver_batch_size as solver_batch_size
 from .speed import solver_object as solver_object
 from .speed import sweep as sweep
 from .speed import sweep_jit as sweep_jit

@@ -14,7 +14,9 @@ status of ``jaxrotor.solve.solvers`` and the bearing-table check (``status.OUT_O
 A grid is ONE ``lax.map`` over batches (each batch vmapped; ``grid.map_batches``). Block solves
 that fail their backward-error check are redone with the dense LU: in the compiled code per
 batch (``fallback=True``; ``lax.cond``, the dense branch under ``jax.checkpoint`` so that a
-reverse pass stores no dense factors), or on the host (``redo_dense``).
+reverse pass stores no dense factors), or on the host (``redo_dense``). ``grid_sweep`` is the
+driver of the response entry points: it pads the grid to a compiled size, runs their compiled
+sweep, slices the padding off and redoes failed block solves on the host.
 """
 
 from __future__ import annotations
@@ -29,9 +31,10 @@ from jax import lax
 from jax.typing import ArrayLike
 
 from .. import dofs
+from .._validate import any_traced, is_traced
 from . import blocktri
 from . import status as st
-from .grid import map_batches
+from .grid import bucket_batch, equal_batches, grid_bucket, map_batches, pad_rows
 from .solvers import Auto, BlockTridiagonal, Dense, linear_solve
 from .stiffness import dynamic_stiffness, stiffness_bound
 
@@ -130,6 +133,13 @@ def default_batch_size(
     (``working_bytes_per_speed``; at most 256 speeds)."""
     per_speed = working_bytes_per_speed(n_dof, n_harmonics, layout)
     return int(max(1, min(256, budget_bytes // per_speed)))
+
+
+def solver_batch_size(system: System, solver: str, n_harmonics: int) -> int:
+    """``default_batch_size`` of ``system`` for a chosen solver (``"block"``: its block layout's
+    working set; ``"dense"``) and ``n_harmonics`` harmonics."""
+    layout = blocktri.block_layout(system) if solver == "block" else None
+    return default_batch_size(system.n_dof, n_harmonics, layout=layout)
 
 
 def lateral_mask(system: System | int, layout: blocktri.BlockLayout | None = None) -> np.ndarray:
@@ -333,3 +343,81 @@ def redo_dense(
         x[bad] = np.asarray(y)[: bad.size]
         fixed.append(x)
     return SpeedSolution(*fixed), f"block+dense:{bad.size}"
+
+
+class GridSweep(NamedTuple):
+    """What ``grid_sweep`` returns: the ``solution`` on the grid's speeds (JAX arrays), the
+    ``Response.solver`` label (``"dense"``, ``"block"`` or ``"block+dense:N"``), the ``speeds``
+    (a JAX array), ``aux`` (the compiled sweep's second output) and whether every input was
+    ``concrete`` (no tracer: the host may raise)."""
+
+    solution: SpeedSolution
+    label: str
+    speeds: Any
+    aux: Any
+    concrete: bool
+
+
+def grid_sweep(
+    system: System,
+    speeds: np.ndarray | jax.Array,
+    run: Callable[..., tuple[SpeedSolution, Any]],
+    forces: Callable[[Any], jax.Array],
+    *,
+    inputs: Any,
+    solver: str,
+    n_harmonics: int,
+    batch_size: int | None,
+    singular_tol: float,
+    backward_tol: float,
+) -> GridSweep:
+    """A response entry point's sweep of a checked grid (``grid.check_grid``), end to end.
+
+    A concrete grid is padded with its last speed to ``grid_bucket`` speeds, in batches of the
+    largest size at most ``batch_size`` that divides them (nearby grid lengths share one
+    compiled sweep); a traced one keeps its length, in the fewest equal batches. ``run(padded,
+    batch_size=, solver=, fallback=)`` is the compiled sweep: it returns the ``SpeedSolution``
+    of the padded grid and anything else (``aux``); ``fallback`` (the dense redo in the compiled
+    code) is set for block solves of traced inputs. With concrete ``system``, ``inputs`` (the
+    excitations, a pytree) and speeds the padding is sliced off on the host (slicing a JAX
+    array would compile a small program per shape) and block solves that fail their check
+    (``backward_tol``, read by the caller at call time) are redone densely (``redo_dense``,
+    with ``forces(aux)``, called only then).
+
+    Args:
+      solver: ``"block"`` or ``"dense"`` (``choose_solver``'s choice).
+      n_harmonics: harmonics per speed (the default batch's working set,
+        ``solver_batch_size``); ``batch_size``: ``None`` for that default.
+      singular_tol: the status's limit on the estimated relative error (``redo_dense``).
+    """
+    traced = is_traced(speeds)
+    if batch_size is None:
+        batch_size = solver_batch_size(system, solver, n_harmonics)
+    n = speeds.shape[0]
+    if traced:  # the shape is fixed by the caller's trace: no padding needed
+        padded, batch_size = speeds, equal_batches(n, int(batch_size))
+    else:  # pad to a bucket size, so that nearby grid lengths share one compiled sweep
+        n_pad = grid_bucket(n)
+        padded = pad_rows(speeds, n_pad)
+        batch_size = bucket_batch(n_pad, int(batch_size))
+    concrete = not traced and not any_traced((system, inputs))
+    out, aux = run(
+        jnp.asarray(padded, jnp.float64),
+        batch_size=batch_size,
+        solver=solver,
+        fallback=solver == "block" and not concrete,
+    )
+    label = solver
+    if not concrete:
+        out = SpeedSolution(*(x[:n] for x in out))
+    else:
+        # On the host, so that a fresh process compiles nothing after the sweep: slicing a JAX
+        # array, and jnp.asarray of a numpy one, each compile a small program per shape.
+        out = SpeedSolution(*(np.asarray(x)[:n] for x in out))
+        if solver == "block":
+            out, label = redo_dense(
+                system, lambda: forces(aux), speeds, out, batch_size, singular_tol, backward_tol
+            )
+        out = SpeedSolution(*(jax.device_put(x) for x in out))
+    speeds = speeds if traced else jax.device_put(speeds)
+    return GridSweep(out, label, speeds, aux, concrete)
