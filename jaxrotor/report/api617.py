@@ -5,17 +5,14 @@ PASS/FAIL table per bearing case that ``jaxrotor api617`` prints (``verdict_tabl
 
 from __future__ import annotations
 
-import json
 import math
-import pathlib
 import re
 from collections.abc import Callable
 from typing import Any
 
-from .. import _atomic, units
-from . import pages
+from .. import units
 from .summary import NonFiniteResultError, non_finite
-from .write import check_out_dir
+from .write import check_out_dir, write_report_folder
 
 RPM = units.rad_s_to_rpm
 UM = units.m_to_um
@@ -296,20 +293,12 @@ def write_api617_report(res, out_dir, progress: Callable[[str], None] | None = N
     out = check_out_dir(out_dir)
     summary = summary_dict(res)
     say(f"writing the report to {out}/")
-    with _atomic.folder(out) as tmp:
-        tmp = pathlib.Path(tmp)
-        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
-        figs = api617_figures.figures(res)
-        names = []
-        try:
-            for name, fig in figs.items():
-                safe = _safe(name)
-                fig.savefig(tmp / f"{safe}.png", dpi=100, pil_kwargs={"compress_level": 3})
-                names.append(safe)
-        finally:
-            for fig in figs.values():
-                plot.close(fig)
-        md = markdown(res, summary, names)
-        (tmp / "report.md").write_text(md, encoding="utf-8")
-        (tmp / "report.html").write_text(pages.html_page(md, tmp, names), encoding="utf-8")
-    return out
+    return write_report_folder(
+        out,
+        summary,
+        figures=lambda: api617_figures.figures(res),
+        markdown=lambda names: markdown(res, summary, names),
+        close=plot.close,
+        dpi=100,
+        figure_name=_safe,
+    )

@@ -17,23 +17,21 @@ shaft (of the driver shaft, the motor's node aside, for a single shaft).
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import pathlib
-import re
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from .. import _atomic, units
+from .. import units
 from ..analysis import transient as tr
 from ..analysis.modal import torsional_frequencies
 from ..model.case import Model
 from .summary import NonFiniteResultError
+from .write import check_report_folder, write_report_folder
 
 _FILES = {"summary.json", "runup.csv", "startup.csv", "report.md", "report.html"}
-_FIGURE = re.compile(r"[\w.\- ]+\.png")
 
 
 @dataclasses.dataclass
@@ -275,18 +273,7 @@ def summary_dict(res: TransientResults) -> dict[str, Any]:
 
 def check_out_dir(out_dir: str | pathlib.Path) -> pathlib.Path:
     """As ``jaxrotor.report.check_out_dir``, for the files of a transient report."""
-    out = _atomic.check_writable_folder(out_dir)
-    if out.is_dir():
-        entries = sorted(p.name for p in out.iterdir())
-        other = [e for e in entries if e not in _FILES and not _FIGURE.fullmatch(e)]
-        if entries and (other or "summary.json" not in entries):
-            example = other[0] if other else entries[0]
-            raise ValueError(
-                f"output folder {str(out)!r} holds files that are not a jaxrotor report (e.g. "
-                f"{example!r}); writing a report replaces the whole folder. Choose a new or "
-                f"empty folder."
-            )
-    return out
+    return check_report_folder(out_dir, _FILES)
 
 
 #: Most rows of a CSV history: every k-th saved sample beyond it (the figures use them all).
@@ -373,52 +360,49 @@ def write_transient_report(
     progress: Callable[[str], None] | None = None,
 ) -> pathlib.Path:
     """Write the report folder atomically (module docstring)."""
-    from . import pages, transient_figures
+    from . import transient_figures
 
     say = progress or (lambda msg: None)
     out = check_out_dir(out_dir)
     summary = summary_dict(res)
     say(f"[report] writing to {out}/")
-    with _atomic.folder(out) as tmp:
-        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
-        rpm = units.rad_s_to_rpm
-        if res.run_up is not None:
-            run = res.run_up
-            cols, data = ["time [s]", "driver_rpm"], [np.asarray(run.times), rpm(run.speeds)]
-            for p in res.model.probes:
-                o = np.asarray(run.orbit(p.name))
-                cols += [f"{p.name} u [um]", f"{p.name} v [um]"]
-                data += [units.m_to_um(o[:, 0]), units.m_to_um(o[:, 1])]
-            for k, g in enumerate(res.model.system.gears):
-                cols.append(f"mesh {g.driving_shaft}->{g.driven_shaft} force [N]")
-                data.append(np.asarray(run.mesh_forces)[:, k])
-            _csv(tmp / "runup.csv", cols, data)
-        if res.startup is not None:
-            st = res.startup
-            cols = ["time [s]", "motor_rpm", "motor torque [N m]", "load torque [N m]"]
-            data = [
-                np.asarray(st.times),
-                rpm(st.motor_speed),
-                np.asarray(st.motor_torque),
-                np.asarray(st.load_torque)[:, 0],
-            ]
-            for j, (s, nd) in enumerate(st.element_labels):
-                cols.append(f"{s} element {nd}-{nd + 1} torque [N m]")
-                data.append(np.asarray(st.element_torques)[:, j])
-            for j, lab in enumerate(st.mesh_labels):
-                cols.append(f"mesh {lab} torque [N m]")
-                data.append(np.asarray(st.mesh_torques)[:, j])
-            _csv(tmp / "startup.csv", cols, data)
-        figs = transient_figures.figures(res)
-        names = []
-        try:
-            for name, fig in figs.items():
-                fig.savefig(tmp / f"{name}.png", dpi=110, pil_kwargs={"compress_level": 3})
-                names.append(name)
-        finally:
-            for fig in figs.values():
-                transient_figures.close(fig)
-        md = markdown(res, summary, names)
-        (tmp / "report.md").write_text(md, encoding="utf-8")
-        (tmp / "report.html").write_text(pages.html_page(md, tmp, names), encoding="utf-8")
-    return out
+    return write_report_folder(
+        out,
+        summary,
+        figures=lambda: transient_figures.figures(res),
+        markdown=lambda names: markdown(res, summary, names),
+        close=transient_figures.close,
+        data=lambda tmp: _write_histories(res, tmp),
+    )
+
+
+def _write_histories(res: TransientResults, tmp: pathlib.Path) -> None:
+    """``runup.csv`` and ``startup.csv`` (those computed) into the folder ``tmp``."""
+    rpm = units.rad_s_to_rpm
+    if res.run_up is not None:
+        run = res.run_up
+        cols, data = ["time [s]", "driver_rpm"], [np.asarray(run.times), rpm(run.speeds)]
+        for p in res.model.probes:
+            o = np.asarray(run.orbit(p.name))
+            cols += [f"{p.name} u [um]", f"{p.name} v [um]"]
+            data += [units.m_to_um(o[:, 0]), units.m_to_um(o[:, 1])]
+        for k, g in enumerate(res.model.system.gears):
+            cols.append(f"mesh {g.driving_shaft}->{g.driven_shaft} force [N]")
+            data.append(np.asarray(run.mesh_forces)[:, k])
+        _csv(tmp / "runup.csv", cols, data)
+    if res.startup is not None:
+        st = res.startup
+        cols = ["time [s]", "motor_rpm", "motor torque [N m]", "load torque [N m]"]
+        data = [
+            np.asarray(st.times),
+            rpm(st.motor_speed),
+            np.asarray(st.motor_torque),
+            np.asarray(st.load_torque)[:, 0],
+        ]
+        for j, (s, nd) in enumerate(st.element_labels):
+            cols.append(f"{s} element {nd}-{nd + 1} torque [N m]")
+            data.append(np.asarray(st.element_torques)[:, j])
+        for j, lab in enumerate(st.mesh_labels):
+            cols.append(f"mesh {lab} torque [N m]")
+            data.append(np.asarray(st.mesh_torques)[:, j])
+        _csv(tmp / "startup.csv", cols, data)

@@ -1,12 +1,15 @@
 """Writing a report folder atomically: the output folder's checks, ``summary.json``, the response
-CSV, the figures and the pages (``write_report``)."""
+CSV, the figures and the pages (``write_report``); the folder check (``check_report_folder``) and
+the atomic write (``write_report_folder``) that every report (this one, the transient and the
+API 617 reports) shares."""
 
 from __future__ import annotations
 
 import json
 import pathlib
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Collection
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -14,6 +17,9 @@ from .. import _atomic, units
 from . import pages
 from .results import Results
 from .summary import check_finite_arrays, summary_dict
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 _REPORT_FILES = {"summary.json", "response.csv", "report.md", "report.html"}
 _FIGURE = re.compile(r"[\w.\- ]+\.png")
@@ -30,22 +36,75 @@ def safe_folder_name(name: str) -> str:
     return s if s.strip("_") else "model"
 
 
-def check_out_dir(out_dir: str | pathlib.Path) -> pathlib.Path:
-    """Check that a report can be written to ``out_dir``, before the analysis: raise
-    ``ValueError`` naming the problem (a file in the way, no permission, a name too long, or a
-    folder that holds other files than a previous report: a report replaces the whole folder).
-    """
+def check_report_folder(
+    out_dir: str | pathlib.Path, files: Collection[str], hint: str = ""
+) -> pathlib.Path:
+    """Check that a report whose files are ``files`` (and PNG figures) can be written to
+    ``out_dir``, before the analysis: raise ``ValueError`` naming the problem (a file in the
+    way, no permission, a name too long, or a folder that holds other files than a previous
+    report: a report replaces the whole folder). ``hint``: added to the advice of that last
+    message (e.g. the CLI flags)."""
     out = _atomic.check_writable_folder(out_dir)
     if out.is_dir():
         entries = sorted(p.name for p in out.iterdir())
-        other = [e for e in entries if e not in _REPORT_FILES and not _FIGURE.fullmatch(e)]
+        other = [e for e in entries if e not in files and not _FIGURE.fullmatch(e)]
         if entries and (other or "summary.json" not in entries):
             example = other[0] if other else entries[0]
             raise ValueError(
                 f"output folder {str(out)!r} holds files that are not a jaxrotor report (e.g. "
                 f"{example!r}); writing a report replaces the whole folder. Choose a new or "
-                f"empty folder (CLI: --out, or leave out --no-subfolder)."
+                f"empty folder{hint}."
             )
+    return out
+
+
+def check_out_dir(out_dir: str | pathlib.Path) -> pathlib.Path:
+    """Check that a report can be written to ``out_dir``, before the analysis: raise
+    ``ValueError`` naming the problem (a file in the way, no permission, a name too long, or a
+    folder that holds other files than a previous report: a report replaces the whole folder).
+    """
+    return check_report_folder(out_dir, _REPORT_FILES, " (CLI: --out, or leave out --no-subfolder)")
+
+
+def write_report_folder(
+    out: pathlib.Path,
+    summary: dict[str, Any],
+    *,
+    figures: Callable[[], dict[str, Figure]],
+    markdown: Callable[[list[str]], str],
+    close: Callable[[Figure], None],
+    data: Callable[[pathlib.Path], None] | None = None,
+    dpi: int = 110,
+    figure_name: Callable[[str], str] | None = None,
+) -> pathlib.Path:
+    """Write a report folder atomically: ``summary.json``, the data files, the PNG figures,
+    ``report.md`` and ``report.html`` (figures embedded).
+
+    Everything is written into a temporary folder beside ``out``, which then replaces it
+    (``jaxrotor._atomic.folder``): an error or a kill during the write leaves the previous
+    report as it was. In this order: ``summary`` (JSON, no NaN or infinity), ``data(folder)``
+    (the CSV files), the figures of ``figures()`` (saved at ``dpi`` as ``<figure_name(name)>.png``,
+    each closed with ``close`` afterwards, also on an error), and the pages of
+    ``markdown(figure_names)``. Returns ``out``.
+    """
+    with _atomic.folder(out) as tmp:
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+        if data is not None:
+            data(tmp)
+        figs = figures()
+        names = []
+        try:
+            for name, fig in figs.items():
+                stem = name if figure_name is None else figure_name(name)
+                # zlib level 3 instead of 6: half the encoding time, 4 % larger files
+                fig.savefig(tmp / f"{stem}.png", dpi=dpi, pil_kwargs={"compress_level": 3})
+                names.append(stem)
+        finally:
+            for fig in figs.values():
+                close(fig)
+        md = markdown(names)
+        (tmp / "report.md").write_text(md, encoding="utf-8")
+        (tmp / "report.html").write_text(pages.html_page(md, tmp, names), encoding="utf-8")
     return out
 
 
@@ -67,23 +126,14 @@ def write_report(
     summary = summary_dict(res)  # checks that every reported number is finite
     check_finite_arrays(res)
     say(f"[5/5] writing the report to {out}/")
-    with _atomic.folder(out) as tmp:
-        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
-        _write_csv(res, tmp / "response.csv")
-        figs = plot.report_figures(res)
-        names = []
-        try:
-            for name, fig in figs.items():
-                # zlib level 3 instead of 6: half the encoding time, 4 % larger files
-                fig.savefig(tmp / f"{name}.png", dpi=110, pil_kwargs={"compress_level": 3})
-                names.append(name)
-        finally:
-            for fig in figs.values():
-                plot.close(fig)
-        md = pages.markdown(res, summary, names)
-        (tmp / "report.md").write_text(md, encoding="utf-8")
-        (tmp / "report.html").write_text(pages.html_page(md, tmp, names), encoding="utf-8")
-    return out
+    return write_report_folder(
+        out,
+        summary,
+        figures=lambda: plot.report_figures(res),
+        markdown=lambda names: pages.markdown(res, summary, names),
+        close=plot.close,
+        data=lambda tmp: _write_csv(res, tmp / "response.csv"),
+    )
 
 
 def _write_csv(res: Results, path: pathlib.Path) -> None:
