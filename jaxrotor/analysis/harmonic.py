@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Iterable, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -324,6 +324,46 @@ def uncoupled(system: System) -> System:
     return out
 
 
+class Prepared(NamedTuple):
+    """The checked inputs of an unbalance-response entry point (``prepare_response``)."""
+
+    system: System
+    unbalances: tuple[Unbalance, ...]
+    speeds: Any
+    solver: str
+    throw: bool
+    probes: tuple[tuple[str, int], ...] | None
+
+
+def prepare_response(
+    system: System,
+    unbalances: Iterable[Unbalance],
+    speeds: ArrayLike,
+    owner: str,
+    coupled: bool = True,
+    solver: str = "auto",
+    throw: bool = True,
+    check: bool | None = None,
+    *,
+    traced_ok: bool = True,
+    probes: Any = None,
+) -> Prepared:
+    """The checks every unbalance-response entry point (``unbalance_response``, the sweep
+    drivers of ``jaxrotor.analysis.sweeps``) starts with, in this order: ``throw`` (``check``,
+    its former name, wins when given), the system solved (``uncoupled`` for ``coupled=False``),
+    the unbalances (``check_unbalances``), the speed grid (``jaxrotor.solve.check_grid``: numpy
+    unless traced; a traced grid raises unless ``traced_ok``), the probes if given
+    (``jaxrotor.solve.probe_keys``, ``((shaft, node), ...)``) and the solver
+    (``choose_solver``). Raises ``ValueError`` naming ``owner`` and the field."""
+    throw = throw if check is None else check
+    if not coupled:
+        system = uncoupled(system)
+    unbalances = check_unbalances(system, unbalances)
+    speeds = grid.check_grid(system, speeds, owner, traced_ok=traced_ok)
+    keys = None if probes is None else solve.probe_keys(system, probes, owner)[0]
+    return Prepared(system, unbalances, speeds, choose_solver(system, solver), throw, keys)
+
+
 def unbalance_response(
     system: System,
     unbalances: Iterable[Unbalance],
@@ -377,13 +417,9 @@ def unbalance_response(
         >>> round(float(abs(z)) * 1e6, 3), round(float(-np.angle(z, deg=True)), 3)
         (133.286, 178.472)
     """
-    if check is not None:
-        throw = check
-    if not coupled:
-        system = uncoupled(system)
-    unbalances = check_unbalances(system, unbalances)
-    speeds = grid.check_grid(system, speeds, "unbalance_response")  # numpy unless traced
-    solver = choose_solver(system, solver)
+    system, unbalances, speeds, solver, throw, _ = prepare_response(
+        system, unbalances, speeds, "unbalance_response", coupled, solver, throw, check
+    )
 
     def run(padded, **static):
         return _sweep_jit(system, unbalances, padded, **static, singular_tol=singular_tol), None

@@ -16,9 +16,9 @@ from ...model.components import Unbalance
 from ...model.system import System
 from ...solve import SpeedSolution
 from .. import harmonic
-from ..harmonic import Response, raise_if_singular
+from ..harmonic import Response, prepare_response, raise_if_singular
 from .devices import to_host
-from .layout import call_layout, prepare
+from .layout import call_layout
 from .progress import ProgressCallback
 from .sharded import run_sweep
 
@@ -77,8 +77,8 @@ def chunked_unbalance_response(
       True
     """
     owner = "chunked_unbalance_response"
-    system, unbalances, sp, solver, throw = prepare(
-        system, unbalances, speeds, coupled, solver, throw, check, owner
+    system, unbalances, sp, solver, throw, _ = prepare_response(
+        system, unbalances, speeds, owner, coupled, solver, throw, check, traced_ok=False
     )
     n = sp.size
     size, batch = call_layout(system, chunk, n, batch_size, mesh, owner, solver)

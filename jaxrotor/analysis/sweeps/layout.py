@@ -1,42 +1,15 @@
-"""How a speed grid is cut into compiled calls and vmapped batches, and the checks shared by the
-sweep drivers."""
+"""How a speed grid is cut into compiled calls and vmapped batches (the checks shared by the
+sweep drivers are ``jaxrotor.analysis.harmonic.prepare_response``)."""
 
 from __future__ import annotations
-
-from collections.abc import Sequence
 
 import jax
 import numpy as np
 from jax.sharding import Mesh
-from jax.typing import ArrayLike
 
 from ... import solve
-from ...model.components import Unbalance
 from ...model.system import System
-from ..harmonic import check_unbalances, uncoupled
 from .devices import mesh_size
-
-
-def prepare(
-    system: System,
-    unbalances: Sequence[Unbalance],
-    speeds: ArrayLike,
-    coupled: bool,
-    solver: str,
-    throw: bool,
-    check: bool | None,
-    owner: str,
-) -> tuple[System, tuple[Unbalance, ...], np.ndarray, str, bool]:
-    """The checks shared by the sweep drivers: the system solved (uncoupled for
-    ``coupled=False``), the checked unbalances, the concrete speed grid
-    (``jaxrotor.solve.check_grid``), the solver (``jaxrotor.solve.choose_solver``) and ``throw``
-    (``check``: its former name, which wins when given)."""
-    throw = throw if check is None else check
-    if not coupled:
-        system = uncoupled(system)
-    unbalances = check_unbalances(system, unbalances)
-    grid = solve.check_grid(system, speeds, owner, traced_ok=False)
-    return system, unbalances, grid, solve.choose_solver(system, solver), throw
 
 
 def positive_int(x: object, field: str, owner: str) -> int:
@@ -79,10 +52,8 @@ def call_layout(
             else [d for d in mesh.devices.flat if d.process_index == jax.process_index()]
         )
         cpu_devices = len(here) > 1 and all(d.platform == "cpu" for d in here)
-        n_h = len(system.shafts)
-        layout = solve.blocktri.block_layout(system) if solver == "block" else None
         batch_size = (
-            1 if cpu_devices else solve.default_batch_size(system.n_dof, n_h, layout=layout)
+            1 if cpu_devices else solve.solver_batch_size(system, solver, len(system.shafts))
         )
     batch = solve.equal_batches(local, positive_int(batch_size, "batch_size", owner))
     return -(-local // batch) * batch * n_dev, batch

@@ -19,8 +19,9 @@ from ...model.components import Unbalance
 from ...model.system import System
 from ...solve import status as st
 from .. import harmonic, orbits
+from ..harmonic import prepare_response
 from .devices import AXIS, mesh_size, to_host
-from .layout import call_layout, positive_int, prepare
+from .layout import call_layout, positive_int
 from .progress import ProgressCallback
 
 
@@ -213,8 +214,8 @@ def monte_carlo_unbalance_response(
       n_nodes, 2), i.e. ``n_samples x n_speeds x n_h x n_nodes x 32`` bytes.
     """
     owner = "monte_carlo_unbalance_response"
-    system, unbalances, sp, solver, throw = prepare(
-        system, unbalances, speeds, coupled, solver, throw, check, owner
+    system, unbalances, sp, solver, throw, _ = prepare_response(
+        system, unbalances, speeds, owner, coupled, solver, throw, check, traced_ok=False
     )
     if any_traced((system, unbalances)):
         raise ValueError(
@@ -230,12 +231,7 @@ def monte_carlo_unbalance_response(
         angs = np.broadcast_to(np.array([float(u.angle) for u in unbalances]), mags.shape)
     else:
         angs = _sample_array(angles, "angles", (n_s, n_unb), owner)
-    nodes = tuple(
-        (str(p.shaft), int(p.node)) if hasattr(p, "shaft") else (str(p[0]), int(p[1]))
-        for p in nodes
-    )
-    if not nodes:
-        raise ValueError(f"{owner}: nodes: give at least one (shaft, node) to keep.")
+    nodes = solve.probe_keys(system, nodes, f"{owner}: nodes")[0]
     dofs = tuple(system.dof(s, nd, d) for s, nd in nodes for d in ("u", "v"))
 
     n_dev = mesh_size(mesh, owner)

@@ -18,9 +18,9 @@ from ...model.components import Unbalance
 from ...model.system import System
 from ...solve import SpeedSolution
 from .. import harmonic
-from ..harmonic import Response, raise_if_singular
+from ..harmonic import Response, prepare_response, raise_if_singular
 from .devices import AXIS, speed_mesh, to_host
-from .layout import call_layout, prepare
+from .layout import call_layout
 
 
 def _sharded_sweep(
@@ -111,8 +111,8 @@ def sharded_unbalance_response(
       was needed (otherwise dropping the padding gathers them onto every device).
     """
     owner = "sharded_unbalance_response"
-    system, unbalances, sp, solver, throw = prepare(
-        system, unbalances, speeds, coupled, solver, throw, check, owner
+    system, unbalances, sp, solver, throw, _ = prepare_response(
+        system, unbalances, speeds, owner, coupled, solver, throw, check, traced_ok=False
     )
     mesh = speed_mesh() if mesh is None else mesh
     n = sp.size

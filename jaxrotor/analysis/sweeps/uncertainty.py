@@ -233,14 +233,12 @@ def monte_carlo(
 
     first = jax.tree_util.tree_unflatten(treedef, [x[0] for x in leaves])
     system0, unbalances0 = build(first)
-    harmonic.check_unbalances(system0, unbalances0)
-    sp = solve.check_grid(system0, speeds, owner, traced_ok=False)
-    keys, _ = solve.probe_keys(system0, probes, owner)
-    name = solve.choose_solver(system0, solver)
+    _, _, sp, name, _, keys = harmonic.prepare_response(
+        system0, unbalances0, speeds, owner, solver=solver, traced_ok=False, probes=probes
+    )
     n, n_h = sp.size, len(system0.shafts)
-    layout = solve.blocktri.block_layout(system0) if name == "block" else None
     if batch_size is None:
-        batch_size = max(1, solve.default_batch_size(system0.n_dof, n_h, layout=layout) // chunk)
+        batch_size = max(1, solve.solver_batch_size(system0, name, n_h) // chunk)
     batch = solve.equal_batches(n, positive_int(batch_size, "batch_size", owner))
     tol = jnp.asarray(singular_tol, jnp.float64)
     grid = jax.device_put(sp)

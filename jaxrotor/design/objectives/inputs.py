@@ -60,8 +60,7 @@ def batch_size_for(
     (``jaxrotor.solve.default_batch_size``), at most ``n_speeds``."""
     if batch_size is None:
         solver = solve.choose_solver(system, solver)
-        layout = solve.blocktri.block_layout(system) if solver == "block" else None
-        batch_size = solve.default_batch_size(system.n_dof, len(system.shafts), layout=layout)
+        batch_size = solve.solver_batch_size(system, solver, len(system.shafts))
     if not (isinstance(batch_size, int) and batch_size >= 1):
         raise ValueError(f"batch_size: must be an int >= 1, got {batch_size!r}.")
     return int(min(batch_size, n_speeds))
