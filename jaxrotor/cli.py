@@ -16,10 +16,12 @@ as it was. Set ``JAXROTOR_TRACEBACK=1`` to see the traceback of an unexpected er
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import pathlib
 import signal
 import sys
+from collections.abc import Collection, Iterator
 
 from . import _xla, units
 
@@ -41,6 +43,29 @@ class _Terminated(BaseException):
     """Raised by the SIGTERM handler so that the atomic writers clean up on the way out."""
 
 
+@contextlib.contextmanager
+def _failures(out: pathlib.Path | None = None, prefix: str = "") -> Iterator[None]:
+    """A ``ValueError`` in the block becomes a ``_Fail`` (status 2) with its message after
+    ``prefix``; with ``out``, an ``OSError`` becomes a failure to write the report to ``out``
+    (status 1)."""
+    try:
+        yield
+    except ValueError as err:
+        raise _Fail(f"{prefix}{err}") from None
+    except OSError as err:
+        if out is None:
+            raise
+        raise _Fail(f"cannot write the report to {str(out)!r}: {err.strerror or err}.", 1) from None
+
+
+def _written(out: pathlib.Path, *lines: str) -> int:
+    """Print ``lines`` and where the report is; the exit status 0."""
+    for line in lines:
+        print(line)
+    print(f"report written to {out}/report.html")
+    return 0
+
+
 def _load(model: str):
     from .examples import EXAMPLES, load_example
 
@@ -54,10 +79,8 @@ def _load(model: str):
         )
     from .io.toml import load
 
-    try:
+    with _failures(prefix=f"cannot load {model!r}: "):
         return load(path)
-    except ValueError as err:
-        raise _Fail(f"cannot load {model!r}: {err}") from None
 
 
 def _speed_range(args, model):
@@ -75,17 +98,28 @@ def _grid_size(value: int, flag: str, most: int) -> int:
     return value
 
 
-def _out_folder(args, model) -> pathlib.Path:
-    """The report folder: --out, plus a subfolder named (safely) after the model."""
+def _report_folder(
+    args, model, examples: Collection[str] | None = None, suffix: str = ""
+) -> pathlib.Path:
+    """The report folder: --out, plus (unless --no-subfolder) a subfolder named after the
+    shipped example or input (``examples``, default the shipped examples) or, safely, after the
+    model, and ``suffix``."""
     from .examples import EXAMPLES
-    from .report import check_out_dir, safe_folder_name
+    from .report import safe_folder_name
 
-    folder = args.model if args.model in EXAMPLES else safe_folder_name(model.name)
-    out = pathlib.Path(args.out) / folder if args.subfolder else pathlib.Path(args.out)
-    try:
-        return check_out_dir(out)
-    except ValueError as err:
-        raise _Fail(str(err)) from None
+    names = EXAMPLES if examples is None else examples
+    folder = args.model if args.model in names else safe_folder_name(model.name)
+    return (
+        pathlib.Path(args.out) / f"{folder}{suffix}" if args.subfolder else pathlib.Path(args.out)
+    )
+
+
+def _out_folder(args, model, examples: Collection[str] | None = None) -> pathlib.Path:
+    """``_report_folder``, checked (``report.check_out_dir``) before the analysis."""
+    from .report import check_out_dir
+
+    with _failures():
+        return check_out_dir(_report_folder(args, model, examples))
 
 
 def _run(args) -> int:
@@ -96,7 +130,7 @@ def _run(args) -> int:
     model = _load(args.model)
     speed_range = _speed_range(args, model)
     out = _out_folder(args, model)  # checked before minutes of analysis
-    try:
+    with _failures():
         res = analyse(
             model,
             n_speeds=n_speeds,
@@ -104,17 +138,9 @@ def _run(args) -> int:
             n_campbell=n_campbell,
             progress=stderr_progress,
         )
-    except ValueError as err:
-        raise _Fail(str(err)) from None
-    try:
+    with _failures(out):
         write_report(res, out, progress=stderr_progress)
-    except ValueError as err:
-        raise _Fail(str(err)) from None
-    except OSError as err:
-        raise _Fail(f"cannot write the report to {str(out)!r}: {err.strerror or err}.", 1) from None
-    print(headline(res))
-    print(f"report written to {out}/report.html")
-    return 0
+    return _written(out, headline(res))
 
 
 def _sensitivity(args) -> int:
@@ -131,7 +157,7 @@ def _sensitivity(args) -> int:
             raise _Fail(f"--json {args.json!r}: give a file in an existing folder.")
         if not os.access(target.parent, os.W_OK):
             raise _Fail(f"--json {args.json!r}: the folder is not writable.")
-    try:
+    with _failures():
         rep = sensitivity_report(
             model,
             probes=args.probe or None,
@@ -139,8 +165,6 @@ def _sensitivity(args) -> int:
             speed_range=_speed_range(args, model),
             top=args.top,
         )
-    except ValueError as err:
-        raise _Fail(str(err)) from None
     print(format_report(rep))
     if args.json:
         try:
@@ -157,7 +181,7 @@ def _api617(args) -> int:
     tables (or a shipped input, ``jaxrotor.examples.api617_inputs``), its report folder and the
     PASS/FAIL table."""
     from .examples.api617_inputs import API617_EXAMPLES
-    from .report import check_out_dir, safe_folder_name, stderr_progress
+    from .report import stderr_progress
 
     n_speeds = _grid_size(args.n_speeds, "--n-speeds", MAX_SPEEDS)
     if args.model in API617_EXAMPLES:
@@ -171,34 +195,19 @@ def _api617(args) -> int:
             )
     from .io.toml.api617 import load_api617
 
-    try:
+    with _failures(prefix=f"cannot load {args.model!r}: "):
         model, spec = load_api617(path)
-    except ValueError as err:
-        raise _Fail(f"cannot load {args.model!r}: {err}") from None
-    folder = args.model if args.model in API617_EXAMPLES else safe_folder_name(model.name)
-    out = pathlib.Path(args.out) / folder if args.subfolder else pathlib.Path(args.out)
-    try:
-        out = check_out_dir(out)
-    except ValueError as err:
-        raise _Fail(str(err)) from None
+    out = _out_folder(args, model, API617_EXAMPLES)
     from .design.api617 import api617
     from .report.api617 import verdict_table, write_api617_report
 
-    try:
+    with _failures():
         res = api617(
             model, spec, n_speeds=n_speeds, gradients=args.gradients, progress=stderr_progress
         )
-    except ValueError as err:
-        raise _Fail(str(err)) from None
-    try:
+    with _failures(out):
         write_api617_report(res, out, progress=stderr_progress)
-    except ValueError as err:
-        raise _Fail(str(err)) from None
-    except OSError as err:
-        raise _Fail(f"cannot write the report to {str(out)!r}: {err.strerror or err}.", 1) from None
-    print(verdict_table(res))
-    print(f"report written to {out}/report.html")
-    return 0
+    return _written(out, verdict_table(res))
 
 
 def _transient(args) -> int:
@@ -239,7 +248,7 @@ def _transient(args) -> int:
         if power is None or not power > 0:
             raise _Fail("transient: --startup needs the motor's rated power (--power KW).")
         sync = None if args.sync_rpm is None else float(units.rpm_to_rad_s(args.sync_rpm))
-        try:
+        with _failures():
             settings = startup_settings(
                 model,
                 power=power * 1e3,
@@ -247,17 +256,10 @@ def _transient(args) -> int:
                 synchronous_speed=sync,
                 breakdown_ratio=args.breakdown,
             )
-        except ValueError as err:
-            raise _Fail(str(err)) from None
-    from .examples import EXAMPLES
-    from .report import safe_folder_name
-
-    folder = args.model if args.model in EXAMPLES else safe_folder_name(model.name)
-    out = (
-        pathlib.Path(args.out) / f"{folder}-transient" if args.subfolder else pathlib.Path(args.out)
-    )
-    try:
+    out = _report_folder(args, model, suffix="-transient")
+    with _failures(out):
         out = check_out_dir(out)
+    with _failures(out):
         res = analyse_transient(
             model,
             run_up=run_up,
@@ -267,12 +269,7 @@ def _transient(args) -> int:
             progress=stderr_progress,
         )
         write_transient_report(res, out, progress=stderr_progress)
-    except ValueError as err:
-        raise _Fail(str(err)) from None
-    except OSError as err:
-        raise _Fail(f"cannot write the report to {str(out)!r}: {err.strerror or err}.", 1) from None
-    print(f"report written to {out}/report.html")
-    return 0
+    return _written(out)
 
 
 def _cache_command(args) -> int:
@@ -341,6 +338,25 @@ def _on_sigterm(signum, frame):
     raise _Terminated()
 
 
+def _speed_range_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--speed-range",
+        nargs=2,
+        type=float,
+        metavar=("LO", "HI"),
+        help="driver speed range in rpm (default: the model's)",
+    )
+
+
+def _subfolder_option(parser: argparse.ArgumentParser, suffix: str = "") -> None:
+    parser.add_argument(
+        "--no-subfolder",
+        dest="subfolder",
+        action="store_false",
+        help=f"write into --out itself, not --out/<model name>{suffix}",
+    )
+
+
 def _main(argv: list[str] | None) -> int:
     parser = argparse.ArgumentParser(prog="jaxrotor", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -348,21 +364,10 @@ def _main(argv: list[str] | None) -> int:
     run = sub.add_parser("run", help="analyse a model file or example and write a report")
     run.add_argument("model", help="TOML model file or example name")
     run.add_argument("--out", default="out", help="output folder (default: out)")
-    run.add_argument(
-        "--speed-range",
-        nargs=2,
-        type=float,
-        metavar=("LO", "HI"),
-        help="driver speed range in rpm (default: the model's)",
-    )
+    _speed_range_option(run)
     run.add_argument("--n-speeds", type=int, default=600, help="speeds in the sweep")
     run.add_argument("--n-campbell", type=int, default=41, help="speeds in the Campbell diagram")
-    run.add_argument(
-        "--no-subfolder",
-        dest="subfolder",
-        action="store_false",
-        help="write into --out itself, not --out/<model name>",
-    )
+    _subfolder_option(run)
 
     demo = sub.add_parser("demo", help="the turbo-chiller analysis -> OUT/turbo-chiller/")
     demo.add_argument("--out", default="out")
@@ -374,13 +379,7 @@ def _main(argv: list[str] | None) -> int:
     )
     sens.add_argument("model", help="TOML model file or example name")
     sens.add_argument("--probe", action="append", help="probe name (repeatable; default all)")
-    sens.add_argument(
-        "--speed-range",
-        nargs=2,
-        type=float,
-        metavar=("LO", "HI"),
-        help="driver speed range in rpm (default: the model's)",
-    )
+    _speed_range_option(sens)
     sens.add_argument("--n-speeds", type=int, default=200)
     sens.add_argument("--top", type=int, default=10, help="parameters listed per probe")
     sens.add_argument("--json", help="also write the ranking to this JSON file")
@@ -397,12 +396,7 @@ def _main(argv: list[str] | None) -> int:
         action="store_false",
         help="skip the gradients of the margins (the sensitivity table)",
     )
-    api.add_argument(
-        "--no-subfolder",
-        dest="subfolder",
-        action="store_false",
-        help="write into --out itself, not --out/<model name>",
-    )
+    _subfolder_option(api)
 
     trn = sub.add_parser(
         "transient", help="run-up through the criticals and/or torsional start-up -> a report"
@@ -423,12 +417,7 @@ def _main(argv: list[str] | None) -> int:
     trn.add_argument("--sync-rpm", type=float, help="motor synchronous speed (rpm; default: 60 Hz)")
     trn.add_argument("--breakdown", type=float, default=2.5, help="breakdown / rated torque")
     trn.add_argument("--out", default="out", help="output folder (default: out)")
-    trn.add_argument(
-        "--no-subfolder",
-        dest="subfolder",
-        action="store_false",
-        help="write into --out itself, not --out/<model name>-transient",
-    )
+    _subfolder_option(trn, "-transient")
 
     sub.add_parser("examples", help="list the shipped examples")
 
