@@ -14,6 +14,7 @@ from . import units
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
+    from types import ModuleType
 
     from matplotlib.figure import Figure
 
@@ -21,7 +22,7 @@ if TYPE_CHECKING:
     from .report import Results
 
 
-def lazy_pyplot():
+def lazy_pyplot() -> ModuleType:
     import matplotlib
 
     if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
@@ -39,7 +40,15 @@ def close(fig: Figure) -> None:
     lazy_pyplot().close(fig)
 
 
-def axis_margins(fig, left=0.85, right=0.2, bottom=0.6, top=0.4, wspace=None, hspace=None) -> None:
+def axis_margins(
+    fig: Figure,
+    left: float = 0.85,
+    right: float = 0.2,
+    bottom: float = 0.6,
+    top: float = 0.4,
+    wspace: float | None = None,
+    hspace: float | None = None,
+) -> None:
     """Fixed margins (inches) around the axes, instead of ``tight_layout``: that measures every
     text's extent and leaves a layout engine on the figure, which makes ``savefig`` draw it
     twice; together about half the time of writing a report's figures."""

@@ -306,7 +306,9 @@ def operating_point(bearing: PlainJournal, speed: Any, load: Any) -> Equilibrium
     return Equilibrium(K, C, x, y, e, attitude, sommerfeld, converged)
 
 
-def film_force_unchecked(bearing: PlainJournal, speed: Any, s: jax.Array):
+def film_force_unchecked(
+    bearing: PlainJournal, speed: Any, s: jax.Array
+) -> tuple[jax.Array, jax.Array]:
     """``film_force`` of ``s = (x, y, xdot, ydot)`` with the solve status as aux."""
     c = bearing.clearance
     q = jnp.stack([s[0] / c, s[1] / c, s[2] / (c * speed), s[3] / (c * speed)])

@@ -7,6 +7,10 @@ modules are imported only when asked for.
 from __future__ import annotations
 
 import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ..model.case import Model
 
 EXAMPLES = {
     "turbo-chiller": "jaxrotor.examples.turbo_chiller",
@@ -15,7 +19,7 @@ EXAMPLES = {
 }
 
 
-def load_example(name: str, **options):
+def load_example(name: str, **options: Any) -> Model:
     """Build the shipped example ``name`` (see ``EXAMPLES``)."""
     if name not in EXAMPLES:
         raise ValueError(f"unknown example {name!r}; the examples are {sorted(EXAMPLES)}.")

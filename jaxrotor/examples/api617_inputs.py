@@ -42,7 +42,7 @@ RPM = units.rpm_to_rad_s
 MM = units.mm_to_m
 
 
-def load(name: str):
+def load(name: str) -> tuple[Model, Api617Spec]:
     """``(Model, Api617Spec)`` of a shipped input."""
     from ..io.toml.api617 import load_api617
 

@@ -46,6 +46,8 @@ from __future__ import annotations
 
 import math
 
+from jax.typing import ArrayLike
+
 from ..model.case import Model, Probe
 from ..model.components import Bearing, Disk, Material, Shaft, Unbalance
 from ..model.system import System
@@ -77,14 +79,14 @@ def damping(mass: float = MASS, stiffness: float = STIFFNESS, zeta: float = ZETA
 
 
 def closed_form(
-    w,
+    w: ArrayLike,
     *,
     mass: float = MASS,
     kx: float = STIFFNESS,
     ky: float | None = None,
     zeta: float = ZETA,
     eccentricity: float = ECCENTRICITY,
-):
+) -> tuple[ArrayLike, ArrayLike]:
     """Complex amplitudes ``(X, Y)`` (m) at speed ``w`` (rad/s), module-docstring formulas.
 
     The damping is ``c = 2 zeta sqrt(k_x m)`` in both directions (notes 5.2: same m, c, e).

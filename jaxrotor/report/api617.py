@@ -6,13 +6,17 @@ PASS/FAIL table per bearing case that ``jaxrotor api617`` prints (``verdict_tabl
 from __future__ import annotations
 
 import math
+import pathlib
 import re
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .. import units
 from .summary import NonFiniteResultError, non_finite
 from .write import check_out_dir, write_report_folder
+
+if TYPE_CHECKING:
+    from ..design.api617.analysis import Api617Results
 
 RPM = units.rad_s_to_rpm
 UM = units.m_to_um
@@ -26,7 +30,7 @@ def _f(x: Any) -> Any:
     return None if math.isinf(x) else x
 
 
-def summary_dict(res) -> dict[str, Any]:
+def summary_dict(res: Api617Results) -> dict[str, Any]:
     """The reported numbers as a JSON-ready dict (rpm, um, N/m); raises
     ``NonFiniteResultError`` naming any number that is NaN."""
     spec, m = res.spec, res.model
@@ -158,7 +162,7 @@ def _mark(v: bool | None) -> str:
     return "n/a" if v is None else ("PASS" if v else "FAIL")
 
 
-def verdict_table(res) -> str:
+def verdict_table(res: Api617Results) -> str:
     """The one-screen PASS/FAIL table: one row per check, one column per bearing case."""
     cases = res.spec.case_names
     rows = {}
@@ -179,7 +183,7 @@ def verdict_table(res) -> str:
     return "\n".join(lines)
 
 
-def markdown(res, summary: dict[str, Any], figs: list[str]) -> str:
+def markdown(res: Api617Results, summary: dict[str, Any], figs: list[str]) -> str:
     """``report.md``."""
     spec, m = res.spec, res.model
     lines = [f"# API 617 lateral analysis: {m.name}", "", m.description, ""]
@@ -282,7 +286,11 @@ def _safe(name: str) -> str:
     return re.sub(r"[^\w.\- ]", "_", name)
 
 
-def write_api617_report(res, out_dir, progress: Callable[[str], None] | None = None):
+def write_api617_report(
+    res: Api617Results,
+    out_dir: str | pathlib.Path,
+    progress: Callable[[str], None] | None = None,
+) -> pathlib.Path:
     """Write the report folder atomically (``jaxrotor.report.write_report``'s rules: the folder
     is checked first, replaced only when it holds a previous report, left as it was on an
     error)."""

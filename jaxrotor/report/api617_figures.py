@@ -6,16 +6,23 @@ the amplification-factor markers, and Level I (log decrement against cross-coupl
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .. import units
 from ..design import standards
 from ..plot import axis_margins, lazy_pyplot
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..design.api617.analysis import Api617Results
+
 RPM = units.rad_s_to_rpm
 
 
-def ucs_figure(maps: dict, shaft: str, cases: tuple[str, ...]):
+def ucs_figure(maps: dict, shaft: str, cases: tuple[str, ...]) -> Figure:
     """The UCS map of ``shaft`` (each case's bearing curves and intersections) and the mode
     shapes at the nominal case's intersections."""
     plt = lazy_pyplot()
@@ -67,7 +74,7 @@ def ucs_figure(maps: dict, shaft: str, cases: tuple[str, ...]):
     return fig
 
 
-def campbell_figure(res, shaft: str):
+def campbell_figure(res: Api617Results, shaft: str) -> Figure:
     """The followed lateral modes of ``shaft`` against the driver speed, every case, with the
     shaft's 1x line, the operating range, the trip speed and each critical speed's required
     separation margin."""
@@ -112,7 +119,7 @@ def campbell_figure(res, shaft: str):
     return fig
 
 
-def bode_figure(res, probe_index: int):
+def bode_figure(res: Api617Results, probe_index: int) -> Figure:
     """The p-p response at one probe to each mode's test unbalance (every case) against its
     shaft's speed, with the AF markers (peak, half-power points), the vibration limit and the
     operating range."""
@@ -178,7 +185,7 @@ def bode_figure(res, probe_index: int):
     return fig
 
 
-def level1_figure(res):
+def level1_figure(res: Api617Results) -> Figure:
     """Log decrement of the first forward mode against the applied cross-coupling (every
     case) with Q_A, Q_0 and the 0.1 limit; the CSR chart."""
     plt = lazy_pyplot()
@@ -214,7 +221,7 @@ def level1_figure(res):
     return fig
 
 
-def figures(res) -> dict:
+def figures(res: Api617Results) -> dict[str, Figure]:
     """Every figure of the report, by file name (without ``.png``)."""
     out = {}
     shafts = sorted({s for s, _ in res.maps}, key=[s.name for s in res.model.system.shafts].index)

@@ -39,6 +39,7 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from ... import assembly
 from ..._pytree import pytree_dataclass
@@ -141,12 +142,20 @@ class Operators:
         """Whether the effective matrices change during a run (gyroscopics or speed tables)."""
         return self.gyroscopic or bool(self.subset)
 
-    def speed_part(self, speed) -> tuple[jax.Array, jax.Array] | None:
+    def speed_part(self, speed: ArrayLike) -> tuple[jax.Array, jax.Array] | None:
         if not self.subset:
             return None
         return _speed_matrices(self.system, speed, self.subset)
 
-    def apply(self, part, speed, accel, xm, xc, xk) -> jax.Array:
+    def apply(
+        self,
+        part: tuple[jax.Array, jax.Array] | None,
+        speed: ArrayLike,
+        accel: ArrayLike,
+        xm: jax.Array | None,
+        xc: jax.Array | None,
+        xk: jax.Array,
+    ) -> jax.Array:
         """``M xm + C(speed) xc + K(speed, accel) xk`` (``part`` = ``speed_part(speed)``;
         ``xm``/``xc`` may be None)."""
         y = self.K @ xk
@@ -166,7 +175,15 @@ class Operators:
             y = y + r.T @ s_out
         return y
 
-    def matrix(self, part, speed, accel, m0, c0, k0) -> jax.Array:
+    def matrix(
+        self,
+        part: tuple[jax.Array, jax.Array] | None,
+        speed: ArrayLike,
+        accel: ArrayLike,
+        m0: ArrayLike,
+        c0: ArrayLike,
+        k0: ArrayLike,
+    ) -> jax.Array:
         """``m0 M + c0 C(speed) + k0 K(speed, accel)``, dense."""
         a = m0 * self.M + c0 * self.C + k0 * self.K
         if self.gyroscopic:
@@ -190,7 +207,7 @@ def full_operators(system: System) -> Operators:
     return Operators(const.M, const.K + k_b, const.C + c_b, const.G, None, system, ())
 
 
-def reduced_operators(system: System, basis) -> Operators:
+def reduced_operators(system: System, basis: ArrayLike) -> Operators:
     """The Galerkin projection ``B^T X B`` of the full operators on ``basis`` (n_dof, N)."""
     full = full_operators(system)
     b = jnp.asarray(basis)

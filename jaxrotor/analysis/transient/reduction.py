@@ -71,7 +71,11 @@ def _modes(M: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return lam, phi
 
 
-def load_patterns(system: System, unbalances: Sequence[Unbalance] = (), torques=()) -> np.ndarray:
+def load_patterns(
+    system: System,
+    unbalances: Sequence[Unbalance] = (),
+    torques: Sequence[tuple[str, int]] = (),
+) -> np.ndarray:
     """(n_dof, p) unit loads: ``u`` and ``v`` at each unbalance node, theta_z at each
     ``(shaft, node)`` of ``torques``."""
     cols = []

@@ -41,6 +41,7 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from ... import assembly, dofs
 from ..._pytree import pytree_dataclass
@@ -60,7 +61,13 @@ def unbalance_columns(system: System, unbalances: Sequence[Unbalance]) -> np.nda
     return np.array([[system.dof(u.shaft, u.node, d) for d in ("u", "v")] for u in unbalances])
 
 
-def unbalance_forces(system: System, unbalances, speed, accel, angle) -> jax.Array:
+def unbalance_forces(
+    system: System,
+    unbalances: Sequence[Unbalance],
+    speed: ArrayLike,
+    accel: ArrayLike,
+    angle: ArrayLike,
+) -> jax.Array:
     """(n_u, 2) forces ``(f_u, f_v)`` of the unbalances at driving speed ``speed``, rate
     ``accel`` and driver angle ``angle`` (module docstring)."""
     ratios = system.speed_ratios()
@@ -160,7 +167,9 @@ class RunUp:
         windows (numpy)."""
         return signals.envelope(np.asarray(self.speeds), np.asarray(self.radius(probe)), n_bins)
 
-    def waterfall(self, probe: str | int, window: int = 256, direction: str = "u"):
+    def waterfall(
+        self, probe: str | int, window: int = 256, direction: str = "u"
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(speeds, frequencies (Hz), amplitudes (m))`` of a probe: Hann-windowed spectra of
         ``window`` samples, half overlapping (``signals.waterfall``)."""
         k = {"u": 0, "v": 1}
@@ -170,7 +179,7 @@ class RunUp:
         return signals.waterfall(np.asarray(self.times), np.asarray(self.speeds), x, window)
 
 
-def check_int(value, name: str, owner: str, low: int = 1) -> int:
+def check_int(value: object, name: str, owner: str, low: int = 1) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
         raise ValueError(f"{owner}: {name} must be an integer >= {low}, got {value!r}.")
     return int(value)
@@ -182,7 +191,7 @@ def check_int(value, name: str, owner: str, low: int = 1) -> int:
 RESIDUAL_TOL = 1e-6
 
 
-def check_run(owner: str, residual, *arrays) -> None:
+def check_run(owner: str, residual: ArrayLike, *arrays: ArrayLike) -> None:
     """Host side: raise ``ValueError`` if a concrete run is not finite or its step residual
     exceeds ``RESIDUAL_TOL`` (naming the fix)."""
     res = np.asarray(residual)

@@ -54,6 +54,7 @@ import dataclasses
 import math
 
 import numpy as np
+from jax.typing import ArrayLike
 
 
 @dataclasses.dataclass(frozen=True)
@@ -66,7 +67,7 @@ class Scheme:
     beta: float
     gamma: float
 
-    def coefficients(self, h):
+    def coefficients(self, h: ArrayLike) -> tuple[ArrayLike, ArrayLike, float]:
         """``(m0, c0, k0)`` of the effective matrix ``A = m0 M + c0 C + k0 K`` that multiplies the
         displacement increment ``d_{n+1} - d_n`` (``h`` may be traced)."""
         m0 = (1.0 - self.alpha_m) / (self.beta * h * h)

@@ -16,12 +16,15 @@ r"""Post-processing of transient histories: safe radii, envelopes, waterfalls, p
 
 from __future__ import annotations
 
+import types
+from typing import Any
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 
-def array_module(*xs):
+def array_module(*xs: Any) -> types.ModuleType:
     """numpy for host (numpy) arrays, so that a concrete result is post-processed without
     compiling small XLA programs; ``jax.numpy`` for JAX arrays and tracers (differentiable)."""
     return np if all(isinstance(x, np.ndarray | float | int) for x in xs) else jnp

@@ -40,6 +40,7 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from ... import assembly, dofs
 from ..._pytree import pytree_dataclass
@@ -207,7 +208,9 @@ class StartUp:
         w = np.asarray(self.shaft_speeds)[:, 0] / r0
         return Table(np.asarray(self.times, dtype=float), np.maximum(w, 0.0))
 
-    def passages(self, natural_frequencies, ratios, motor: Any = None) -> list[dict]:
+    def passages(
+        self, natural_frequencies: ArrayLike, ratios: ArrayLike, motor: Any = None
+    ) -> list[dict]:
         """Where the excitation lines cross the natural frequencies (rad/s): each shaft's 1x
         (``ratios``: |speed ratio| per shaft relative to the motor's shaft) and, for a
         ``SynchronousMotor``, twice the slip frequency. A list of ``{"line", "frequency",

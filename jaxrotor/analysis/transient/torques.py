@@ -47,6 +47,7 @@ from typing import Any
 
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from ..._pytree import pytree_dataclass
 from ..._validate import float_array, is_traced, positive
@@ -159,7 +160,7 @@ class SynchronousMotor:
         amp = jnp.interp(omega, self.speeds, self.pulsating)
         return avg + amp * jnp.sin(2.0 * self.pole_pairs * (self.synchronous_speed * t - angle))
 
-    def pulsation_frequency(self, omega):
+    def pulsation_frequency(self, omega: ArrayLike) -> ArrayLike:
         """The pulsating torque's frequency ``2 p (omega_s - omega)`` (rad/s)."""
         return 2.0 * self.pole_pairs * (self.synchronous_speed - omega)
 

@@ -3,6 +3,7 @@ case, and its PASS/FAIL verdicts (the submodules hold the methods)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -110,7 +111,7 @@ def api617(
     n_speeds: int = 400,
     n_stiffness: int = 60,
     gradients: bool = True,
-    progress=None,
+    progress: Callable[[str], None] | None = None,
 ) -> Api617Results:
     """The API 617 lateral analysis of ``model`` (submodule docstrings): per shaft the UCS
     map, per bearing case the damped unbalance response analysis and the Level I stability

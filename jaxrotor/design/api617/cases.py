@@ -10,6 +10,8 @@ the bearing it replaces (the same table length), which ``case_systems`` checks.
 
 from __future__ import annotations
 
+from typing import Any
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -18,7 +20,7 @@ from ...model.system import System
 from .spec import Api617Spec
 
 
-def replacement_key(key) -> tuple[str, int]:
+def replacement_key(key: int | tuple[str, int]) -> tuple[str, int]:
     """``(element kind name, index)`` of a ``BearingCase.replace`` key: an int is an index into
     ``System.bearings``; a ``(kind name, index)`` pair indexes that kind's components
     (``System.items(kind)``), e.g. a fluid-film bearing kind built from geometry."""
@@ -65,6 +67,6 @@ def stack_cases(systems: list[System]) -> System:
     )
 
 
-def unstack(tree, index: int):
+def unstack(tree: Any, index: int) -> Any:
     """Case ``index`` of a stacked pytree."""
     return jax.tree_util.tree_map(lambda x: x[index], tree)

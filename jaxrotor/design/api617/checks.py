@@ -11,13 +11,20 @@ speeds); the largest responses come from the global grid and the zoomed local gr
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from .. import standards
 from .local import Sweep, evaluate, largest_in, zoom_maxima, zoom_targets
 from .placement import Placement
+
+if TYPE_CHECKING:
+    from ...model.case import Probe
+    from ...model.system import System
+    from .spec import Api617Spec
+    from .tracking import Critical
 
 #: Points of the local grid across the half-power band of each mode's peak (the amplification
 #: factor's interpolation error is ``~ (h / band)^2 / 8`` with ``h ~ band / (N_LOCAL / 2)``:
@@ -85,7 +92,12 @@ class ModeResult(NamedTuple):
         )
 
 
-def half_power_grids(per_case, probes, grid, amp):
+def half_power_grids(
+    per_case: Sequence[Sequence[Critical]],
+    probes: Sequence[Probe],
+    grid: np.ndarray,
+    amp: np.ndarray,
+) -> tuple[list[tuple[int, int, np.ndarray]], dict[tuple[int, int], tuple[float, float]]]:
     """``(groups, windows)``: the local grid ``(case, set, speeds (N_LOCAL,))`` of each
     (case, set) across the half-power bands of its shaft's probes on the global grid (none
     where no probe has a peak that falls to half power on both sides), and each mode's window
@@ -153,7 +165,16 @@ def _curves(zooms, local, key, loc):
     return curves
 
 
-def mode_checks(systems, spec, probes, grid, amp, per_case, placements, sweep: Sweep):
+def mode_checks(
+    systems: Sequence[System],
+    spec: Api617Spec,
+    probes: Sequence[Probe],
+    grid: np.ndarray,
+    amp: np.ndarray,
+    per_case: Sequence[Sequence[Critical]],
+    placements: dict[tuple[int, int], Placement],
+    sweep: Sweep,
+) -> list[ModeResult]:
     """``[ModeResult]`` of every (case, set): the amplification factors on local grids and the
     API checks (``unbalance``'s module docstring); ``amp`` the global grid's amplitudes
     ``(n_cases, n_sets, n_speeds, n_loc)``."""

@@ -33,9 +33,16 @@ This is the first-order perturbation of a simple eigenvalue,
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
 import jax
 import jax.numpy as jnp
 from jax import lax
+from jax.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from ...solve import BlockTridiagonal, Dense
 
 #: Most Newton steps, and the relative step in lambda at which they stop.
 MAX_ITER = 30
@@ -52,7 +59,9 @@ def _dot(c, x):
     return jnp.sum(c * x)
 
 
-def make_eigenpair(solver, pad=None):
+def make_eigenpair(
+    solver: Dense | BlockTridiagonal, pad: jax.Array | None = None
+) -> Callable[..., tuple[jax.Array, jax.Array, jax.Array]]:
     """The refinement ``eigenpair(M, D, K, lam0, phi0) -> (lambda, phi, backward error)`` for
     matrices in the storage of ``solver`` (``jaxrotor.solve.Dense()`` or
     ``BlockTridiagonal(layout)``; ``pad``: the block storage's padding identity, added to
@@ -129,6 +138,6 @@ def make_eigenpair(solver, pad=None):
     return eigenpair
 
 
-def log_decrement(lam):
+def log_decrement(lam: ArrayLike) -> jax.Array:
     """``delta = -2 pi Re(lambda) / Im(lambda)`` (traced)."""
     return -2.0 * jnp.pi * jnp.real(lam) / jnp.imag(lam)

@@ -16,7 +16,8 @@ underestimated.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -24,6 +25,9 @@ from ...model.system import System
 from ...solve import status as st
 from .. import standards
 from . import response
+
+if TYPE_CHECKING:
+    from .spec import Api617Spec
 
 #: Points of each zoom grid of ``zoom_maxima``.
 N_ZOOM = 17
@@ -48,7 +52,13 @@ def largest(x: np.ndarray, y: np.ndarray, idx: np.ndarray) -> tuple[float, float
     return float(x[k]), float(y[k])
 
 
-def largest_in(grid, curve, locals_, lo, hi) -> tuple[float, float]:
+def largest_in(
+    grid: np.ndarray,
+    curve: np.ndarray,
+    locals_: Iterable[tuple[np.ndarray, np.ndarray]],
+    lo: float,
+    hi: float,
+) -> tuple[float, float]:
     """``(speed, value)`` of the largest response over [lo, hi]: the largest of the global
     grid's and of the local grids' (``locals_``: ``(x, y)`` curves that resolve peaks)."""
     best = largest(grid, curve, np.flatnonzero((grid >= lo) & (grid <= hi)))
@@ -61,7 +71,9 @@ def largest_in(grid, curve, locals_, lo, hi) -> tuple[float, float]:
     return best
 
 
-def evaluate(sweep: Sweep, groups, n: int, what: str) -> list[np.ndarray]:
+def evaluate(
+    sweep: Sweep, groups: Sequence[tuple[int, int, np.ndarray]], n: int, what: str
+) -> list[np.ndarray]:
     """All locations on the local grids ``groups = [(case, set, speeds (n,))]``: one batch of
     ``response.amplitudes_at`` (its one compiled shape); ValueError naming ``what`` if a solve
     fails."""
@@ -79,7 +91,13 @@ def evaluate(sweep: Sweep, groups, n: int, what: str) -> list[np.ndarray]:
     return [a[t * n : (t + 1) * n] for t in range(len(groups))]
 
 
-def zoom_targets(spec, grid, amp, per_case, n_p):
+def zoom_targets(
+    spec: Api617Spec,
+    grid: np.ndarray,
+    amp: np.ndarray,
+    per_case: Sequence[Sequence[Any]],
+    n_p: int,
+) -> list[tuple[int, int, float, float]]:
     """``[(case, set, lo, hi)]``: the brackets of the interior grid maxima that the limits and
     the clearance check read (``zoom_maxima``)."""
     n_loc = amp.shape[-1]
@@ -97,7 +115,7 @@ def zoom_targets(spec, grid, amp, per_case, n_p):
     return wanted
 
 
-def zoom_maxima(sweep: Sweep, wanted) -> dict:
+def zoom_maxima(sweep: Sweep, wanted: Sequence[tuple[int, int, float, float]]) -> dict:
     """Local grids around the maxima that the limits and the clearance check read: for each
     (case, set), every interior grid maximum of a probe over [MAS, MCS] or of a clearance from 0
     to trip (``zoom_targets``) is zoomed twice (``N_ZOOM`` points across its two grid

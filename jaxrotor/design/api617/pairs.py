@@ -19,6 +19,7 @@ from functools import partial
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from ... import solve
 from ...assembly import assemble_unjitted
@@ -32,7 +33,7 @@ def _pick(stacked, i):
     return jax.tree_util.tree_map(lambda x: x[i], stacked)
 
 
-def scale_last_bearings(system: System, n: int, scale) -> System:
+def scale_last_bearings(system: System, n: int, scale: ArrayLike) -> System:
     """``system`` with the 8 coefficients of its last ``n`` bearings multiplied by ``scale``
     (traced; not re-validated)."""
     bearings = list(system.bearings)
@@ -44,7 +45,14 @@ def scale_last_bearings(system: System, n: int, scale) -> System:
     return system.with_items({"bearing": tuple(bearings)})
 
 
-def system_pair(system, speed, lam0, phi0, damped, solver: str):
+def system_pair(
+    system: System,
+    speed: ArrayLike,
+    lam0: ArrayLike,
+    phi0: jax.Array,
+    damped: ArrayLike,
+    solver: str,
+) -> tuple[jax.Array, jax.Array, jax.Array]:
     """``(lambda, phi (n_dof,), backward error)``: the pair of ``system`` at ``speed`` refined
     from ``(lam0, phi0)`` (global DOF order); ``D = G + damped C`` (``damped`` a 0/1 weight,
     traced: one compile for both). Traced and differentiable w.r.t. the system's leaves."""

@@ -26,17 +26,19 @@ sensitivities (``sensitivity``).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from functools import partial
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from ... import solve
 from ...assembly import assemble_unjitted, constant_matrices, frequency_kinds
 from ...model.system import System
 from ...solve import status as st
-from ...solve.solvers import linear_solve
+from ...solve.solvers import BlockTridiagonal, Dense, linear_solve
 from ...solve.speed import lateral_mask
 from ...solve.stiffness import dynamic_stiffness, stiffness_bound
 
@@ -68,7 +70,14 @@ def amplitude(z: jax.Array) -> jax.Array:
     return 2.0 * jnp.sqrt(0.5 * (a2 + mod))
 
 
-def solve_one(system, force, ratio, speed, solver, tol=1e-6):
+def solve_one(
+    system: System,
+    force: jax.Array,
+    ratio: ArrayLike,
+    speed: ArrayLike,
+    solver: Dense | BlockTridiagonal,
+    tol: float = 1e-6,
+) -> tuple[jax.Array, jax.Array]:
     """``(Z (n_dof,), status)`` of the harmonic ``w = ratio speed`` forced by ``force``
     (n_dof,, per unit w^2): the solve of ``jaxrotor.solve.solve_at_speed`` for one harmonic."""
     layout, pad, to_storage, from_storage = _storage(solver)
@@ -87,7 +96,13 @@ def solve_one(system, force, ratio, speed, solver, tol=1e-6):
     return z, sol.status[0] | st.flag(~finite, st.OUT_OF_TABLE)
 
 
-def z_derivatives(system, force, ratio, speed, solver):
+def z_derivatives(
+    system: System,
+    force: jax.Array,
+    ratio: ArrayLike,
+    speed: jax.Array,
+    solver: Dense | BlockTridiagonal,
+) -> tuple[jax.Array, jax.Array, jax.Array]:
     """``(Z, Z', Z'')`` (each (n_dof,)) at ``speed``: module docstring (no diagnostics; the
     solves are refined once). Differentiable w.r.t. the system's leaves (first order)."""
     layout, pad, to_storage, from_storage = _storage(solver)
@@ -115,7 +130,9 @@ def z_derivatives(system, force, ratio, speed, solver):
     return tuple(from_storage(z[..., 0]) for z in (z0, z1, z2))
 
 
-def amplitude_derivatives(z0, z1, z2, dofs):
+def amplitude_derivatives(
+    z0: jax.Array, z1: jax.Array, z2: jax.Array, dofs: ArrayLike
+) -> tuple[jax.Array, jax.Array, jax.Array]:
     """``(A, A', A'')`` at the locations ``dofs (n_loc, 2)`` from ``Z, Z', Z''``."""
 
     def along(t):
@@ -165,7 +182,16 @@ def _chunks(stacked, case, forces, ratios, speeds, dofs, solver):
     return jax.vmap(one)(case, forces, ratios, speeds)
 
 
-def amplitudes_at(stacked, case, sets, speeds, forces, ratios, dofs, solver):
+def amplitudes_at(
+    stacked: System,
+    case: ArrayLike,
+    sets: ArrayLike,
+    speeds: ArrayLike,
+    forces: ArrayLike,
+    ratios: ArrayLike,
+    dofs: ArrayLike,
+    solver: str,
+) -> tuple[np.ndarray, np.ndarray]:
     """Amplitudes ``(n_points, n_loc)`` at the locations ``dofs`` and the status ``(n_points,)``
     of a batch of points (host arrays): point k is unbalance set ``sets[k]`` of case ``case[k]``
     (``forces (n_cases, n_sets, n_dof)``, harmonic ratios ``ratios (n_cases, n_sets)``) at the
@@ -201,6 +227,6 @@ def amplitudes_at(stacked, case, sets, speeds, forces, ratios, dofs, solver):
     return amp[slot[:, 0], slot[:, 1]], code[slot[:, 0], slot[:, 1]]
 
 
-def location_dofs(system: System, locations) -> np.ndarray:
+def location_dofs(system: System, locations: Iterable[tuple[str, int]]) -> np.ndarray:
     """(n_loc, 2) global u, v indices of ``(shaft, node)`` locations."""
     return np.array([[system.dof(s, n, "u"), system.dof(s, n, "v")] for s, n in locations])

@@ -4,10 +4,21 @@ the UCS map."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 
-def illinois(g, a, b, fa, fb, xtol: float, max_iter: int = 60):
+def illinois(
+    g: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]],
+    a: ArrayLike,
+    b: ArrayLike,
+    fa: ArrayLike,
+    fb: ArrayLike,
+    xtol: float,
+    max_iter: int = 60,
+) -> tuple[np.ndarray, float]:
     """Refine every bracket ``[a, b]`` (``f(a) fa``, ``f(b) = fb`` of opposite signs) by the
     Illinois method until it is ``xtol`` relative to ``|b|`` wide or ``f`` vanishes there;
     ``g(points, index) -> (f, err)`` evaluates the live brackets ``index`` at ``points``.

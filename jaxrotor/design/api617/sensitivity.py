@@ -44,6 +44,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import lax
+from jax.typing import ArrayLike
 
 from ...assembly import assemble, assemble_unjitted, frequency_kinds
 from ...model.system import System
@@ -154,7 +155,13 @@ class AFPoints(NamedTuple):
         return self.critical / (self.upper - self.lower)
 
 
-def af_points(system, force, ratio, dofs, solver, guess: tuple[float, float, float]) -> AFPoints:
+#: Three driver speeds (rad/s): a peak and its two half-power points ``(N_c, N_1, N_2)``.
+Speeds3 = tuple[float, float, float]
+
+
+def af_points(
+    system: System, force: ArrayLike, ratio: float, dofs: ArrayLike, solver: str, guess: Speeds3
+) -> AFPoints:
     """Refine the peak and the half-power points from ``guess = (N_c, N_1, N_2)`` (driver
     speeds, e.g. the local-grid values of ``unbalance``)."""
     force, dofs = jnp.asarray(force), jnp.asarray(dofs)
@@ -214,7 +221,15 @@ def _af_sm_and_grad(system, force, ratio, dofs, pts, stars, bounds, side, req_si
     return f(system), jax.jacrev(f)(system)
 
 
-def af_sm_gradients(system, force, ratio, dofs, points: AFPoints, min_speed, max_speed):
+def af_sm_gradients(
+    system: System,
+    force: ArrayLike,
+    ratio: float,
+    dofs: ArrayLike,
+    points: AFPoints,
+    min_speed: float,
+    max_speed: float,
+) -> tuple[np.ndarray, tuple[System, System], str]:
     """``([AF, SM margin], [dAF/d leaves, dmargin/d leaves])`` at refined ``points`` (driver
     speeds; ``min_speed``, ``max_speed``: MAS and MCS on the probe shaft's scale)."""
     n_c = ratio * points.critical
@@ -239,7 +254,9 @@ def af_sm_gradients(system, force, ratio, dofs, points: AFPoints, min_speed, max
     return values, (af_grad, sm_grad), side
 
 
-def continuous_af(system, force, ratio, dofs, solver, guess) -> float:
+def continuous_af(
+    system: System, force: ArrayLike, ratio: float, dofs: ArrayLike, solver: str, guess: Speeds3
+) -> float:
     """The continuous AF (``af_points(...).factor``), for finite-difference checks."""
     return af_points(system, force, ratio, dofs, solver, guess).factor
 

@@ -130,7 +130,7 @@ def cross_coupling_bearings(system: System, spec: Api617Spec, stage_q: np.ndarra
     return out
 
 
-def first_forward_mode(system: System, speed: float, shaft: str):
+def first_forward_mode(system: System, speed: float, shaft: str) -> tuple[complex, np.ndarray]:
     """``(lambda, phi)`` of the lowest forward lateral mode of ``shaft`` at ``speed`` (module
     docstring, step 3), from the host eigen-solve; ValueError if there is none."""
     modes = modal(system, speed)

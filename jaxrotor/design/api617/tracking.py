@@ -109,7 +109,9 @@ def energy_share(system: System, M: np.ndarray, phi: np.ndarray, shaft: str) -> 
     return float(e[lateral & own].sum() / total) if total > 0 else 0.0
 
 
-def top_modes(system: System, shaft: str, speed: float, n_modes: int):
+def top_modes(
+    system: System, shaft: str, speed: float, n_modes: int
+) -> list[tuple[complex, np.ndarray]]:
     """``[(lambda, phi)]`` of the modes to follow (module docstring), lowest first, at most
     ``n_modes``: the lateral modes of ``shaft`` below its 1x line at ``speed``, whatever their
     whirl there (the whirl of a branch changes along it on anisotropic supports; it is judged

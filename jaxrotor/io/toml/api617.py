@@ -51,7 +51,7 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -63,6 +63,9 @@ from .locate import Locator, ModelFileError
 from .read import decode_toml, loads
 from .sections import register_tables
 from .write import Writer, toml_float, toml_quote
+
+if TYPE_CHECKING:
+    from ...design.api617.spec import Api617Spec
 
 _BEARING_KEYS = {f.file_key: (f.type, False) for f in coefficient_fields()}
 
@@ -114,7 +117,7 @@ TABLES: dict[str, tuple[bool, dict[str, tuple[str, bool]]]] = {
 register_tables(TABLES)
 
 
-def load_api617(path: str | Path):
+def load_api617(path: str | Path) -> tuple[Model, Api617Spec]:
     """``(Model, Api617Spec)`` of a model file with an ``[api617]`` table (``ModelFileError``
     naming the file, line, table and key on a mistake)."""
     p = Path(path)
@@ -125,7 +128,7 @@ def load_api617(path: str | Path):
     return loads_api617(decode_toml(data, str(p)), path=str(p))
 
 
-def loads_api617(text: str, *, path: str = "<string>"):
+def loads_api617(text: str, *, path: str = "<string>") -> tuple[Model, Api617Spec]:
     """``(Model, Api617Spec)`` from the text of a model file (see ``load_api617``)."""
     model = loads(text, path=path)
     doc = tomllib.loads(text.removeprefix("\ufeff"))
@@ -286,7 +289,7 @@ class _Api617Reader(TableReader):
         return spec
 
 
-def dumps_api617(spec, model: Model) -> str:
+def dumps_api617(spec: Api617Spec, model: Model) -> str:
     """The ``[api617]`` tables of ``spec`` (append to ``dumps(model)``); floats written so that
     they read back bit for bit (as ``dumps``)."""
     w = Writer(strict=False)
