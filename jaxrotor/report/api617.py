@@ -5,17 +5,18 @@ PASS/FAIL table per bearing case that ``jaxrotor api617`` prints (``verdict_tabl
 
 from __future__ import annotations
 
-import json
 import math
 import pathlib
 import re
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .. import _atomic, units
-from . import pages
+from .. import units
 from .summary import NonFiniteResultError, non_finite
-from .write import check_out_dir
+from .write import check_out_dir, write_report_folder
+
+if TYPE_CHECKING:
+    from ..design.api617.analysis import Api617Results
 
 RPM = units.rad_s_to_rpm
 UM = units.m_to_um
@@ -29,7 +30,7 @@ def _f(x: Any) -> Any:
     return None if math.isinf(x) else x
 
 
-def summary_dict(res) -> dict[str, Any]:
+def summary_dict(res: Api617Results) -> dict[str, Any]:
     """The reported numbers as a JSON-ready dict (rpm, um, N/m); raises
     ``NonFiniteResultError`` naming any number that is NaN."""
     spec, m = res.spec, res.model
@@ -161,7 +162,7 @@ def _mark(v: bool | None) -> str:
     return "n/a" if v is None else ("PASS" if v else "FAIL")
 
 
-def verdict_table(res) -> str:
+def verdict_table(res: Api617Results) -> str:
     """The one-screen PASS/FAIL table: one row per check, one column per bearing case."""
     cases = res.spec.case_names
     rows = {}
@@ -182,7 +183,7 @@ def verdict_table(res) -> str:
     return "\n".join(lines)
 
 
-def markdown(res, summary: dict[str, Any], figs: list[str]) -> str:
+def markdown(res: Api617Results, summary: dict[str, Any], figs: list[str]) -> str:
     """``report.md``."""
     spec, m = res.spec, res.model
     lines = [f"# API 617 lateral analysis: {m.name}", "", m.description, ""]
@@ -285,7 +286,11 @@ def _safe(name: str) -> str:
     return re.sub(r"[^\w.\- ]", "_", name)
 
 
-def write_api617_report(res, out_dir, progress: Callable[[str], None] | None = None):
+def write_api617_report(
+    res: Api617Results,
+    out_dir: str | pathlib.Path,
+    progress: Callable[[str], None] | None = None,
+) -> pathlib.Path:
     """Write the report folder atomically (``jaxrotor.report.write_report``'s rules: the folder
     is checked first, replaced only when it holds a previous report, left as it was on an
     error)."""
@@ -296,20 +301,12 @@ def write_api617_report(res, out_dir, progress: Callable[[str], None] | None = N
     out = check_out_dir(out_dir)
     summary = summary_dict(res)
     say(f"writing the report to {out}/")
-    with _atomic.folder(out) as tmp:
-        tmp = pathlib.Path(tmp)
-        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
-        figs = api617_figures.figures(res)
-        names = []
-        try:
-            for name, fig in figs.items():
-                safe = _safe(name)
-                fig.savefig(tmp / f"{safe}.png", dpi=100, pil_kwargs={"compress_level": 3})
-                names.append(safe)
-        finally:
-            for fig in figs.values():
-                plot.close(fig)
-        md = markdown(res, summary, names)
-        (tmp / "report.md").write_text(md, encoding="utf-8")
-        (tmp / "report.html").write_text(pages.html_page(md, tmp, names), encoding="utf-8")
-    return out
+    return write_report_folder(
+        out,
+        summary,
+        figures=lambda: api617_figures.figures(res),
+        markdown=lambda names: markdown(res, summary, names),
+        close=plot.close,
+        dpi=100,
+        figure_name=_safe,
+    )
