@@ -57,6 +57,7 @@ from .assembly import assemble as assemble  # noqa: E402
 from .assembly import dynamic_stiffness as dynamic_stiffness  # noqa: E402
 from .design import standards as standards  # noqa: E402
 from .design import tolerance as tolerance  # noqa: E402
+from .elements.coupling import Coupling as Coupling  # noqa: E402
 from .elements.fluid_film_bearing import FluidFilmBearing as FluidFilmBearing  # noqa: E402
 from .elements.fluid_film_bearing import tabulate_fluid_film as tabulate_fluid_film  # noqa: E402
 from .io.toml import load as load  # noqa: E402

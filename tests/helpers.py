@@ -696,3 +696,43 @@ def assert_no_recompile(*names: str) -> Iterator[CompileLog]:
         yield log
     hits = [n for n in log if any(n == f"jit({name})" for name in names)]
     assert not hits, f"recompiled: {hits}"
+
+
+def _sqrt_diag(x: np.ndarray) -> np.ndarray:
+    d = np.sqrt(np.abs(np.diag(x)))
+    return np.outer(d, d)
+
+
+def eigenvalue_error_bound(
+    system: jr.System, speed: float, lam: np.ndarray, matrix_eps: float
+) -> np.ndarray:
+    """First-order relative error of each eigenvalue ``lam`` of the quadratic eigenproblem
+    ``(l^2 M + l D + K) x = 0`` (``D = C + G``) when every matrix entry errs by ``eta`` of its
+    terms, as the two codes' matrices and eigen-solves do: ``|dl| <= eta |y|^T (|l|^2 E_M +
+    |l| E_D + E_K) |x| / |y^H (2 l M + D) x|`` (first-order perturbation of a simple
+    eigenvalue; Tisseur, Linear Algebra Appl. 309 (2000) 339-361), with ``E_X = |X| +
+    sqrt(X_ii X_jj)``: an entry's terms are its element contributions, bounded by the diagonal
+    ones of the PSD element matrices (Cauchy-Schwarz), which add without cancellation; the
+    gyroscopic terms are at most ``2 Omega_s sqrt(M_ii M_jj)`` (rotary inertia, ``Omega_s``
+    the fastest shaft's speed). ``eta =
+    matrix_eps + 2 n EPS`` (``matrix_eps``: the two codes' matrices' difference, relative; then
+    each eigen-solve's backward error)."""
+    m = jr.assemble(system, speed)
+    mm, kk, cc, gg = (np.asarray(x) for x in (m.M, m.K, m.C, m.G))
+    dd = cc + gg
+    n = mm.shape[0]
+    a = np.block(
+        [[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(mm, kk), -np.linalg.solve(mm, dd)]]
+    )
+    w, vl, vr = scipy.linalg.eig(a, left=True)
+    e_m, e_k = np.abs(mm) + _sqrt_diag(mm), np.abs(kk) + _sqrt_diag(kk)
+    spin = abs(speed) * np.abs(np.asarray(system.speed_ratios())).max()  # the fastest shaft
+    e_d = np.abs(dd) + _sqrt_diag(cc) + 2 * spin * _sqrt_diag(mm)
+    eta = matrix_eps + 2 * 2 * n * EPS
+    out = []
+    for e in lam:
+        i = int(np.argmin(np.abs(w - e)))
+        x, y = vr[:n, i], np.linalg.solve(mm, vl[n:, i])  # QEP left vector from A's
+        num = np.abs(y) @ ((abs(e) ** 2 * e_m + abs(e) * e_d + e_k) @ np.abs(x))
+        out.append(eta * num / abs(y.conj() @ ((2 * e * mm + dd) @ x)) / abs(e))
+    return np.array(out)

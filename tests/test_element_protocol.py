@@ -423,10 +423,10 @@ def test_ross_claims_are_checked(tmp_path, monkeypatch):
     from jaxrotor.io.ross import load_ross_toml
 
     fixture = Path(__file__).parent / "data" / "ross_rotor_example.toml"
-    assert "2 bearings/seals, 0 pedestals." in load_ross_toml(fixture).description
-    edited = tmp_path / "coupling.toml"
-    edited.write_text(fixture.read_text(encoding="utf-8") + '\n["CouplingElement_C"]\nn = 1\n')
-    with pytest.raises(ValueError, match=r"CouplingElement; it imports .* tables and RossPedestal"):
+    assert "2 bearings/seals, 0 couplings, 0 pedestals." in load_ross_toml(fixture).description
+    edited = tmp_path / "magnetic.toml"
+    edited.write_text(fixture.read_text(encoding="utf-8") + '\n["MagneticBearing_M"]\nn = 1\n')
+    with pytest.raises(ValueError, match=r"MagneticBearing; it imports .* tables, .* RossPedestal"):
         load_ross_toml(edited)
     twice = RossHook(("DiskElement",), _ross_pedestal_record, _ross_pedestal, "pedestals")
     monkeypatch.setattr(PedestalKind, "ross", (twice,))

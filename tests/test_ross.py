@@ -307,7 +307,11 @@ def test_bearing_mass_and_point_mass(tmp_path):
             "shear_coefficient='cowper'",
         ),
         (lambda d: d.pop("ShaftElement_Shaft Element 3"), r"n = \[3\] are missing"),
-        (lambda d: d.update({"CouplingElement_C0": {"n": 6, "L": 0.1}}), "CouplingElement"),
+        (
+            lambda d: d.update({"CouplingElement_C0": {"n": 6, "L": 0.1}}),
+            "coupling in shaft-element slot n=6 has no shaft element after it",
+        ),
+        (lambda d: d.update({"MagneticBearingElement_M": {"n": 2}}), "MagneticBearingElement"),
         (lambda d: d["DiskElement_Disk 0"].update(n=9), r"node 9 is outside the shaft"),
         (
             lambda d: d["BearingElement_Bearing 0"].update(
@@ -682,6 +686,77 @@ def test_three_shaft_train_through_ross(two_shaft):
             within(np.abs(x - ref).max(), MATRIX_EPS * scale, f"three-shaft {name}")
             y = np.asarray(getattr(again, name))
             within(np.abs(x - y).max(), 4 * EPS * scale, f"three-shaft trip {name}")
+
+
+COUPLED = Path(__file__).parent / "data" / "ross_coupling.toml"
+
+
+def test_coupling_object_equals_file_and_round_trips(rs):
+    """ROSS's rotor with a ``CouplingElement`` (tests/data/make_ross_coupling.py), loaded by
+    ROSS from its file: ``from_ross`` of the object is ``load_ross_toml`` of the file bit for
+    bit; ``to_ross`` gives ROSS's rotor back (its matrices equal the file's, stored in
+    tests/data/ross_coupling.json, to ``MATRIX_EPS``), and that imports back exactly."""
+    rotor = rs.Rotor.load(COUPLED)
+    model = load_ross_toml(COUPLED)
+    _same_model_system(from_ross(rotor), model)
+    again = to_ross(model)
+    assert [type(e).__name__ for e in again.shaft_elements].count("CouplingElement") == 1
+    ref = json.loads((Path(__file__).parent / "data" / "ross_coupling.json").read_text())
+    for name, m in _ross_matrices(again, ref["speed"]).items():
+        m0 = np.array(ref["matrices"][name])
+        within(np.abs(m - m0).max(), MATRIX_EPS * max(np.abs(m0).max(), 1e-300), name)
+    _same_model_system(from_ross(again), model)
+
+
+def test_coupled_geared_train_through_ross(rs):
+    """motor = coupling = bull gear shaft -> pinion: exported as ``MultiRotor(motor and bull
+    in one ROSS rotor, pinion)`` (the mesh's node numbered on past the coupling), ROSS's own
+    matrices of it equal ours after the twist sign, and it imports back to rounding (the gear
+    radii travel as ROSS's diameters: 4 EPS as in test_multirotor_round_trip_through_ross)."""
+    steel = jr.Material(rho=7800.0, E=2.07e11, G=7.95e10)
+    shafts = [
+        jr.Shaft(n, lengths=[0.2] * 2, outer_diameters=[d] * 2, material=steel)
+        for n, d in (("motor", 0.08), ("bull", 0.1), ("pinion", 0.05))
+    ]
+    mesh = jr.GearMesh(
+        driving_shaft="bull",
+        driving_node=1,
+        driven_shaft="pinion",
+        driven_node=1,
+        driving_base_radius=0.3 * np.cos(np.radians(20.0)),
+        driven_base_radius=0.05 * np.cos(np.radians(20.0)),
+        stiffness=2e8,
+        center_angle=0.4,
+        driving_teeth=120,
+        driven_teeth=20,
+    )
+    hub = dict(mass_a=5.0, Ip_a=0.03, It_a=0.02, mass_b=5.0, Ip_b=0.03, It_b=0.02)
+    system = jr.System(
+        shafts=shafts,
+        disks=[jr.Disk("bull", 1, 40.0, 1.8, 0.9), jr.Disk("pinion", 1, 2.0, 3e-3, 2e-3)],
+        bearings=[
+            jr.Bearing(s, n, kxx=1e8, kyy=8e7, cxx=1e3, cyy=1e3)
+            for s in ("motor", "bull", "pinion")
+            for n in (0, 2)
+        ],
+        gears=[mesh],
+        elements=[jr.Coupling("motor", 2, "bull", 0, kt_x=1e7, kt_y=1e7, kr_z=3e5, **hub)],
+    )
+    rotor = to_ross(system)
+    assert type(rotor).__name__ == "MultiRotor"
+    back = from_ross(rotor, shaft_names=["motor", "pinion"])
+    assert [s.name for s in back.system.shafts] == ["motor", "motor_1", "pinion"]
+    np.testing.assert_array_equal(
+        np.asarray(system.speed_ratios()), np.asarray(back.system.speed_ratios())
+    )
+    for speed in (0.0, 300.0):
+        ours, again = jr.assemble(system, speed), jr.assemble(back.system, speed)
+        for name, ref in _ross_train_matrices(rotor, system, speed).items():
+            x = np.asarray(getattr(ours, name))
+            scale = max(np.abs(ref).max(), 1e-300)
+            within(np.abs(x - ref).max(), MATRIX_EPS * scale, f"coupled train {name}")
+            y = np.asarray(getattr(again, name))
+            within(np.abs(x - y).max(), 4 * EPS * scale, f"coupled train trip {name}")
 
 
 def test_single_shaft_round_trip_through_ross(rs):

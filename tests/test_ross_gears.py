@@ -22,8 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import scipy.linalg
-from helpers import EPS, within
+from helpers import EPS, eigenvalue_error_bound, within
 
 import jaxrotor as jr
 from jaxrotor.elements.gear import TOOTH_RATIO_RTOL
@@ -116,43 +115,6 @@ def _twist_sign(system: jr.System) -> np.ndarray:
     return np.where(system.dof_mask("torsional"), spin, 1.0)
 
 
-def _sqrt_diag(x: np.ndarray) -> np.ndarray:
-    d = np.sqrt(np.abs(np.diag(x)))
-    return np.outer(d, d)
-
-
-def eigenvalue_error_bound(system: jr.System, speed: float, lam: np.ndarray) -> np.ndarray:
-    """First-order relative error of each eigenvalue ``lam`` of the quadratic eigenproblem
-    ``(l^2 M + l D + K) x = 0`` (``D = C + G``) when every matrix entry errs by ``eta`` of its
-    terms, as the two codes' matrices and eigen-solves do: ``|dl| <= eta |y|^T (|l|^2 E_M +
-    |l| E_D + E_K) |x| / |y^H (2 l M + D) x|`` (first-order perturbation of a simple
-    eigenvalue; Tisseur, Linear Algebra Appl. 309 (2000) 339-361), with ``E_X = |X| +
-    sqrt(X_ii X_jj)``: an entry's terms are its element contributions, bounded by the diagonal
-    ones of the PSD element matrices (Cauchy-Schwarz), which add without cancellation; the
-    gyroscopic terms are at most ``2 Omega_s sqrt(M_ii M_jj)`` (rotary inertia, ``Omega_s``
-    the fastest shaft's speed). ``eta =
-    MATRIX_EPS + 2 n EPS`` (the matrices' difference, each eigen-solve's backward error)."""
-    m = jr.assemble(system, speed)
-    mm, kk, cc, gg = (np.asarray(x) for x in (m.M, m.K, m.C, m.G))
-    dd = cc + gg
-    n = mm.shape[0]
-    a = np.block(
-        [[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(mm, kk), -np.linalg.solve(mm, dd)]]
-    )
-    w, vl, vr = scipy.linalg.eig(a, left=True)
-    e_m, e_k = np.abs(mm) + _sqrt_diag(mm), np.abs(kk) + _sqrt_diag(kk)
-    spin = abs(speed) * np.abs(np.asarray(system.speed_ratios())).max()  # the fastest shaft
-    e_d = np.abs(dd) + _sqrt_diag(cc) + 2 * spin * _sqrt_diag(mm)
-    eta = MATRIX_EPS + 2 * 2 * n * EPS
-    out = []
-    for e in lam:
-        i = int(np.argmin(np.abs(w - e)))
-        x, y = vr[:n, i], np.linalg.solve(mm, vl[n:, i])  # QEP left vector from A's
-        num = np.abs(y) @ ((abs(e) ** 2 * e_m + abs(e) * e_d + e_k) @ np.abs(x))
-        out.append(eta * num / abs(y.conj() @ ((2 * e * mm + dd) @ x)) / abs(e))
-    return np.array(out)
-
-
 def test_files_give_rosss_speed_ratio(from_files):
     assert np.asarray(from_files.system.speed_ratios())[1] == -REF["mesh"]["gear_ratio"]
 
@@ -162,7 +124,8 @@ def test_eigenvalues_match_ross(from_files, speed):
     ref = np.array([complex(*e) for e in REF["modal"][speed]["eigenvalues"]])
     modes = jr.modal(from_files.system, float(speed), n_modes=ref.size)
     rel = np.abs(modes.eigenvalues - ref) / np.abs(ref)
-    within(rel, eigenvalue_error_bound(from_files.system, float(speed), ref), f"eig {speed}")
+    bound = eigenvalue_error_bound(from_files.system, float(speed), ref, MATRIX_EPS)
+    within(rel, bound, f"eig {speed}")
     assert np.max(rel) < 1e-9
 
 

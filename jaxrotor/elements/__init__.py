@@ -37,6 +37,8 @@ A kind is a subclass of ``jaxrotor.elements.protocol.ElementKind``, registered o
 * **host-side speed checks** (``check_speeds``): a kind whose matrices do not exist at some
   speeds (a fluid film at zero speed or beyond its load capacity) raises ``FieldError`` there,
   called by ``assembly.check_speed_range`` before any computation at concrete speeds.
+* **shafts that turn as one** (``same_speed``): a kind joining two shafts rigidly in rotation
+  (a coupling) lets a shaft without a speed of its own take the other's in the speed plan.
 * **the uncoupled model** (``uncoupled``: ``"keep"`` or ``"drop"``, or an ``uncouple`` hook
   returning a replacement); a kind that ``sets_speed_ratio`` (a gear mesh) leaves the shafts it
   joined with their ratios given explicitly.
@@ -63,7 +65,8 @@ registered kind: shafts define the nodes the others attach to.
 
 The built-in kinds, in assembly and file order: ``disk``, ``bearing``,
 ``inter_shaft_bearing``, ``gear``, ``fluid_film_bearing`` (coefficients from the bearing's
-geometry, ``jaxrotor.bearings``). A kind without its own ``System`` keyword (``field = None``)
+geometry, ``jaxrotor.bearings``), ``coupling`` (a shaft coupling; ``same_speed``: the shafts
+it joins turn as one). A kind without its own ``System`` keyword (``field = None``)
 is given through ``System(elements=[...])``.
 
 Limits of the protocol today: a frequency-dependent kernel gives real M, K, C, G at a real
@@ -91,5 +94,6 @@ from . import bearing as bearing
 from . import inter_shaft_bearing as inter_shaft_bearing
 from . import gear as gear
 from . import fluid_film_bearing as fluid_film_bearing
+from . import coupling as coupling
 
 # isort: on

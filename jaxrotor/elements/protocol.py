@@ -101,6 +101,10 @@ class ElementKind:
       uncoupled: ``"keep"`` or ``"drop"`` in the uncoupled model (``jaxrotor.uncoupled``).
       sets_speed_ratio: it fixes the speed ratio of the shafts it joins (a gear mesh); the
         uncoupled model then gives those shafts their ratio explicitly.
+      same_speed: it joins two shafts that turn as one (a shaft coupling): the speed plan
+        gives a shaft without a speed of its own (no ``speed_ratio``, no gear mesh) the speed of
+        the shaft it is coupled to; its first two ``nodes`` name the two shafts. Where both
+        shafts have speeds of their own, the kind's ``check_speeds`` checks that they agree.
       static_load: it carries its shaft's static (gravity) load to ground
         (``tolerance.journal_loads``).
       schema: the model-file fields (``Field``), in the order the writer writes them.
@@ -119,6 +123,7 @@ class ElementKind:
     frequency_dependent: ClassVar[bool] = False
     uncoupled: ClassVar[Literal["keep", "drop"]] = "keep"
     sets_speed_ratio: ClassVar[bool] = False
+    same_speed: ClassVar[bool] = False
     static_load: ClassVar[bool] = False
     schema: ClassVar[tuple[Field, ...]] = ()
     join: ClassVar[str] = " - "
@@ -276,6 +281,11 @@ def register(kind: ElementKind) -> ElementKind:
             )
     if not kind.nodes:
         raise ValueError(f"register: kind {kind.name!r} attaches to no node; give 'nodes'.")
+    if kind.same_speed and len(kind.nodes) < 2:
+        raise ValueError(
+            f"register: kind {kind.name!r} is same_speed, so it joins two shafts: give two "
+            f"(shaft field, node field) pairs in 'nodes'."
+        )
     if kind.uncoupled not in ("keep", "drop"):
         raise ValueError(f"register: kind {kind.name!r}: uncoupled must be 'keep' or 'drop'.")
     if kind.frequency_dependent and "frequency" not in inspect.signature(kind.kernel).parameters:

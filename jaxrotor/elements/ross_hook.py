@@ -44,7 +44,8 @@ class RossContext:
 
     Attributes:
       shaft: the name of the imported jaxrotor shaft.
-      n_elements: its number of elements (nodes ``0..n_elements``; ROSS numbers them alike).
+      n_elements: its number of elements (nodes ``0..n_elements``; ROSS numbers them alike),
+        ROSS's shaft-element slots, couplings included.
       clamp: ``from_ross(clamp=...)``, for components with speed tables.
       assumptions: the approximations made so far (``Model.assumptions``); add with ``assume``.
       interpolation: ``from_ross(interpolation=...)``: ``"ross"``, ``"linear"`` or
@@ -52,6 +53,10 @@ class RossContext:
       extrapolate: ``from_ross(extrapolate=...)``, for components with speed tables.
       gears: the ROSS gear records on this shaft by node (``GearElement``s, the disk kind's
         hook adds them), from which the importer builds the gear meshes.
+      segments: where the ROSS rotor is split into several jaxrotor shafts (at its couplings,
+        ``RossHook.shaft_slot``): ``(shaft name, first ROSS node)`` of each, the first named
+        ``shaft``; empty: one shaft. Components built on ``shaft`` with ROSS's node numbers are
+        moved to the right shaft afterwards (``node_at``).
     """
 
     shaft: str
@@ -61,6 +66,15 @@ class RossContext:
     interpolation: str = "linear"
     extrapolate: bool = False
     gears: dict[int, dict] = dataclasses.field(default_factory=dict)
+    segments: tuple[tuple[str, int], ...] = ()
+
+    def node_at(self, n: int) -> tuple[str, int]:
+        """The jaxrotor ``(shaft, node)`` of ROSS node ``n`` of this rotor (``segments``)."""
+        shaft, first = self.shaft, 0
+        for name, start in self.segments:
+            if n >= start:
+                shaft, first = name, start
+        return shaft, n - first
 
     def on_shaft(self, record: dict) -> int:
         """The node ``record["n"]``, checked to be on the shaft (``ValueError`` naming
@@ -92,6 +106,10 @@ class RossHook:
         for what jaxrotor cannot represent.
       label: plural label in the imported model's description (``"disks"``).
       keys: also claim the unclaimed elements that have all of these keys (see the module).
+      shaft_slot: the ROSS element is one of the rotor's shaft elements (in
+        ``Rotor.shaft_elements``, numbered ``n`` among them, between nodes ``n`` and ``n + 1``:
+        a ``CouplingElement``); the importer splits the jaxrotor shaft there, and ``build`` finds
+        the jaxrotor shaft and node of a ROSS node with ``RossContext.node_at``.
       describe: what the hook imports, for the error on an unclaimed element (default: the
         class names).
     """
@@ -102,6 +120,7 @@ class RossHook:
     label: str
     keys: tuple[str, ...] = ()
     describe: str = ""
+    shaft_slot: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.classes, str) or not self.classes and not self.keys:

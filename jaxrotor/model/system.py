@@ -32,23 +32,14 @@ import numpy as np
 
 from .. import dofs
 from .._pytree import pytree_dataclass
-from .._validate import FieldError, any_traced, is_traced, node_index
+from .._validate import FieldError, any_traced, node_index
 from ..elements import ElementKind, kind_of, kinds
 from .components import Bearing, Disk, GearMesh, InterShaftBearing, Shaft
+from .speed_plan import SpeedPlanError as SpeedPlanError
+from .speed_plan import speed_plan
 
 DOF_NAMES = dofs.NAMES
 DOFS_PER_NODE = dofs.PER_NODE
-
-
-class SpeedPlanError(ValueError):
-    """The shaft speeds of a ``System`` cannot be set from its shafts' ``speed_ratio`` and its
-    gear meshes. ``shaft``: the name of the shaft at fault (a traced or conflicting
-    ``speed_ratio``, or the first shaft left without a speed), or None; ``gear``: the index of
-    the gear mesh at fault (in ``System.gears``), or None."""
-
-    def __init__(self, message: str, *, shaft: str | None = None, gear: int | None = None) -> None:
-        super().__init__(message)
-        self.shaft, self.gear = shaft, gear
 
 
 class OwnedDofs(NamedTuple):
@@ -70,7 +61,8 @@ class Topology:
     """Static structure derived from a system (hashable; part of the jit cache key).
 
     ``plan`` gives, in evaluation order, how each shaft's speed ratio is found:
-    ``("driver", i)``, ``("explicit", i)`` or ``("gear", i, from_shaft, gear_index)``.
+    ``("driver", i)``, ``("explicit", i)``, ``("gear", i, from_shaft, gear_index)`` or
+    ``("same", i, from_shaft)`` (a shaft coupling: ``ElementKind.same_speed``).
     ``owned``: the element-owned DOFs (``OwnedDofs``), in global order after the node DOFs.
     """
 
@@ -220,7 +212,13 @@ class System:
                     node_index(getattr(it, nfield), n_nodes[i], nfield, owner, shaft)
                 k.validate(it, probe.shaft_index)
         gears = tuple(it for k in kinds() if k.sets_speed_ratio for it in own[k.name])
-        plan, spin = _speed_plan(shafts, gears, probe)
+        links = tuple(
+            (*(s for s, _ in k.node_refs(it)[:2]), k.owner(it))
+            for k in kinds()
+            if k.same_speed
+            for it in own[k.name]
+        )
+        plan, spin = speed_plan(shafts, gears, probe, links)
         owned = _owned_dofs(own, probe, offsets[-1] + DOFS_PER_NODE * n_nodes[-1])
         object.__setattr__(self, "shafts", shafts)
         for k in kinds():
@@ -380,6 +378,8 @@ class System:
                 ratios[i] = xp.asarray(1.0 if r is None else r, dtype=xp.float64)
             elif kind == "explicit":
                 ratios[i] = xp.asarray(self.shafts[i].speed_ratio, dtype=xp.float64)
+            elif kind == "same":
+                ratios[i] = ratios[step[2]]
             else:
                 _, _, j, k = step
                 g = self.gears[k]
@@ -431,67 +431,3 @@ def _owned_dofs(own: dict[str, list], topo: Topology, first: int) -> tuple[Owned
             out.append(OwnedDofs(k.name, j, names, topo.shaft_index(shaft), node, first))
             first += len(names)
     return tuple(out)
-
-
-def _speed_plan(shafts, gears, topo: Topology):
-    """Order in which shaft speed ratios are found, and the static spin direction of each."""
-    n = len(shafts)
-    spin: list[int | None] = [None] * n
-    plan: list[tuple] = []
-    for s in shafts:
-        if is_traced(s.speed_ratio):
-            raise SpeedPlanError(
-                f"Shaft '{s.name}': field 'speed_ratio' is traced (the System is being built "
-                f"inside jit/grad/vmap); its sign sets the static spin direction, so it must be "
-                f"concrete when the System is built. Build the System outside the transformation "
-                f"and pass it in: its speed_ratio is then a differentiable leaf.",
-                shaft=s.name,
-            )
-    r0 = shafts[0].speed_ratio
-    spin[0] = 1 if r0 is None or float(r0) > 0 else -1
-    plan.append(("driver", 0))
-    edges = []
-    for k, g in enumerate(gears):
-        a = topo.shaft_index(g.driving_shaft)
-        b = topo.shaft_index(g.driven_shaft)
-        edges.append((a, b, k))
-    for i in range(1, n):
-        if shafts[i].speed_ratio is not None:
-            geared = [k for a, b, k in edges if i in (a, b)]
-            if geared:
-                raise SpeedPlanError(
-                    f"Shaft '{shafts[i].name}': it has an explicit 'speed_ratio' and is also "
-                    f"driven through gear mesh {geared[0]}; remove 'speed_ratio' (the gear "
-                    f"geometry sets it) or remove the mesh.",
-                    shaft=shafts[i].name,
-                )
-            spin[i] = 1 if float(shafts[i].speed_ratio) > 0 else -1
-            plan.append(("explicit", i))
-    # Breadth-first through the gear graph from every shaft whose speed is known.
-    frontier = [i for i in range(n) if spin[i] is not None]
-    used: set[int] = set()
-    while frontier:
-        j = frontier.pop(0)
-        for a, b, k in edges:
-            if k in used or j not in (a, b):
-                continue
-            other = b if j == a else a
-            used.add(k)
-            if spin[other] is not None:
-                raise SpeedPlanError(
-                    f"GearMesh {k} ({shafts[a].name!r} -> {shafts[b].name!r}) closes a loop of "
-                    f"gears (or joins two shafts whose speeds are already set); gear loops are "
-                    f"not supported. Remove the mesh or the explicit speed_ratio.",
-                    gear=k,
-                )
-            spin[other] = -spin[j]
-            plan.append(("gear", other, j, k))
-            frontier.append(other)
-    missing = [shafts[i].name for i in range(n) if spin[i] is None]
-    if missing:
-        raise SpeedPlanError(
-            f"Shafts {missing} have no speed: give each a signed 'speed_ratio' (relative to the "
-            f"driving shaft '{shafts[0].name}') or connect it to the train with a GearMesh.",
-            shaft=missing[0],
-        )
-    return tuple(plan), tuple(int(s) for s in spin)

@@ -4,9 +4,9 @@ file ``ross.Rotor.save`` writes; and ``to_ross``, a ROSS rotor from a jaxrotor m
 ``from_ross(rotor)`` reads a ROSS 2.x ``Rotor`` or ``MultiRotor`` object by duck typing (ROSS
 is never imported); ``load_ross_toml(path)`` parses ROSS's saved file with ``tomllib``, so it
 needs no ROSS install. Both give a ``jaxrotor.model.case.Model`` with one shaft (named
-``name``; one per rotor of a geared ``ross.MultiRotor``), its disks, bearings and gear meshes,
-no unbalances and no probes. ROSS = ross-rotordynamics (Timbó et al., JOSS 5 (2020) 2120),
-2.3.0.
+``name``; one per rotor of a geared ``ross.MultiRotor``, and one more per coupling), its disks,
+bearings, gear meshes and couplings, no unbalances and no probes. ROSS = ross-rotordynamics
+(Timbó et al., JOSS 5 (2020) 2120), 2.3.0.
 
 **DOFs and nodes.** ROSS 2.x has 6 DOFs per node ``[x, y, z, alpha, beta, theta]`` (alpha, beta:
 rotations about X, Y; theta: twist). jaxrotor has 5, ``[u, v, theta_x, theta_y, theta_z]``: the
@@ -60,6 +60,13 @@ assembled ``M``, ``K``, ``C``, ``G`` of ``rs.rotor_example()`` equal ROSS's (z r
   coefficients. ``n_link`` (a bearing between two nodes) has no equivalent. ``kzz, czz, mzz`` are
   dropped (axial). A constant isotropic bearing mass (``mxx == myy``, ``mxy == myx == 0``) acts
   as a point mass and becomes a ``Disk``; any other bearing mass is an error.
+* ``CouplingElement`` (a shaft element in slot ``n``, between nodes ``n`` and ``n + 1``) ->
+  ``Coupling`` (``jaxrotor.elements.coupling``): the rotor is split there into two jaxrotor
+  shafts, ``name`` and ``name_1`` (then ``name_2``, ...), which turn as one; ROSS node ``k``
+  beyond a coupling in slot ``c`` is node ``k - c - 1`` of the next shaft, and the global DOF
+  order stays ROSS's. ``m_l, Ip_l, Id_l`` -> ``mass_a, Ip_a, It_a`` (``Id = 0`` is ROSS's
+  ``Ip / 2``), ``_r`` -> ``_b``; the axial ``kt_z``, ``ct_z`` are dropped (noted in
+  ``Model.assumptions``). A coupling with no shaft element on one side is an error.
 * ``min_w``, ``max_w`` -> ``Model.speed_range``; ``rated_w`` -> ``Model.rated_speed``.
 
 **Bearing tables.** ROSS interpolates a table of 4 or more rows with

@@ -11,14 +11,15 @@ from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
+from ..._pytree import replace
 from ...elements import kind_of, kinds
-from ...elements.ross_hook import RossContext
+from ...elements.ross_hook import RossContext, node_number
 from ...model.case import Model
 from ...model.components import Disk, Material, Shaft
 from ...model.system import System
 from .multi import RossMesh, gear_mesh, is_multi, rotor_tree
 from .records import RossData, from_object, from_toml, hooks
-from .shaft import shaft_elements
+from .shaft import segments, shaft_elements
 
 _TAPERED = ("error", "mean")
 _LAYERS = ("error", "lump")
@@ -174,8 +175,9 @@ def _shaft_names(names: Sequence[str] | None, n: int, name: str) -> list[str]:
 def build(ross: RossData, name: str, opts: Options) -> Model:
     """The ``Model`` of one ROSS shaft (named ``name``)."""
     opts.check()
-    shaft, comps, ctx = build_shaft(ross, name, opts)
-    system = System(shafts=[shaft], elements=[it for k in kinds() for it in comps[k.name]])
+    shafts, comps, ctx = build_shaft(ross, name, opts)
+    items = on_segments([it for k in kinds() for it in comps[k.name]], [ctx])
+    system = System(shafts=shafts, elements=items)
     return _model(name, system, [ross], ctx.assumptions, ross.parameters, ross.source, ross)
 
 
@@ -195,8 +197,8 @@ def build_train(
         raise ValueError(f"shaft_names: repeated names in {names}.")
     shafts, comps, ctxs, assumptions = [], {k.name: [] for k in kinds()}, [], []
     for ross, shaft_name in zip(datas, names, strict=True):
-        shaft, c, ctx = build_shaft(ross, shaft_name, opts)
-        shafts.append(shaft)
+        parts, c, ctx = build_shaft(ross, shaft_name, opts)
+        shafts += parts
         ctxs.append(ctx)
         assumptions += [f"shaft {shaft_name!r}: {a}" for a in ctx.assumptions]
         for k in kinds():
@@ -216,7 +218,14 @@ def build_train(
         spins[m.driven] = -spins[m.driving]
         gears.append(gear_mesh(m, names, [c.gears for c in ctxs], spins))
     comps["gear"] += gears
-    system = System(shafts=shafts, elements=[it for k in kinds() for it in comps[k.name]])
+    split = [s.name for s in shafts]
+    if len(set(split)) != len(split):
+        raise ValueError(
+            f"shaft_names: the shafts split at couplings (<name>_1, <name>_2, ...) repeat "
+            f"names: {split}; choose other shaft_names."
+        )
+    items = on_segments([it for k in kinds() for it in comps[k.name]], ctxs)
+    system = System(shafts=shafts, elements=items)
     if any(s == -1 for s in spins):
         assumptions.append(
             "ROSS's twist theta of a counter-rotating shaft is -theta_z here (docs/ross.md); "
@@ -225,16 +234,19 @@ def build_train(
     return _model(name, system, datas, assumptions, params, source, None)
 
 
-def build_shaft(ross: RossData, name: str, opts: Options) -> tuple[Shaft, dict, RossContext]:
-    """The ``Shaft`` of ``ross``'s shaft elements, and the components of each kind that the
-    kinds' ROSS hooks build, in registry order; the context keeps the assumptions and gears."""
+def build_shaft(ross: RossData, name: str, opts: Options) -> tuple[list[Shaft], dict, RossContext]:
+    """The ``Shaft`` of ``ross``'s shaft elements (several, named as ``.shaft.segments`` says,
+    where couplings split the rotor), and the components of each kind that the kinds' ROSS hooks
+    build, in registry order, on ROSS's node numbers of shaft ``name`` (``on_segments`` moves
+    them); the context keeps the assumptions, gears and segments."""
     if not ross.shafts:
         raise ValueError(f"{ross.source}: the rotor has no shaft elements.")
     assumptions: list[str] = []
     elements, lumps = shaft_elements(
         ross, opts.tapered, opts.layers, opts.shear_coefficient, assumptions
     )
-    n_el = len(elements)
+    n_el = len(elements) + len(ross.slots())
+    segs = segments(ross, name, n_el)
     first = elements[0]
     for el in elements:
         for flag in ("shear_effects", "rotary_inertia"):
@@ -244,17 +256,29 @@ def build_shaft(ross: RossData, name: str, opts: Options) -> tuple[Shaft, dict, 
                     f"({flag}={first[flag]}); jaxrotor sets {flag} for the whole shaft. Give "
                     f"every ROSS element the same flags."
                 )
-    mats = {k: np.array([el["material"][k] for el in elements]) for k in ("rho", "E", "G")}
-    mats = {k: (float(v[0]) if np.all(v == v[0]) else v) for k, v in mats.items()}
-    shaft = Shaft(
-        name,
-        lengths=np.array([el["L"] for el in elements]),
-        outer_diameters=np.array([el["d_o"] for el in elements]),
-        inner_diameters=np.array([el["d_i"] for el in elements]),
-        material=Material(**mats),
-        shear=first["shear_effects"],
-        rotary_inertia=first["rotary_inertia"],
-    )
+    shafts = []
+    ends = [start - 1 for _, start in segs[1:]] + [n_el]  # the coupling slots, then the end
+    for (part, start), end in zip(segs, ends, strict=True):
+        els = [el for el in elements if start <= node_number(el["n"], el["owner"]) < end]
+        mats = {k: np.array([el["material"][k] for el in els]) for k in ("rho", "E", "G")}
+        mats = {k: (float(v[0]) if np.all(v == v[0]) else v) for k, v in mats.items()}
+        shafts.append(
+            Shaft(
+                part,
+                lengths=np.array([el["L"] for el in els]),
+                outer_diameters=np.array([el["d_o"] for el in els]),
+                inner_diameters=np.array([el["d_i"] for el in els]),
+                material=Material(**mats),
+                shear=first["shear_effects"],
+                rotary_inertia=first["rotary_inertia"],
+            )
+        )
+    if len(segs) > 1:
+        assumptions.append(
+            f"split at its coupling{'s' if len(segs) > 2 else ''} into the shafts "
+            f"{', '.join(repr(p) for p, _ in segs)} (first ROSS nodes "
+            f"{', '.join(str(n) for _, n in segs)}), which turn as one."
+        )
 
     ctx = RossContext(
         name,
@@ -263,6 +287,7 @@ def build_shaft(ross: RossData, name: str, opts: Options) -> tuple[Shaft, dict, 
         assumptions,
         interpolation=opts.interpolation,
         extrapolate=opts.extrapolate,
+        segments=segs if len(segs) > 1 else (),
     )
     # each kind's components: those its own hooks build, then those built for it elsewhere
     # (the lumped layers, other kinds' hooks), in the order they were made
@@ -283,7 +308,26 @@ def build_shaft(ross: RossData, name: str, opts: Options) -> tuple[Shaft, dict, 
                             f"registered element kind."
                         )
                     (own if k is kind else extra)[k.name].append(item)
-    return shaft, {k.name: own[k.name] + extra[k.name] for k in kinds()}, ctx
+    return shafts, {k.name: own[k.name] + extra[k.name] for k in kinds()}, ctx
+
+
+def on_segments(items: list, ctxs: Sequence[RossContext]) -> list:
+    """``items`` with each node reference ``(shaft, ROSS node)`` to a rotor split at its
+    couplings moved to the jaxrotor shaft and node (``RossContext.node_at``). The first shaft
+    of a rotor keeps the rotor's name and ROSS's node numbers, so references already made to
+    the split shafts (the couplings') are left as they are."""
+    split = {c.shaft: c for c in ctxs if c.segments}
+    if not split:
+        return list(items)
+    out = []
+    for it in items:
+        kind, changes = kind_of(it), {}
+        for sfield, nfield in kind.nodes:
+            ctx = split.get(getattr(it, sfield))
+            if ctx is not None:
+                changes[sfield], changes[nfield] = ctx.node_at(int(getattr(it, nfield)))
+        out.append(replace(it, **changes) if changes else it)
+    return out
 
 
 def _model(name, system, datas, assumptions, p, source, single) -> Model:

@@ -29,6 +29,10 @@ class RossData(NamedTuple):
         """The records of the elements ``hook`` claimed, in ROSS order."""
         return [rec for h, rec in self.elements if h is hook]
 
+    def slots(self) -> list[dict]:
+        """The records of the elements in shaft-element slots (``RossHook.shaft_slot``)."""
+        return [rec for h, rec in self.elements if h.shaft_slot]
+
 
 def hooks() -> tuple[RossHook, ...]:
     """The ROSS hooks of the registered kinds, in registry order."""
@@ -127,12 +131,19 @@ def from_object(rotor: Any) -> RossData:
 
     shafts, elements = [], []
     for el in rotor.shaft_elements:
-        if type(el).__name__ != "ShaftElement":
+        cls = type(el).__name__
+        if cls == "ShaftElement":
+            shafts.append(shaft_record(getter(el), owner(el), cls))
+            continue
+        # a ShaftElement subclass in the shaft's slots (a CouplingElement): a slot hook's
+        hook = claim(class_names(el), lambda k, el=el: hasattr(el, k))
+        if hook is None or not hook.shaft_slot:
+            slots = [h.description for h in hooks() if h.shaft_slot]
             raise ValueError(
-                f"{owner(el)}: jaxrotor has no equivalent of a ROSS {type(el).__name__}; only "
-                f"plain ShaftElements are imported."
+                f"{owner(el)}: jaxrotor has no equivalent of a ROSS {cls}; of the shaft "
+                f"elements it imports plain ShaftElements and {', '.join(slots) or 'nothing else'}."
             )
-        shafts.append(shaft_record(getter(el), owner(el), "ShaftElement"))
+        elements.append((hook, hook.record(getter(el), owner(el), cls)))
     for collection in COLLECTIONS:
         for el in getattr(rotor, collection, None) or []:
             cls = type(el).__name__

@@ -38,11 +38,20 @@ def shaft_elements(
         el = {**el, "d_o": 0.5 * (el["odl"] + el["odr"]), "d_i": 0.5 * (el["idl"] + el["idr"])}
         groups[node_number(el["n"], el["owner"])].append(el)
     ns = sorted(groups)
-    if ns != list(range(len(ns))):
-        missing = sorted(set(range(max(ns) + 1)) - set(ns))
+    slots = slot_numbers(ross)
+    both = sorted(set(ns) & set(slots))
+    if both:
+        rec = next(r for r in ross.slots() if node_number(r["n"], r["owner"]) == both[0])
+        raise ValueError(
+            f"{rec['owner']}: a shaft element has the same n={both[0]}; a coupling takes the "
+            f"place of a shaft element between nodes n and n + 1."
+        )
+    every = sorted([*ns, *slots])
+    if every != list(range(len(every))):
+        missing = sorted(set(range(max(every) + 1)) - set(every))
         raise ValueError(
             f"{ross.source}: shaft elements must be numbered n = 0, 1, 2, ... without gaps along "
-            f"one shaft; n = {missing[:5]} are missing (got n = {ns[0]}..{ns[-1]})."
+            f"one shaft; n = {missing[:5]} are missing (got n = {every[0]}..{every[-1]})."
         )
     if n_tapered:
         assumptions.append(
@@ -82,6 +91,36 @@ def shaft_elements(
             f"mass-only layers lumped half at each end node as disks (layers='lump')."
         )
     return elements, {n: tuple(float(x) for x in v) for n, v in lumps.items()}
+
+
+def slot_numbers(ross: RossData) -> list[int]:
+    """The ``n`` of the elements in shaft-element slots (couplings), sorted; each once."""
+    slots = sorted(node_number(r["n"], r["owner"]) for r in ross.slots())
+    for a, b in zip(slots, slots[1:], strict=False):
+        if a == b:
+            raise ValueError(f"{ross.source}: two couplings share the shaft-element slot n={a}.")
+    return slots
+
+
+def segments(ross: RossData, name: str, n_slots: int) -> tuple[tuple[str, int], ...]:
+    """Where the couplings split a ROSS rotor (``RossContext.segments``): ``(shaft name, first
+    ROSS node)`` of each jaxrotor shaft, ``name`` then ``name_1``, ``name_2``, ... A coupling in
+    slot ``c`` ends one shaft at node ``c`` and starts the next at node ``c + 1``; each shaft
+    needs at least one shaft element."""
+    out, start = [(name, 0)], 0
+    for c in slot_numbers(ross):
+        if c == start or c == n_slots - 1:
+            side = "before" if c == start else "after"
+            raise ValueError(
+                f"{ross.source}: the coupling in shaft-element slot n={c} has no shaft element "
+                f"{side} it (nodes {c} and {c + 1}); jaxrotor's shafts have at least one element, "
+                f"so a coupling joins two shafts of one or more elements each. Model a hub with "
+                f"no shaft beyond it as the coupling's mass on the other side, or add a short "
+                f"shaft element in ROSS."
+            )
+        start = c + 1
+        out.append((f"{name}_{len(out)}", start))
+    return tuple(out)
 
 
 def _check_shaft_element(el: dict, shear_coefficient: str) -> None:
