@@ -12,7 +12,12 @@ entry to ``MATRIX_EPS`` of the largest entry (tests/test_ross.py: closed-form el
 (``k r_b1 r_b2``, ``k cos(psi) r_b``) with ``cos(psi)`` from different formulas (1 ulp). The
 eigenvalues then differ by the first-order perturbation ``kappa_i ||dA||`` of the state matrix
 (``kappa_i``: the eigenvalue's condition number, from its left and right eigenvectors) plus the
-rounding of the two backward-stable eigen-solves; the responses by ``cond(D) (dD / D + n EPS)``.
+rounding of the two backward-stable eigen-solves; the responses by ``cond(D) (dD / D + n EPS)``
+(plus jaxrotor's own error estimate where its solve is compared with ROSS's).
+
+A driven-shaft unbalance is compared with ROSS's frequency-domain solve at the driven shaft's
+frequency (``transfer_matrix``), not with ROSS's ``run_unbalance_response``, which excites a
+driven rotor's node at the driving frequency (docs/ross.md; shown by the last test).
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import EPS, eigenvalue_error_bound, within
+from helpers import EPS, SCE_FACTOR, eigenvalue_error_bound, within
 
 import jaxrotor as jr
 from jaxrotor.elements.gear import TOOTH_RATIO_RTOL
@@ -163,3 +168,66 @@ def test_driving_shaft_unbalance_response_matches_ross(from_files):
         err = np.abs(z[i] - zr[i]).max()
         within(err, bound, f"two-shaft response at {w}")
         assert err <= 1e-9 * np.abs(zr[i]).max()
+
+
+def _ross_driven_force(system: jr.System, w_t: float) -> np.ndarray:
+    """The turbine unbalance's force as ROSS's stored references apply it (see below)."""
+    u = REF["driven_unbalance"]
+    f = np.zeros(system.n_dof, dtype=complex)
+    iu, iv = system.dof("turbine", u["node"], "u"), system.dof("turbine", u["node"], "v")
+    f[iu], f[iv] = u["magnitude"] * w_t**2 * np.exp(1j * u["phase"]) * np.array([1.0, -1j])
+    return f
+
+
+def test_driven_shaft_unbalance_response_matches_ross(from_files):
+    """A turbine (driven, counter-rotating) unbalance: its force turns with the turbine at
+    ``w_t = 14.26 w`` about -Z, ``Re(m w_t^2 e^{-i phi} [1, i] e^{i w_t t})``; ROSS's own
+    frequency-domain solve of it, ``transfer_matrix(speed=w, frequency=w_t) @ f``
+    (tests/data/make_ross_two_shaft.py), is jaxrotor's turbine harmonic after the twist sign.
+    jaxrotor's amplitude convention (``Response.amplitudes``: ``Re(Z e^{i w_t t})``) is ROSS's,
+    so no conjugation."""
+    system = from_files.system
+    speeds = np.array(REF["response_speeds"])
+    u = REF["driven_unbalance"]
+    resp = jr.unbalance_response(
+        system, [jr.Unbalance("turbine", u["node"], u["magnitude"], u["phase"])], speeds
+    )
+    z = np.asarray(resp.amplitudes)  # (speeds, harmonics: generator, turbine, n_dof)
+    assert np.all(z[:, 0] == 0)  # the generator's harmonic carries nothing
+    zr = np.array([[complex(*x) for x in row] for row in REF["driven_response"]])
+    zr = zr * _twist_sign(system)
+    ratio = abs(float(np.asarray(system.speed_ratios())[1]))
+    for i, w in enumerate(speeds):
+        w_t = ratio * w
+        mats = jr.assemble(system, w)
+        d = np.asarray(mats.K) - w_t**2 * np.asarray(mats.M)
+        d = d + 1j * w_t * np.asarray(mats.C + mats.G)  # G at the train's speed w
+        # Error model: ROSS's LU solve of its D (equal to ours to MATRIX_EPS) errs by
+        # cond(D) (MATRIX_EPS + n EPS) of the largest amplitude; jaxrotor's solve by its own
+        # error estimate (SCE_FACTOR times it bounds the lateral error, tests/helpers.py)
+        e_ours = SCE_FACTOR * float(np.asarray(resp.error_estimate)[i, 1])
+        scale = np.abs(zr[i]).max()
+        bound = (np.linalg.cond(d) * (MATRIX_EPS + d.shape[0] * EPS) + e_ours) * scale
+        within(np.abs(z[i, 1] - zr[i]).max(), bound, f"turbine unbalance at {w}")
+
+
+def test_rosss_run_unbalance_response_of_a_driven_shaft(from_files):
+    """What ROSS 2.3.0's ``run_unbalance_response`` returns for the same turbine node: the force
+    ``m w_t^2 e^{i phi} [1, -i]`` (a forward whirl about +Z) applied at the *driving* frequency
+    ``w``, the solve of ``D(w)``; that is not the turbine's unbalance (docs/ross.md), whose
+    response (previous test) differs from it at every speed by more than its own size."""
+    system = from_files.system
+    speeds = np.array(REF["response_speeds"])
+    api = np.array([[complex(*x) for x in row] for row in REF["driven_run_unbalance_response"]])
+    api = api * _twist_sign(system)
+    phys = np.array([[complex(*x) for x in row] for row in REF["driven_response"]])
+    phys = phys * _twist_sign(system)
+    ratio = abs(float(np.asarray(system.speed_ratios())[1]))
+    for i, w in enumerate(speeds):
+        mats = jr.assemble(system, w)
+        d = np.asarray(mats.K) - w**2 * np.asarray(mats.M) + 1j * w * np.asarray(mats.C + mats.G)
+        x = np.linalg.solve(d, _ross_driven_force(system, ratio * w))
+        # Error model: as above, both solves of D(w) (numpy's and ROSS's LU)
+        bound = np.linalg.cond(d) * (MATRIX_EPS + 2 * d.shape[0] * EPS) * np.abs(api[i]).max()
+        within(np.abs(x - api[i]).max(), bound, f"ROSS's driven unbalance at {w}")
+        assert np.abs(phys[i] - api[i]).max() > np.abs(phys[i]).max() / 2

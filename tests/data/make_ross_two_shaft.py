@@ -4,8 +4,18 @@ fixtures of tests/test_ross_gears.py: each rotor's own ``Rotor.save`` file
 train (``ross_two_shaft.json``): the mesh data ``ross.MultiRotor`` was given, the dense
 eigenvalues (``Rotor._eigen(speed, sparse=False)``, the non-axial ones with Im > 0), ROSS's
 whirl labels of those modes (``run_modal(...).shapes[i].whirl``) with each node's orbit
-(``kappa``, ``major_axis``), and the unbalance response of a driving-shaft unbalance
-(``run_unbalance_response``).
+(``kappa``, ``major_axis``), the unbalance response of a driving-shaft unbalance
+(``run_unbalance_response``) and of a driven-shaft (turbine, pinion) unbalance.
+
+The driven-shaft unbalance. Its force turns with the turbine, at ``w_t = gear_ratio w`` about
+-Z: ``f = m w_t^2 [cos(phi - w_t t), sin(phi - w_t t)] = Re(m w_t^2 e^{-i phi} [1, i]
+e^{i w_t t})`` (``phi``: its angle at t = 0 from +X towards +Y, as ROSS's ``phase``). Its
+response is ROSS's own frequency-domain solve at that frequency with the train at speed ``w``,
+``Rotor.transfer_matrix(speed=w, frequency=w_t) @ f`` (``driven_response``). ROSS's
+``run_unbalance_response`` of the same node is stored too (``driven_run_unbalance_response``):
+ROSS 2.3.0 gives that force the magnitude ``m w_t^2`` but applies it at the driving frequency
+``w`` and turning about +Z (``MultiRotor._unbalance_force`` scales only the magnitude;
+``run_forced_response`` solves every force at ``w``), which is not the turbine's unbalance.
 
 Run from the repository root with ROSS installed::
 
@@ -27,6 +37,7 @@ SPEEDS_MODAL = [0.0, 400.0]
 N_MODES = 12
 UNBALANCE = dict(node=2, magnitude=1e-3, phase=0.3)
 SPEEDS_RESPONSE = [50.0, 200.0, 600.0]
+DRIVEN_UNBALANCE = dict(node=3, magnitude=1e-4, phase=0.3)  # node on the turbine's numbering
 
 
 def _modes(rotor, speed):
@@ -105,6 +116,25 @@ def main() -> None:
         # (speeds, DOFs without z), ROSS's DOF order and twist sign
         "response": [[[float(z.real), float(z.imag)] for z in resp[keep, j]] for j in range(3)],
     }
+    u = DRIVEN_UNBALANCE
+    node = u["node"] + d_node  # ROSS's global node of the turbine's node
+    ratio = float(rotor.mesh.gear_ratio)
+    driven, ross_api = [], []
+    for w in SPEEDS_RESPONSE:
+        w_t = ratio * w
+        force = np.zeros(rotor.ndof, dtype=complex)
+        force[6 * node : 6 * node + 2] = (
+            u["magnitude"] * w_t**2 * np.exp(-1j * u["phase"]) * (np.array([1.0, 1j]))
+        )
+        driven.append(rotor.transfer_matrix(speed=w, frequency=w_t) @ force)
+    api = rotor.run_unbalance_response(
+        node, u["magnitude"], u["phase"], frequency=SPEEDS_RESPONSE
+    ).forced_resp
+    for j in range(len(SPEEDS_RESPONSE)):
+        ross_api.append([[float(z.real), float(z.imag)] for z in api[keep, j]])
+    out["driven_unbalance"] = u
+    out["driven_response"] = [[[float(z.real), float(z.imag)] for z in x[keep]] for x in driven]
+    out["driven_run_unbalance_response"] = ross_api
     path = HERE / "ross_two_shaft.json"
     path.write_text(json.dumps(out, indent=1) + "\n")
     print(f"wrote {path} and the two rotors' files")
