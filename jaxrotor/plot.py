@@ -176,10 +176,26 @@ def orbit_grid(
 
 
 def campbell_diagram(
-    camp: Campbell, shaft_names: Sequence[str], criticals: Sequence[CriticalSpeed] = ()
+    camp: Campbell,
+    shaft_names: Sequence[str],
+    criticals: Sequence[CriticalSpeed] = (),
+    *,
+    whirl_frame: str = "shaft",
 ) -> Figure:
     """Damped natural frequencies (cpm) against driver speed, whirl and torsion marked, with the
-    1x running-speed line of every shaft."""
+    1x running-speed line of every shaft.
+
+    ``whirl_frame``: ``"shaft"`` (default) marks forward/backward against each shaft's own spin
+    (``Campbell.whirl``); ``"global"`` against the global +Z axis (``Campbell.whirl_global``,
+    ROSS's view: a counter-rotating shaft's forward whirl shows as backward)."""
+    if whirl_frame not in ("shaft", "global"):
+        raise ValueError(f"whirl_frame={whirl_frame!r}: choose 'shaft' or 'global'.")
+    whirl = camp.whirl if whirl_frame == "shaft" else camp.whirl_global
+    if whirl is None:
+        raise ValueError(
+            "whirl_frame='global': this Campbell has no whirl_global; compute it with "
+            "jaxrotor.campbell."
+        )
     plt = lazy_pyplot()
     fig, ax = plt.subplots(figsize=(8, 5))
     rpm = units.rad_s_to_rpm(camp.speeds)
@@ -190,8 +206,8 @@ def campbell_diagram(
         lateral = ~tors & np.isfinite(f[:, j])
         ax.plot(rpm[tors], f[tors, j], "s", ms=3, color="C3")
         for sel, style in (
-            (lateral & (camp.whirl[:, j] > 0), "^"),
-            (lateral & (camp.whirl[:, j] < 0), "v"),
+            (lateral & (whirl[:, j] > 0), "^"),
+            (lateral & (whirl[:, j] < 0), "v"),
         ):
             ax.plot(rpm[sel], f[sel, j], style, ms=3, color="C0")
         ax.plot(rpm, f[:, j], color="0.7", lw=0.5, zorder=0)
@@ -205,8 +221,9 @@ def campbell_diagram(
         )
     for c in criticals:
         ax.plot(units.rad_s_to_rpm(c.speed), units.rad_s_to_rpm(c.shaft_speed), "ko", mfc="none")
-    ax.plot([], [], "^", color="C0", label="forward (lateral)")
-    ax.plot([], [], "v", color="C0", label="backward (lateral)")
+    frame = "" if whirl_frame == "shaft" else ", about +Z"
+    ax.plot([], [], "^", color="C0", label=f"forward (lateral{frame})")
+    ax.plot([], [], "v", color="C0", label=f"backward (lateral{frame})")
     ax.plot([], [], "s", color="C3", label="torsional")
     top = np.nanmax(f) if np.isfinite(np.nanmax(f)) else 1.0
     ax.set(

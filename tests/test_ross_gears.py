@@ -231,3 +231,42 @@ def test_rosss_run_unbalance_response_of_a_driven_shaft(from_files):
         bound = np.linalg.cond(d) * (MATRIX_EPS + 2 * d.shape[0] * EPS) * np.abs(api[i]).max()
         within(np.abs(x - api[i]).max(), bound, f"ROSS's driven unbalance at {w}")
         assert np.abs(phys[i] - api[i]).max() > np.abs(phys[i]).max() / 2
+
+
+def test_campbell_whirl_in_rosss_frame(from_files):
+    """``Campbell.whirl_global`` is ROSS's whirl where ROSS decides it (Forward / Backward) and
+    the global-frame whirl of ``modal`` at every speed; ``Campbell.whirl`` (the default, each
+    shaft against its own spin) is ``Modes.whirl``. ``plot.campbell_diagram(whirl_frame=
+    "global")`` marks the modes by ``whirl_global``."""
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    from jaxrotor import plot
+
+    speeds = [0.0, 400.0]
+    n = len(REF["modal"]["400.0"]["whirl"])
+    camp = jr.campbell(from_files.system, speeds, n_modes=n)
+    sign = {"Forward": 1, "Backward": -1}
+    for i, w in enumerate(speeds):
+        modes = jr.modal(from_files.system, w, n_modes=n)
+        np.testing.assert_array_equal(camp.whirl_global[i], modes.whirl_global)
+        np.testing.assert_array_equal(camp.whirl[i], modes.whirl)
+        labels = REF["modal"][repr(w)]["whirl"]
+        for j, label in enumerate(labels):
+            if label in sign:  # one Backward mode at 400 rad/s; ROSS calls the rest Mixed
+                assert camp.whirl_global[i, j] == sign[label], (w, j)
+    lateral = camp.torsional_share <= 0.5
+    backward = [np.sum(lateral & (w < 0)) for w in (camp.whirl, camp.whirl_global)]
+    assert backward[0] != backward[1]  # the frames differ on this train's lateral modes
+
+    def marked(fig, marker):
+        return sum(
+            len(line.get_xdata()) for line in fig.axes[0].lines if line.get_marker() == marker
+        )
+
+    names = [s.name for s in from_files.system.shafts]
+    for frame, whirl in (("shaft", camp.whirl), ("global", camp.whirl_global)):
+        fig = plot.campbell_diagram(camp, names, whirl_frame=frame)
+        assert marked(fig, "v") == np.sum(lateral & (whirl < 0)), frame
+        matplotlib.pyplot.close(fig)
+    with pytest.raises(ValueError, match="whirl_frame"):
+        plot.campbell_diagram(camp, names, whirl_frame="ross")

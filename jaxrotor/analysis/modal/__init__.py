@@ -41,7 +41,8 @@ lateral-torsional coupling, so the shares below add up exactly):
   ``whirl`` = +1 if it exceeds 0.5, -1 if not, and 0 for a mode with no lateral motion
   (lateral share below 1e-9: a pure torsional mode has no whirl direction). ROSS judges whirl
   against the global frame instead: ``forward_share_global`` (every shaft's forward part taken
-  about +Z) and ``whirl_global`` give that view (docs/ross.md).
+  about +Z) and ``whirl_global`` give that view (docs/ross.md), in ``Modes`` and ``Campbell``
+  alike (``jaxrotor.plot.campbell_diagram(whirl_frame="global")`` draws it).
 
 Campbell tracking (``campbell(..., track=True)``): consecutive speeds are matched by the
 mass-weighted modal assurance criterion ``MAC_jk = |phi_j^H M psi_k|^2 / (phi_j^H M phi_j

@@ -43,6 +43,10 @@ class Campbell(NamedTuple):
     column holds no mode, or a mode new to the column); ``None`` without tracking.
     ``frequency_rule`` and ``element_frequencies`` (n_speeds, n_modes): how frequency-dependent
     elements were evaluated, as in ``Modes`` (``None`` without such elements).
+    ``forward_share`` and ``whirl`` judge each shaft's whirl against its own spin;
+    ``forward_share_global`` and ``whirl_global`` against the global +Z axis, as ROSS does (a
+    counter-rotating shaft's forward whirl is backward there; ``Modes.whirl_global``,
+    docs/ross.md). ``jaxrotor.plot.campbell_diagram(whirl_frame=...)`` draws either.
     """
 
     speeds: np.ndarray
@@ -56,6 +60,8 @@ class Campbell(NamedTuple):
     mac: np.ndarray | None = None
     frequency_rule: str | float | None = None
     element_frequencies: np.ndarray | None = None
+    forward_share_global: np.ndarray | None = None
+    whirl_global: np.ndarray | None = None
 
 
 def _track(mac: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -146,7 +152,8 @@ def campbell(
         raise ValueError("campbell: speeds must be a non-empty 1-D grid of driving speeds (rad/s).")
     check_speed_range(system, speeds)
     m = min(int(n_modes), system.n_dof)
-    rows = {k: [] for k in ("lam", "valid", "tors", "fshare", "lat", "finite", "mac", "w")}
+    labels = ("tors", "fshare", "lat", "fshare_global")
+    rows = {k: [] for k in ("lam", "valid", *labels, "finite", "mac", "w")}
     host = Host(system)
     per_mode = host.by_frequency and rule == "mode"
     at = evaluation(host, rule)
@@ -159,13 +166,13 @@ def campbell(
             lam[:k] = r["lam_all"][:k]
             r["lam_all"], r["idx"] = lam, np.arange(m)
             r["valid"] = np.arange(m) < k
-            for key in ("tors", "fshare", "lat", "element_frequencies"):
+            for key in (*labels, "element_frequencies"):
                 r[key] = np.pad(r[key], (0, m - k), constant_values=np.nan)
             r["phi"] = np.pad(r["phi"], ((0, 0), (0, m - k)))
             r["finite"] = True  # solve_per_mode raised otherwise
         else:
             r = solve_host(host, float(sp), mf, bool(damped), m, at)
-        keep = {key: r[key][:m] for key in ("valid", "tors", "fshare", "lat")}
+        keep = {key: r[key][:m] for key in ("valid", *labels)}
         w = r.get("element_frequencies", np.full(m, np.nan if at is None else at))
         keep["w"] = np.pad(w, (0, m - w.size), constant_values=np.nan)
         finite = r.get("finite", np.all(np.isfinite(r["lam_all"])))
@@ -175,7 +182,7 @@ def campbell(
     prev = None
     for start in range(0, speeds.size, _CHUNK):  # the speeds are independent; MAC in order
         for r, shapes in shared_map(one, speeds[start : start + _CHUNK]):
-            for key in ("lam", "valid", "tors", "fshare", "lat", "finite", "w"):
+            for key in ("lam", "valid", *labels, "finite", "w"):
                 rows[key].append(r[key])
             valid = r["valid"]
             if track and prev is not None:
@@ -192,7 +199,7 @@ def campbell(
         raise_non_finite("campbell", speeds[~out["finite"]])
     valid = out["valid"]
     lam = np.where(valid, out["lam"], np.nan + 1j * np.nan)
-    fields = {"tors": out["tors"], "fshare": out["fshare"], "lat": out["lat"], "w": out["w"]}
+    fields = {key: out[key] for key in (*labels, "w")}
     score = None
     if track:
         order, score = _track(out["mac"], valid)
@@ -201,6 +208,7 @@ def campbell(
         fields = {key: take(v) for key, v in fields.items()}
     _, zeta, logdec = damping_measures(lam)
     whirl = np.where(valid, whirl_sign(fields["fshare"], fields["lat"]), 0)
+    whirl_g = np.where(valid, whirl_sign(fields["fshare_global"], fields["lat"]), 0)
     pad = int(n_modes) - m  # more modes asked than the model has DOFs
     widen = lambda a, fill=np.nan: np.pad(  # noqa: E731
         np.where(valid, a, fill), ((0, 0), (0, pad)), constant_values=fill
@@ -217,4 +225,6 @@ def campbell(
         mac=None if score is None else widen(score),
         frequency_rule=describe(host, rule),
         element_frequencies=None if at is None and not per_mode else widen(fields["w"]),
+        forward_share_global=widen(fields["fshare_global"]),
+        whirl_global=widen(whirl_g, 0),
     )
