@@ -709,17 +709,19 @@ def test_coupling_object_equals_file_and_round_trips(rs):
 
 
 def test_coupled_geared_train_through_ross(rs):
-    """motor = coupling = bull gear shaft -> pinion: exported as ``MultiRotor(motor and bull
-    in one ROSS rotor, pinion)`` (the mesh's node numbered on past the coupling), ROSS's own
-    matrices of it equal ours after the twist sign, and it imports back to rounding (the gear
-    radii travel as ROSS's diameters: 4 EPS as in test_multirotor_round_trip_through_ross)."""
+    """motor = coupling = bull gear shaft (``motor_1``) -> pinion: exported as
+    ``MultiRotor(motor and bull gear shaft in one ROSS rotor, pinion)`` (the mesh's node
+    numbered on past the coupling), ROSS's own matrices of it equal ours after the twist sign,
+    and it imports back to rounding (the gear radii travel as ROSS's diameters: 4 EPS as in
+    test_multirotor_round_trip_through_ross)."""
     steel = jr.Material(rho=7800.0, E=2.07e11, G=7.95e10)
     shafts = [
         jr.Shaft(n, lengths=[0.2] * 2, outer_diameters=[d] * 2, material=steel)
-        for n, d in (("motor", 0.08), ("bull", 0.1), ("pinion", 0.05))
+        # named as the import names them, so both systems share one compiled assembly
+        for n, d in (("motor", 0.08), ("motor_1", 0.1), ("pinion", 0.05))
     ]
     mesh = jr.GearMesh(
-        driving_shaft="bull",
+        driving_shaft="motor_1",
         driving_node=1,
         driven_shaft="pinion",
         driven_node=1,
@@ -733,18 +735,18 @@ def test_coupled_geared_train_through_ross(rs):
     hub = dict(mass_a=5.0, Ip_a=0.03, It_a=0.02, mass_b=5.0, Ip_b=0.03, It_b=0.02)
     system = jr.System(
         shafts=shafts,
-        disks=[jr.Disk("bull", 1, 40.0, 1.8, 0.9), jr.Disk("pinion", 1, 2.0, 3e-3, 2e-3)],
+        disks=[jr.Disk("motor_1", 1, 40.0, 1.8, 0.9), jr.Disk("pinion", 1, 2.0, 3e-3, 2e-3)],
         bearings=[
             jr.Bearing(s, n, kxx=1e8, kyy=8e7, cxx=1e3, cyy=1e3)
-            for s in ("motor", "bull", "pinion")
+            for s in ("motor", "motor_1", "pinion")
             for n in (0, 2)
         ],
         gears=[mesh],
-        elements=[jr.Coupling("motor", 2, "bull", 0, kt_x=1e7, kt_y=1e7, kr_z=3e5, **hub)],
+        elements=[jr.Coupling("motor", 2, "motor_1", 0, kt_x=1e7, kt_y=1e7, kr_z=3e5, **hub)],
     )
     rotor = to_ross(system)
     assert type(rotor).__name__ == "MultiRotor"
-    back = from_ross(rotor, shaft_names=["motor", "pinion"])
+    back = from_ross(rotor, shaft_names=["motor", "pinion"], interpolation="linear")
     assert [s.name for s in back.system.shafts] == ["motor", "motor_1", "pinion"]
     np.testing.assert_array_equal(
         np.asarray(system.speed_ratios()), np.asarray(back.system.speed_ratios())

@@ -150,14 +150,25 @@ def test_whirl_in_rosss_frame(from_files):
     assert np.any(modes.whirl != modes.whirl_global)
 
 
-def test_driving_shaft_unbalance_response_matches_ross(from_files):
+@pytest.fixture(scope="module")
+def responses(from_files):
+    """One sweep for both unbalance tests: the generator's unbalance excites harmonic 0 only,
+    the turbine's harmonic 1 only (each shaft's unbalances, its own harmonic)."""
+    u, v = REF["unbalance"], REF["driven_unbalance"]
+    return jr.unbalance_response(
+        from_files.system,
+        [
+            jr.Unbalance("generator", u["node"], u["magnitude"], u["phase"]),
+            jr.Unbalance("turbine", v["node"], v["magnitude"], v["phase"]),
+        ],
+        np.array(REF["response_speeds"]),
+    )
+
+
+def test_driving_shaft_unbalance_response_matches_ross(from_files, responses):
     system = from_files.system
     speeds = np.array(REF["response_speeds"])
-    u = REF["unbalance"]
-    resp = jr.unbalance_response(
-        system, [jr.Unbalance("generator", u["node"], u["magnitude"], u["phase"])], speeds
-    )
-    z = np.asarray(resp.amplitudes)[:, 0]  # (speeds, n_dof)
+    z = np.asarray(responses.amplitudes)[:, 0]  # (speeds, n_dof)
     zr = np.array([[complex(*x) for x in row] for row in REF["response"]]) * _twist_sign(system)
     for i, w in enumerate(speeds):
         mats = jr.assemble(system, w)
@@ -179,7 +190,7 @@ def _ross_driven_force(system: jr.System, w_t: float) -> np.ndarray:
     return f
 
 
-def test_driven_shaft_unbalance_response_matches_ross(from_files):
+def test_driven_shaft_unbalance_response_matches_ross(from_files, responses):
     """A turbine (driven, counter-rotating) unbalance: its force turns with the turbine at
     ``w_t = 14.26 w`` about -Z, ``Re(m w_t^2 e^{-i phi} [1, i] e^{i w_t t})``; ROSS's own
     frequency-domain solve of it, ``transfer_matrix(speed=w, frequency=w_t) @ f``
@@ -188,12 +199,8 @@ def test_driven_shaft_unbalance_response_matches_ross(from_files):
     so no conjugation."""
     system = from_files.system
     speeds = np.array(REF["response_speeds"])
-    u = REF["driven_unbalance"]
-    resp = jr.unbalance_response(
-        system, [jr.Unbalance("turbine", u["node"], u["magnitude"], u["phase"])], speeds
-    )
+    resp = responses
     z = np.asarray(resp.amplitudes)  # (speeds, harmonics: generator, turbine, n_dof)
-    assert np.all(z[:, 0] == 0)  # the generator's harmonic carries nothing
     zr = np.array([[complex(*x) for x in row] for row in REF["driven_response"]])
     zr = zr * _twist_sign(system)
     ratio = abs(float(np.asarray(system.speed_ratios())[1]))
