@@ -20,7 +20,10 @@ This is the element of ROSS's ``CouplingElement`` (ROSS 2.3.0) without its axial
 The two shafts turn at the same speed (``ElementKind.same_speed``): a shaft without a speed of
 its own takes the speed of the shaft it is coupled to, so a motor coupled to a compressor needs
 no ``speed_ratio``; where both have one (``jaxrotor.uncoupled`` gives every shaft its ratio),
-they must agree to ``RATIO_RTOL`` at every analysis (``check_speeds``).
+they must agree to ``RATIO_RTOL`` at every analysis (``check_speeds``). Each shaft keeps its
+own harmonic in ``jaxrotor.unbalance_response`` (``Response.amplitudes``: harmonic k is shaft
+k's), so the unbalances of two coupled shafts give two harmonics at the same frequency, whose
+sum is the response.
 """
 
 from __future__ import annotations
