@@ -12,15 +12,19 @@ tests/test_ross_gears.py.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import EPS, eigenvalue_error_bound, within
+from helpers import EPS, assert_matches_central_difference, eigenvalue_error_bound, within
 
 import jaxrotor as jr
 from jaxrotor import io
+from jaxrotor.assembly import dynamic_stiffness_unjitted
 from jaxrotor.elements.coupling import RATIO_RTOL, coupling_element
 from jaxrotor.io.ross import load_ross_toml
 from jaxrotor.model.system import SpeedPlanError
@@ -142,3 +146,31 @@ def test_coupling_at_the_rotor_end_is_refused(tmp_path):
     path.write_text(text)
     with pytest.raises(ValueError, match="no shaft element before it"):
         load_ross_toml(path)
+
+
+def test_coupling_parameters_are_differentiable():
+    """The coupling's stiffnesses, dampings and hub masses are leaves that reach the dynamic
+    stiffness: ``d/dp Re(v^H D v)`` by ``jax.grad`` against central differences
+    (``helpers.assert_matches_central_difference``; D is linear in each of them, so only the
+    differences' rounding counts: f is a sum of ~n^2 products, noise 64 EPS of |f|, on the
+    scale of the parameter itself)."""
+    system = _pair()
+    (c0,) = system.elements
+    names = ("kt_x", "kr_z", "ct_y", "mass_b", "Ip_a")
+    v = np.cos(np.arange(system.n_dof) * 0.7) + 1j * np.sin(np.arange(system.n_dof) * 0.3)
+
+    @jax.jit
+    def f(p):
+        c = dataclasses.replace(c0, **dict(zip(names, p, strict=True)))
+        d = dynamic_stiffness_unjitted(system.with_items({"coupling": (c,)}), 200.0, 300.0)
+        return jnp.real(jnp.conj(v) @ d @ v)
+
+    p0 = np.array([float(getattr(c0, n)) for n in names])
+    grad = np.asarray(jax.grad(f)(jnp.asarray(p0)))
+    for i, name in enumerate(names):
+        e = np.zeros(len(names))
+        e[i] = 1.0
+        assert_matches_central_difference(
+            grad[i : i + 1], lambda x: np.asarray(f(jnp.asarray(x))), p0, e[None],
+            scale=p0[i], noise=64 * EPS, label=name,
+        )  # fmt: skip
