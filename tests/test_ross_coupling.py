@@ -26,7 +26,7 @@ import jaxrotor as jr
 from jaxrotor import io
 from jaxrotor.assembly import dynamic_stiffness_unjitted
 from jaxrotor.elements.coupling import RATIO_RTOL, coupling_element
-from jaxrotor.io.ross import load_ross_toml
+from jaxrotor.io.ross import load_ross_toml, ross_shaft_order
 from jaxrotor.model.system import SpeedPlanError
 
 MATRIX_EPS = 64 * EPS  # as tests/test_ross.py
@@ -174,3 +174,12 @@ def test_coupling_parameters_are_differentiable():
             grad[i : i + 1], lambda x: np.asarray(f(jnp.asarray(x))), p0, e[None],
             scale=p0[i], noise=64 * EPS, label=name,
         )  # fmt: skip
+
+
+def test_export_order_and_what_ross_cannot_couple():
+    """``to_ross`` puts shafts coupled end to start in one ROSS rotor (``ross_shaft_order``);
+    a coupling elsewhere has no ROSS equivalent (ROSS's joins consecutive nodes of a rotor)."""
+    assert ross_shaft_order(_pair()) == ["motor", "pump"]
+    mid = _pair(jr.Coupling("motor", 1, "pump", 0, kt_x=1e7))
+    with pytest.raises(ValueError, match="last node of one shaft to the first node of another"):
+        ross_shaft_order(mid)
