@@ -11,10 +11,10 @@ from .._validate import is_traced
 
 
 class SpeedPlanError(ValueError):
-    """The shaft speeds of a ``System`` cannot be set from its shafts' ``speed_ratio`` and its
-    gear meshes. ``shaft``: the name of the shaft at fault (a traced or conflicting
-    ``speed_ratio``, or the first shaft left without a speed), or None; ``gear``: the index of
-    the gear mesh at fault (in ``System.gears``), or None."""
+    """The shaft speeds of a ``System`` cannot be set from its shafts' ``speed_ratio``, its
+    gear meshes and its couplings. ``shaft``: the name of the shaft at fault (a traced or
+    conflicting ``speed_ratio``, or the first shaft left without a speed), or None; ``gear``: the
+    index of the gear mesh at fault (in ``System.gears``), or None."""
 
     def __init__(self, message: str, *, shaft: str | None = None, gear: int | None = None) -> None:
         super().__init__(message)
