@@ -12,7 +12,12 @@ entry to ``MATRIX_EPS`` of the largest entry (tests/test_ross.py: closed-form el
 (``k r_b1 r_b2``, ``k cos(psi) r_b``) with ``cos(psi)`` from different formulas (1 ulp). The
 eigenvalues then differ by the first-order perturbation ``kappa_i ||dA||`` of the state matrix
 (``kappa_i``: the eigenvalue's condition number, from its left and right eigenvectors) plus the
-rounding of the two backward-stable eigen-solves; the responses by ``cond(D) (dD / D + n EPS)``.
+rounding of the two backward-stable eigen-solves; the responses by ``cond(D) (dD / D + n EPS)``
+(plus jaxrotor's own error estimate where its solve is compared with ROSS's).
+
+A driven-shaft unbalance is compared with ROSS's frequency-domain solve at the driven shaft's
+frequency (``transfer_matrix``), not with ROSS's ``run_unbalance_response``, which excites a
+driven rotor's node at the driving frequency (docs/ross.md; shown by the last test).
 """
 
 from __future__ import annotations
@@ -22,8 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import scipy.linalg
-from helpers import EPS, within
+from helpers import EPS, SCE_FACTOR, eigenvalue_error_bound, within
 
 import jaxrotor as jr
 from jaxrotor.elements.gear import TOOTH_RATIO_RTOL
@@ -116,43 +120,6 @@ def _twist_sign(system: jr.System) -> np.ndarray:
     return np.where(system.dof_mask("torsional"), spin, 1.0)
 
 
-def _sqrt_diag(x: np.ndarray) -> np.ndarray:
-    d = np.sqrt(np.abs(np.diag(x)))
-    return np.outer(d, d)
-
-
-def eigenvalue_error_bound(system: jr.System, speed: float, lam: np.ndarray) -> np.ndarray:
-    """First-order relative error of each eigenvalue ``lam`` of the quadratic eigenproblem
-    ``(l^2 M + l D + K) x = 0`` (``D = C + G``) when every matrix entry errs by ``eta`` of its
-    terms, as the two codes' matrices and eigen-solves do: ``|dl| <= eta |y|^T (|l|^2 E_M +
-    |l| E_D + E_K) |x| / |y^H (2 l M + D) x|`` (first-order perturbation of a simple
-    eigenvalue; Tisseur, Linear Algebra Appl. 309 (2000) 339-361), with ``E_X = |X| +
-    sqrt(X_ii X_jj)``: an entry's terms are its element contributions, bounded by the diagonal
-    ones of the PSD element matrices (Cauchy-Schwarz), which add without cancellation; the
-    gyroscopic terms are at most ``2 Omega_s sqrt(M_ii M_jj)`` (rotary inertia, ``Omega_s``
-    the fastest shaft's speed). ``eta =
-    MATRIX_EPS + 2 n EPS`` (the matrices' difference, each eigen-solve's backward error)."""
-    m = jr.assemble(system, speed)
-    mm, kk, cc, gg = (np.asarray(x) for x in (m.M, m.K, m.C, m.G))
-    dd = cc + gg
-    n = mm.shape[0]
-    a = np.block(
-        [[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(mm, kk), -np.linalg.solve(mm, dd)]]
-    )
-    w, vl, vr = scipy.linalg.eig(a, left=True)
-    e_m, e_k = np.abs(mm) + _sqrt_diag(mm), np.abs(kk) + _sqrt_diag(kk)
-    spin = abs(speed) * np.abs(np.asarray(system.speed_ratios())).max()  # the fastest shaft
-    e_d = np.abs(dd) + _sqrt_diag(cc) + 2 * spin * _sqrt_diag(mm)
-    eta = MATRIX_EPS + 2 * 2 * n * EPS
-    out = []
-    for e in lam:
-        i = int(np.argmin(np.abs(w - e)))
-        x, y = vr[:n, i], np.linalg.solve(mm, vl[n:, i])  # QEP left vector from A's
-        num = np.abs(y) @ ((abs(e) ** 2 * e_m + abs(e) * e_d + e_k) @ np.abs(x))
-        out.append(eta * num / abs(y.conj() @ ((2 * e * mm + dd) @ x)) / abs(e))
-    return np.array(out)
-
-
 def test_files_give_rosss_speed_ratio(from_files):
     assert np.asarray(from_files.system.speed_ratios())[1] == -REF["mesh"]["gear_ratio"]
 
@@ -162,7 +129,8 @@ def test_eigenvalues_match_ross(from_files, speed):
     ref = np.array([complex(*e) for e in REF["modal"][speed]["eigenvalues"]])
     modes = jr.modal(from_files.system, float(speed), n_modes=ref.size)
     rel = np.abs(modes.eigenvalues - ref) / np.abs(ref)
-    within(rel, eigenvalue_error_bound(from_files.system, float(speed), ref), f"eig {speed}")
+    bound = eigenvalue_error_bound(from_files.system, float(speed), ref, MATRIX_EPS)
+    within(rel, bound, f"eig {speed}")
     assert np.max(rel) < 1e-9
 
 
@@ -182,14 +150,25 @@ def test_whirl_in_rosss_frame(from_files):
     assert np.any(modes.whirl != modes.whirl_global)
 
 
-def test_driving_shaft_unbalance_response_matches_ross(from_files):
+@pytest.fixture(scope="module")
+def responses(from_files):
+    """One sweep for both unbalance tests: the generator's unbalance excites harmonic 0 only,
+    the turbine's harmonic 1 only (each shaft's unbalances, its own harmonic)."""
+    u, v = REF["unbalance"], REF["driven_unbalance"]
+    return jr.unbalance_response(
+        from_files.system,
+        [
+            jr.Unbalance("generator", u["node"], u["magnitude"], u["phase"]),
+            jr.Unbalance("turbine", v["node"], v["magnitude"], v["phase"]),
+        ],
+        np.array(REF["response_speeds"]),
+    )
+
+
+def test_driving_shaft_unbalance_response_matches_ross(from_files, responses):
     system = from_files.system
     speeds = np.array(REF["response_speeds"])
-    u = REF["unbalance"]
-    resp = jr.unbalance_response(
-        system, [jr.Unbalance("generator", u["node"], u["magnitude"], u["phase"])], speeds
-    )
-    z = np.asarray(resp.amplitudes)[:, 0]  # (speeds, n_dof)
+    z = np.asarray(responses.amplitudes)[:, 0]  # (speeds, n_dof)
     zr = np.array([[complex(*x) for x in row] for row in REF["response"]]) * _twist_sign(system)
     for i, w in enumerate(speeds):
         mats = jr.assemble(system, w)
@@ -200,3 +179,101 @@ def test_driving_shaft_unbalance_response_matches_ross(from_files):
         err = np.abs(z[i] - zr[i]).max()
         within(err, bound, f"two-shaft response at {w}")
         assert err <= 1e-9 * np.abs(zr[i]).max()
+
+
+def _ross_driven_force(system: jr.System, w_t: float) -> np.ndarray:
+    """The turbine unbalance's force as ROSS's stored references apply it (see below)."""
+    u = REF["driven_unbalance"]
+    f = np.zeros(system.n_dof, dtype=complex)
+    iu, iv = system.dof("turbine", u["node"], "u"), system.dof("turbine", u["node"], "v")
+    f[iu], f[iv] = u["magnitude"] * w_t**2 * np.exp(1j * u["phase"]) * np.array([1.0, -1j])
+    return f
+
+
+def test_driven_shaft_unbalance_response_matches_ross(from_files, responses):
+    """A turbine (driven, counter-rotating) unbalance: its force turns with the turbine at
+    ``w_t = 14.26 w`` about -Z, ``Re(m w_t^2 e^{-i phi} [1, i] e^{i w_t t})``; ROSS's own
+    frequency-domain solve of it, ``transfer_matrix(speed=w, frequency=w_t) @ f``
+    (tests/data/make_ross_two_shaft.py), is jaxrotor's turbine harmonic after the twist sign.
+    jaxrotor's amplitude convention (``Response.amplitudes``: ``Re(Z e^{i w_t t})``) is ROSS's,
+    so no conjugation."""
+    system = from_files.system
+    speeds = np.array(REF["response_speeds"])
+    resp = responses
+    z = np.asarray(resp.amplitudes)  # (speeds, harmonics: generator, turbine, n_dof)
+    zr = np.array([[complex(*x) for x in row] for row in REF["driven_response"]])
+    zr = zr * _twist_sign(system)
+    ratio = abs(float(np.asarray(system.speed_ratios())[1]))
+    for i, w in enumerate(speeds):
+        w_t = ratio * w
+        mats = jr.assemble(system, w)
+        d = np.asarray(mats.K) - w_t**2 * np.asarray(mats.M)
+        d = d + 1j * w_t * np.asarray(mats.C + mats.G)  # G at the train's speed w
+        # Error model: ROSS's LU solve of its D (equal to ours to MATRIX_EPS) errs by
+        # cond(D) (MATRIX_EPS + n EPS) of the largest amplitude; jaxrotor's solve by its own
+        # error estimate (SCE_FACTOR times it bounds the lateral error, tests/helpers.py)
+        e_ours = SCE_FACTOR * float(np.asarray(resp.error_estimate)[i, 1])
+        scale = np.abs(zr[i]).max()
+        bound = (np.linalg.cond(d) * (MATRIX_EPS + d.shape[0] * EPS) + e_ours) * scale
+        within(np.abs(z[i, 1] - zr[i]).max(), bound, f"turbine unbalance at {w}")
+
+
+def test_rosss_run_unbalance_response_of_a_driven_shaft(from_files):
+    """What ROSS 2.3.0's ``run_unbalance_response`` returns for the same turbine node: the force
+    ``m w_t^2 e^{i phi} [1, -i]`` (a forward whirl about +Z) applied at the *driving* frequency
+    ``w``, the solve of ``D(w)``; that is not the turbine's unbalance (docs/ross.md), whose
+    response (previous test) differs from it at every speed by more than its own size."""
+    system = from_files.system
+    speeds = np.array(REF["response_speeds"])
+    api = np.array([[complex(*x) for x in row] for row in REF["driven_run_unbalance_response"]])
+    api = api * _twist_sign(system)
+    phys = np.array([[complex(*x) for x in row] for row in REF["driven_response"]])
+    phys = phys * _twist_sign(system)
+    ratio = abs(float(np.asarray(system.speed_ratios())[1]))
+    for i, w in enumerate(speeds):
+        mats = jr.assemble(system, w)
+        d = np.asarray(mats.K) - w**2 * np.asarray(mats.M) + 1j * w * np.asarray(mats.C + mats.G)
+        x = np.linalg.solve(d, _ross_driven_force(system, ratio * w))
+        # Error model: as above, both solves of D(w) (numpy's and ROSS's LU)
+        bound = np.linalg.cond(d) * (MATRIX_EPS + 2 * d.shape[0] * EPS) * np.abs(api[i]).max()
+        within(np.abs(x - api[i]).max(), bound, f"ROSS's driven unbalance at {w}")
+        assert np.abs(phys[i] - api[i]).max() > np.abs(phys[i]).max() / 2
+
+
+def test_campbell_whirl_in_rosss_frame(from_files):
+    """``Campbell.whirl_global`` is ROSS's whirl where ROSS decides it (Forward / Backward) and
+    the global-frame whirl of ``modal`` at every speed; ``Campbell.whirl`` (the default, each
+    shaft against its own spin) is ``Modes.whirl``. ``plot.campbell_diagram(whirl_frame=
+    "global")`` marks the modes by ``whirl_global``."""
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    from jaxrotor import plot
+
+    speeds = [0.0, 400.0]
+    n = len(REF["modal"]["400.0"]["whirl"])
+    camp = jr.campbell(from_files.system, speeds, n_modes=n)
+    sign = {"Forward": 1, "Backward": -1}
+    for i, w in enumerate(speeds):
+        modes = jr.modal(from_files.system, w, n_modes=n)
+        np.testing.assert_array_equal(camp.whirl_global[i], modes.whirl_global)
+        np.testing.assert_array_equal(camp.whirl[i], modes.whirl)
+        labels = REF["modal"][repr(w)]["whirl"]
+        for j, label in enumerate(labels):
+            if label in sign:  # one Backward mode at 400 rad/s; ROSS calls the rest Mixed
+                assert camp.whirl_global[i, j] == sign[label], (w, j)
+    lateral = camp.torsional_share <= 0.5
+    backward = [np.sum(lateral & (w < 0)) for w in (camp.whirl, camp.whirl_global)]
+    assert backward[0] != backward[1]  # the frames differ on this train's lateral modes
+
+    def marked(fig, marker):
+        return sum(
+            len(line.get_xdata()) for line in fig.axes[0].lines if line.get_marker() == marker
+        )
+
+    names = [s.name for s in from_files.system.shafts]
+    for frame, whirl in (("shaft", camp.whirl), ("global", camp.whirl_global)):
+        fig = plot.campbell_diagram(camp, names, whirl_frame=frame)
+        assert marked(fig, "v") == np.sum(lateral & (whirl < 0)), frame
+        matplotlib.pyplot.close(fig)
+    with pytest.raises(ValueError, match="whirl_frame"):
+        plot.campbell_diagram(camp, names, whirl_frame="ross")
