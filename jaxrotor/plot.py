@@ -247,7 +247,8 @@ def eq26_vs_exact(res: Results) -> Figure:
 def report_figures(res: Results) -> dict[str, Figure]:
     """The figures of a report by file name (without ``.png``): the response curves of every
     shaft with probes, the cross response (several shafts), the orbits at the rated speed, the
-    Campbell diagram and Eq. (26) against the exact maximum (two-harmonic models)."""
+    Campbell diagram and Eq. (26) against the exact maximum (two-harmonic models); with gear
+    excitations, the gear figures (``jaxrotor.report.gear_figures.report_gear_figures``)."""
     shafts = [s.name for s in res.model.system.shafts]
     figs = {}
     for s in shafts:
@@ -260,4 +261,8 @@ def report_figures(res: Results) -> dict[str, Figure]:
     figs["campbell"] = campbell_diagram(res.campbell, shafts, res.criticals)
     if res.eq26_pp:
         figs["eq26_vs_exact"] = eq26_vs_exact(res)
+    if getattr(res, "gears", None) is not None:
+        from .report.gear_figures import report_gear_figures
+
+        figs.update(report_gear_figures(res))
     return figs

@@ -9,10 +9,12 @@ compiles once per structure.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import logging
 import re
 from collections.abc import Callable, Iterator
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -469,6 +471,38 @@ def small_geared_system() -> jr.System:
                 stiffness=8e8,
             )
         ],
+    )
+
+
+#: Tooth counts of ``small_toothed_system``'s mesh (in the ratio of its pitch radii, 0.18/0.05).
+SMALL_TEETH = (72, 20)
+
+
+def small_toothed_system() -> jr.System:
+    """``small_geared_system`` with the tooth counts ``SMALL_TEETH`` on its mesh."""
+    s = small_geared_system()
+    z1, z2 = SMALL_TEETH
+    mesh = dataclasses.replace(s.gears[0], driving_teeth=z1, driven_teeth=z2)
+    return s.replace_components({"gear": (mesh,)})
+
+
+def small_gear_excitations(teeth: int | None = None, torque: float = 1000.0) -> Any:
+    """Gear excitations of ``small_toothed_system`` (the CLI and model-file tests): runouts of
+    20 um (driving gear, 30 deg) and 10 um (driven), a two-harmonic transmission error (1 and
+    0.3 um; ``teeth`` None: the mesh's), a mesh-stiffness variation of 10 % and ``torque``."""
+    from jaxrotor.model.excitations import (
+        GearExcitations,
+        GearRunout,
+        MeshStiffnessVariation,
+        TransmissionError,
+    )
+
+    um, deg = jr.units.um_to_m, jr.units.deg_to_rad
+    return GearExcitations(
+        runouts=(GearRunout(0, "driving", um(20.0), deg(30.0)), GearRunout(0, "driven", um(10.0))),
+        transmission_errors=(TransmissionError(0, teeth, um([1.0, 0.3]), deg([0.0, 45.0])),),
+        torque=torque,
+        variations=(MeshStiffnessVariation(0, None, [8e7], [0.0]),),
     )
 
 

@@ -1,8 +1,9 @@
-"""The command line and the report folder it writes (small geared model, fast settings).
+"""The command line and the report folder it writes (small geared model, fast settings; the
+model carries gear excitations, so the same run also writes their part of the report).
 
 Tolerances: report numbers are the library's values written to JSON with ``repr`` precision and
 read back (exact), scaled by unit conversions (1e-12 covers a few roundings and the report's own
-reductions of the same arrays).
+reductions of the same arrays); the CSV holds 10 significant digits (5e-10 relative).
 """
 
 from __future__ import annotations
@@ -13,16 +14,21 @@ import json
 
 import numpy as np
 import pytest
-from helpers import small_geared_system
+from helpers import SMALL_TEETH, small_gear_excitations, small_toothed_system
 
 import jaxrotor as jr
 from jaxrotor import cli, solve, units
+from jaxrotor.analysis import gear_excitation
 from jaxrotor.io import toml as model_toml
 from jaxrotor.model.case import Model
+from jaxrotor.report import check_out_dir
+
+TORQUE = 1000.0  # N m on the driving gear (the gear excitations' static mesh force)
+N_SPEEDS = 16
 
 
 def _model() -> Model:
-    system = small_geared_system()
+    system = small_toothed_system()
     return Model(
         "small-geared",
         system,
@@ -33,6 +39,7 @@ def _model() -> Model:
         probes=[("driver bearing", "driver", 4), ("pinion end", "pinion", 5)],
         speed_range=(units.rpm_to_rad_s(500.0), units.rpm_to_rad_s(3000.0)),
         rated_speed=units.rpm_to_rad_s(2500.0),
+        gear_excitations=small_gear_excitations(torque=TORQUE),
     )
 
 
@@ -57,6 +64,12 @@ def report(tmp_path_factory):
     assert rc == 0
     (folder / "stdout.txt").write_text(stdout.getvalue())
     return folder / "out" / "small-geared"
+
+
+def test_model_file_holds_the_gear_excitations(report):
+    back = model_toml.load(report.parent.parent / "small.toml")
+    assert model_toml.differences(back, _model()) == []
+    assert back.gear_excitations.transmission_errors[0].teeth == SMALL_TEETH[0]
 
 
 def test_headline_table_printed_before_the_report_path(report):
@@ -179,3 +192,69 @@ def test_sensitivity_command(tmp_path, capsys):
     (probe,) = rep["probes"]
     assert probe["probe"] == "pinion end" and len(probe["top"]) == 3
     assert "pinion end" in capsys.readouterr().out
+
+
+# ------------------------------------------------------------------ the gear excitations
+def test_gear_report_files_and_headline(report):
+    for name in (
+        "gear_response.csv",
+        "gear_campbell.png",
+        "gear_mesh_force_0.png",
+        "gear_bearing_forces.png",
+        "gear_orbits_rated.png",
+    ):
+        assert (report / name).stat().st_size > 0, name
+    md = (report / "report.md").read_text()
+    assert "## Gear excitations" in md and "![gear_mesh_force_0](gear_mesh_force_0.png)" in md
+    assert "mesh 0 stiffness variation k_n = 8e+07 N/m" in md
+    s = json.loads((report / "summary.json").read_text())["gear_excitations"]
+    mesh = s["meshes"]["0"]
+    stdout = (report.parent.parent / "stdout.txt").read_text()
+    line = next(ln for ln in stdout.splitlines() if ln.startswith("gear mesh 0"))
+    assert f"max K_v {mesh['max_dynamic_factor']:.4g}" in line
+    assert f"max dynamic mesh force {mesh['max_dynamic_mesh_force_N']:.4g} N" in line
+    assert "mesh 0 stiffness variation (1 harmonic(s)): not analysed here" in stdout
+    # a later run may replace the folder (gear_response.csv is one of a report's files)
+    check_out_dir(report)
+
+
+def test_gear_report_numbers_are_the_gear_response(report):
+    m = _model()
+    z1 = SMALL_TEETH[0]
+    grid = np.append(np.linspace(*m.speed_range, N_SPEEDS), m.rated_speed)
+    ex = m.gear_excitations
+    resp = jr.gear_response(
+        m.system,
+        grid,
+        unbalances=m.unbalances,
+        runouts=ex.runouts,
+        transmission_errors=ex.transmission_errors,
+    )
+    s = json.loads((report / "summary.json").read_text())["gear_excitations"]
+    # the harmonics: the shafts' 1x (driver 1, pinion 72/20) and 72, 144 x the driver speed
+    ratios = [h["order_of_driver_speed"] for h in s["harmonics"]]
+    assert ratios == [1.0, z1 / SMALL_TEETH[1], z1, 2 * z1]
+    kv = np.asarray(resp.dynamic_factor(TORQUE, throw=False))
+    mesh = s["meshes"]["0"]
+    np.testing.assert_allclose(mesh["max_dynamic_factor"], kv[:-1].max(), rtol=1e-12)
+    np.testing.assert_allclose(mesh["rated"]["dynamic_factor"], kv[-1], rtol=1e-12)
+    margin = np.asarray(resp.contact_margin(TORQUE))
+    np.testing.assert_allclose(mesh["min_contact_margin"], margin[:-1].min(), rtol=1e-12)
+    pp = np.asarray(resp.peak_to_peak("pinion", 5))
+    got = s["probes"]["pinion end"]["max_peak_to_peak_um"]
+    np.testing.assert_allclose(got, units.m_to_um(pp[:-1].max()), rtol=1e-12)
+    # bearing 2 (pinion node 0, diagonal K and C): max_t |(K + i w C) z| in numpy
+    b = m.system.bearings[2]
+    z = np.asarray(resp.response.complex_amplitudes("pinion", 0))  # (S, n_h, 2)
+    w = np.asarray(resp.frequencies)
+    f = np.stack([(b.kxx + 1j * w * b.cxx) * z[..., 0], (b.kyy + 1j * w * b.cyy) * z[..., 1]], -1)
+    ref = np.asarray(
+        gear_excitation.max_radius_grouped(
+            np.stack([f.real, -f.imag], -1), resp.groups, resp.orders
+        )
+    )
+    got = s["bearings"]["bearing 2 (pinion node 0)"]["max_force_N"]
+    np.testing.assert_allclose(got, ref[:-1].max(), rtol=1e-12)
+    data = np.genfromtxt(report / "gear_response.csv", delimiter=",", skip_header=1)
+    assert data.shape[0] == N_SPEEDS
+    np.testing.assert_allclose(data[:, 2], kv[:-1], rtol=5e-10)  # 10 significant digits

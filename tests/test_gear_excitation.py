@@ -33,6 +33,8 @@ signal; per harmonic, times that over the harmonic's own size):
 
 from __future__ import annotations
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -454,7 +456,11 @@ def test_model_file_round_trip_and_errors():
     given = GearExcitations(tuple(ex["runouts"]), tuple(ex["transmission_errors"]), 200.0)
     text = dumps(model) + dumps_gear_excitations(given)
     back_model, back = loads_gear_excitations(text)
-    assert jr.io.toml.differences(model, back_model) == []
+    # the model read back carries them (Model.gear_excitations), and equals the one written
+    assert back_model.gear_excitations == back
+    with_them = dataclasses.replace(model, gear_excitations=given)
+    assert jr.io.toml.differences(with_them, back_model) == []
+    assert jr.io.toml.dumps(with_them) == text
     assert back.torque == 200.0
     for a, b in zip(given.runouts, back.runouts, strict=True):
         assert (a.mesh, a.gear) == (b.mesh, b.gear)

@@ -54,7 +54,7 @@ from .._validate import any_traced, is_traced
 from ..assembly import element_dof_indices
 from ..elements.bearing import BEARING
 from ..elements.gear import GEAR, mesh_vector
-from ..model.excitations import GearRunout, TransmissionError
+from ..model.excitations import GearRunout, TransmissionError, with_mesh_teeth
 from ..model.system import System
 from ..solve import Harmonics, SpeedSolution, grid
 from .grouped_radius import extremes, max_radius_grouped
@@ -79,7 +79,9 @@ def _items(items: Any, cls: type, field: str) -> tuple:
 def check_excitations(
     system: System, runouts: Iterable[GearRunout], transmission_errors: Iterable[TransmissionError]
 ) -> tuple[tuple[GearRunout, ...], tuple[TransmissionError, ...]]:
-    """The runouts and transmission errors as tuples, their mesh indices checked."""
+    """The runouts and transmission errors as tuples, their mesh indices checked and the
+    transmission errors' tooth counts settled against their meshes (``teeth=None``: the
+    mesh's ``driving_teeth``; both given: equal; ``excitations.with_mesh_teeth``)."""
     runouts = _items(runouts, GearRunout, "runouts")
     tes = _items(transmission_errors, TransmissionError, "transmission_errors")
     n = len(system.gears)
@@ -89,7 +91,7 @@ def check_excitations(
                 f"{type(it).__name__}(mesh={it.mesh}): the system has {n} gear mesh(es) "
                 f"(indices 0..{n - 1} of System.gears)."
             )
-    return runouts, tes
+    return runouts, tuple(with_mesh_teeth(system, te) for te in tes)
 
 
 def harmonic_plan(

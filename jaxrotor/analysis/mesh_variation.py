@@ -49,7 +49,7 @@ from .. import solve
 from .._pytree import pytree_dataclass
 from .._validate import any_traced
 from ..assembly import bearing_matrices, combine, constant_matrices, frequency_kinds
-from ..model.excitations import GearRunout, MeshStiffnessVariation
+from ..model.excitations import GearRunout, MeshStiffnessVariation, with_mesh_teeth
 from ..model.system import System
 from ..solve import Dense, dynamic_stiffness, grid, linear_solve, stiffness_bound
 from .gear_excitation import check_excitations, excitation, mesh_data
@@ -258,11 +258,7 @@ def parametric_response(
     if unbalances:
         unbalances = check_unbalances(system, unbalances)
     runouts, _ = check_excitations(system, runouts, ())
-    if variation.mesh >= len(system.gears):
-        raise ValueError(
-            f"MeshStiffnessVariation(mesh={variation.mesh}): the system has "
-            f"{len(system.gears)} gear mesh(es)."
-        )
+    variation = with_mesh_teeth(system, variation)  # the mesh index; teeth=None: the mesh's
     if not (unbalances or runouts):
         raise ValueError("parametric_response: give unbalances or runouts.")
     speeds = grid.check_grid(system, speeds, "parametric_response", traced_ok=False)
@@ -337,6 +333,7 @@ def stability_margin(
     eigenvalues' rounding, ``n eps ||A||``, is far below it)."""
     from ..assembly import assemble
 
+    variation = with_mesh_teeth(system, variation)
     m = mesh_data(system, variation.mesh)  # on the host: no small programs to compile
     h = np.zeros(system.n_dof)
     h[m["idx"]] = np.asarray(m["h"])

@@ -1,6 +1,7 @@
 """Shipped example models. Each module has ``build(**options) -> jaxrotor.model.case.Model``.
 
-``load_example(name)`` builds one by name (``"turbo-chiller"``, ``"jeffcott"``, ``"dual-spool"``);
+``load_example(name)`` builds one by name (``"turbo-chiller"``, ``"turbo-chiller-gears"``,
+``"jeffcott"``, ``"dual-spool"``);
 modules are imported only when asked for.
 """
 
@@ -10,6 +11,7 @@ import importlib
 
 EXAMPLES = {
     "turbo-chiller": "jaxrotor.examples.turbo_chiller",
+    "turbo-chiller-gears": "jaxrotor.examples.turbo_chiller_gears",
     "jeffcott": "jaxrotor.examples.jeffcott",
     "dual-spool": "jaxrotor.examples.dual_spool",
 }

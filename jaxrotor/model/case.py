@@ -13,6 +13,13 @@ import numpy as np
 
 from .._validate import FieldError, float_array, node_index, positive
 from .components import Unbalance
+from .excitations import (
+    GearExcitations,
+    GearRunout,
+    MeshStiffnessVariation,
+    TransmissionError,
+    with_mesh_teeth,
+)
 from .system import System
 
 
@@ -63,6 +70,10 @@ class Model:
       rated_speed: rated driving speed (rad/s) for orbits and single-speed results.
       description: free text.
       assumptions: list of modelling assumptions (data the source does not give).
+      gear_excitations: the gear runouts, transmission errors, mesh-stiffness variations and
+        driving torque (``GearExcitations``), or None; reported by ``jaxrotor run`` when given.
+        Their mesh indices are checked against ``system.gears`` and the tooth counts settled
+        (``excitations.with_mesh_teeth``); one with nothing in it is None.
     """
 
     name: str
@@ -73,6 +84,7 @@ class Model:
     rated_speed: float | None = None
     description: str = ""
     assumptions: tuple[str, ...] = ()
+    gear_excitations: GearExcitations | None = None
 
     def __post_init__(self):
         # The one validation of a Model: the file reader (jaxrotor.io.toml) builds its Model
@@ -158,6 +170,7 @@ class Model:
             raise FieldError(
                 f"{owner}: field 'assumptions' must hold strings only.", field="assumptions"
             )
+        object.__setattr__(self, "gear_excitations", _gear_excitations(self, owner))
 
     def probe(self, name: str) -> Probe:
         for p in self.probes:
@@ -167,3 +180,56 @@ class Model:
             f"Model {self.name!r}: no probe named {name!r}; probes are "
             f"{[p.name for p in self.probes]}."
         )
+
+
+def _gear_excitations(model: Model, owner: str) -> GearExcitations | None:
+    """``model.gear_excitations`` checked against its system (mesh indices, tooth counts, one
+    variation per mesh, a positive torque); an empty one is None."""
+    ex = model.gear_excitations
+    if ex is None:
+        return None
+    if not isinstance(ex, GearExcitations):
+        raise FieldError(
+            f"{owner}: field 'gear_excitations' must be a jaxrotor.model.excitations."
+            f"GearExcitations or None, got {type(ex).__name__}.",
+            field="gear_excitations",
+        )
+    n = len(model.system.gears)
+    parts = {}
+    for field, cls in (
+        ("runouts", GearRunout),
+        ("transmission_errors", TransmissionError),
+        ("variations", MeshStiffnessVariation),
+    ):
+        items = getattr(ex, field)
+        items = (items,) if isinstance(items, cls) else tuple(items)
+        out = []
+        for j, it in enumerate(items):
+            who = f"{owner}: gear_excitations.{field}[{j}]"
+            if not isinstance(it, cls):
+                raise FieldError(
+                    f"{who} must be a {cls.__name__}, got {type(it).__name__}.",
+                    field="gear_excitations",
+                )
+            if cls is GearRunout:
+                if it.mesh >= n:
+                    raise FieldError(
+                        f"{who}: mesh {it.mesh}, but the system has {n} gear mesh(es).",
+                        field="gear_excitations",
+                    )
+                out.append(it)
+            else:
+                out.append(with_mesh_teeth(model.system, it, who))
+        parts[field] = tuple(out)
+    meshes = [v.mesh for v in parts["variations"]]
+    if len(set(meshes)) != len(meshes):
+        raise FieldError(
+            f"{owner}: gear_excitations.variations has two for one mesh ({meshes}); give one "
+            f"MeshStiffnessVariation per mesh (all its harmonics in it).",
+            field="gear_excitations",
+        )
+    torque = ex.torque
+    if torque is not None:
+        torque = float(positive(torque, "gear_excitations.torque", owner, unit="N m"))
+    out = GearExcitations(torque=torque, **parts)
+    return None if out.empty else out

@@ -9,7 +9,8 @@ the gear and the tooth count are static.
 
 from __future__ import annotations
 
-from typing import Any
+import dataclasses
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -69,16 +70,17 @@ class GearRunout:
 
 def _check_series(obj: Any, owner: str, unit: str) -> None:
     """Validate and convert the fields of a Fourier series at the tooth-mesh frequency: mesh,
-    teeth, amplitudes (non-empty 1-D, >= 0, ``unit``), phases (as many; default 0)."""
+    teeth (or None), amplitudes (non-empty 1-D, >= 0, ``unit``), phases (as many; default 0)."""
     object.__setattr__(obj, "mesh", _mesh_index(obj.mesh, owner))
     z = obj.teeth
-    if isinstance(z, bool) or not isinstance(z, int | np.integer) or z < 1:
-        raise FieldError(
-            f"{owner}: field 'teeth' must be the driving gear's tooth count (int >= 1), "
-            f"got {z!r}.",
-            field="teeth",
-        )
-    object.__setattr__(obj, "teeth", int(z))
+    if z is not None:
+        if isinstance(z, bool) or not isinstance(z, int | np.integer) or z < 1:
+            raise FieldError(
+                f"{owner}: field 'teeth' must be the driving gear's tooth count (int >= 1), or "
+                f"None for the mesh's own (GearMesh.driving_teeth), got {z!r}.",
+                field="teeth",
+            )
+        object.__setattr__(obj, "teeth", int(z))
     a = positive(obj.amplitudes, "amplitudes", owner, allow_zero=True, unit=unit)
     if np.ndim(a) != 1 or np.shape(a)[0] == 0:
         raise FieldError(
@@ -110,13 +112,15 @@ class TransmissionError:
 
     Attributes:
       mesh: index of the gear mesh in ``System.gears``.
-      teeth: z_1, the number of teeth of the mesh's driving gear (int >= 1).
+      teeth: z_1, the number of teeth of the mesh's driving gear (int >= 1); None (the
+        default): the mesh's own ``GearMesh.driving_teeth``, taken by ``with_mesh_teeth`` when
+        the excitation meets its system (an error if the mesh has none, or a different count).
       amplitudes: (N,) a_n >= 0 (m), zero to peak.
       phases: (N,) phi_n (rad), default 0.
     """
 
     mesh: int = 0
-    teeth: int = 1
+    teeth: int | None = None
     amplitudes: Any = ()
     phases: Any = None
 
@@ -138,13 +142,14 @@ class MeshStiffnessVariation:
 
     Attributes:
       mesh: index of the gear mesh in ``System.gears``.
-      teeth: z_1, the driving gear's tooth count (int >= 1).
+      teeth: z_1, the driving gear's tooth count (int >= 1); None (the default): the mesh's
+        own, as for ``TransmissionError``.
       amplitudes: (N,) k_n >= 0 (N/m).
       phases: (N,) phi_n (rad), default 0.
     """
 
     mesh: int = 0
-    teeth: int = 1
+    teeth: int | None = None
     amplitudes: Any = ()
     phases: Any = None
 
@@ -154,3 +159,64 @@ class MeshStiffnessVariation:
     @property
     def n_harmonics(self) -> int:
         return int(np.shape(self.amplitudes)[0])
+
+
+def with_mesh_teeth(system: Any, item: Any, owner: str | None = None) -> Any:
+    """``item`` (a ``TransmissionError`` or ``MeshStiffnessVariation``) with its tooth count
+    settled against its mesh ``system.gears[item.mesh]``: ``teeth=None`` takes the mesh's
+    ``driving_teeth``; a count given by both must agree. Raises ``ValueError`` (a
+    ``FieldError`` on 'teeth') naming the mesh and the fix: a mesh index outside
+    ``System.gears``, no count on either, or two different counts. ``owner`` names the item in
+    the message (default: its class and mesh)."""
+    name = type(item).__name__
+    owner = owner or f"{name}(mesh={item.mesh})"
+    gears = system.gears
+    if item.mesh >= len(gears):
+        raise FieldError(
+            f"{owner}: the system has {len(gears)} gear mesh(es) (indices 0..{len(gears) - 1} "
+            f"of System.gears).",
+            field="mesh",
+        )
+    z_mesh = gears[item.mesh].driving_teeth
+    if item.teeth is None:
+        if z_mesh is None:
+            raise FieldError(
+                f"{owner}: no tooth count: give 'teeth' (z_1, the driving gear's) or the "
+                f"GearMesh's driving_teeth and driven_teeth.",
+                field="teeth",
+            )
+        return dataclasses.replace(item, teeth=z_mesh)
+    if z_mesh is not None and item.teeth != z_mesh:
+        raise FieldError(
+            f"{owner}: 'teeth' = {item.teeth} but its GearMesh has driving_teeth = {z_mesh}; "
+            f"the excitation's period is the driving gear's tooth pitch. Give the same count "
+            f"or leave 'teeth' out (None: the mesh's).",
+            field="teeth",
+        )
+    return item
+
+
+class GearExcitations(NamedTuple):
+    """The gear excitations of a model (SI): inputs of ``jaxrotor.gear_response`` and
+    ``jaxrotor.analysis.mesh_variation.parametric_response``, held by ``Model.gear_excitations``
+    and the model file's ``[[gear_runout]]``, ``[[transmission_error]]`` and
+    ``[[mesh_stiffness_variation]]`` tables.
+
+    Attributes:
+      runouts: ``GearRunout`` s.
+      transmission_errors: ``TransmissionError`` s.
+      torque: N m on each mesh's driving gear (``GearResponse.dynamic_factor``), or None.
+      variations: ``MeshStiffnessVariation`` s (at most one per mesh).
+    """
+
+    runouts: tuple[GearRunout, ...] = ()
+    transmission_errors: tuple[TransmissionError, ...] = ()
+    torque: float | None = None
+    variations: tuple[MeshStiffnessVariation, ...] = ()
+
+    @property
+    def empty(self) -> bool:
+        """Nothing given (no runout, transmission error, variation or torque)."""
+        return not (self.runouts or self.transmission_errors or self.variations) and (
+            self.torque is None
+        )

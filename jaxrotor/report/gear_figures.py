@@ -1,5 +1,7 @@
 """Figures of the gear excitations (``jaxrotor.analysis.gear_excitation``): the Campbell diagram
-with the tooth-mesh lines, the dynamic factor against speed, and a waterfall of a probe.
+with the tooth-mesh lines, the dynamic factor against speed, and a waterfall of a probe; and the
+report's (``jaxrotor.report.gear_results.GearResults``): the dynamic mesh force and the dynamic
+factor against speed, the bearing forces, and the orbits at the rated speed with every harmonic.
 
 Matplotlib is imported lazily (``jaxrotor.plot``). Engineering units on the axes: driver speed
 in rpm, frequencies in Hz (the mesh frequencies are kHz), amplitudes in µm.
@@ -13,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import units
+from ..model.excitations import with_mesh_teeth
 from ..plot import axis_margins, lazy_pyplot
 
 if TYPE_CHECKING:
@@ -21,6 +24,7 @@ if TYPE_CHECKING:
     from ..analysis.gear_excitation import GearResponse
     from ..analysis.modal import Campbell
     from ..model.excitations import TransmissionError
+    from .gear_results import GearResults
 
 
 def mesh_lines(
@@ -31,6 +35,7 @@ def mesh_lines(
     ratios = np.abs(np.asarray(system.speed_ratios()))
     out = [(f"1x {s.name}", float(r)) for s, r in zip(system.shafts, ratios, strict=True)]
     for te in transmission_errors:
+        te = with_mesh_teeth(system, te)  # teeth=None: the mesh's own
         g = system.gears[te.mesh]
         r1 = ratios[system.shaft_index(g.driving_shaft)]
         for n in range(1, te.n_harmonics + 1):
@@ -123,3 +128,116 @@ def waterfall(resp: GearResponse, shaft: str, node: int) -> Figure:
     ax.grid(True, alpha=0.3)
     axis_margins(fig, top=0.6)
     return fig
+
+
+def mesh_force_curves(g: GearResults, mesh: int = 0) -> Figure:
+    """The report's dynamic mesh force of ``mesh`` against driver speed: the peak ``max_t W_dyn``
+    and each harmonic's amplitude ``|W_k|`` (N, log scale); with a torque, the dynamic factor
+    and the contact margin below it."""
+    plt = lazy_pyplot()
+    two = mesh in g.dynamic_factor
+    fig, axes = plt.subplots(2 if two else 1, 1, figsize=(8, 7 if two else 4.5), squeeze=False)
+    rpm = units.rad_s_to_rpm(g.speeds)
+    ax = axes[0, 0]
+    ax.semilogy(rpm, np.maximum(g.mesh_force_peak[mesh], 1e-300), "k", lw=1.4, label="max_t W_dyn")
+    harm = g.mesh_force_harmonics[mesh]
+    for k, label in enumerate(g.labels):
+        if np.any(harm[:, k] > 0):
+            ax.semilogy(rpm, harm[:, k], lw=0.8, label=f"|W| {label}")
+    ax.set(ylabel="dynamic mesh force (N)", title=f"mesh {mesh}: dynamic mesh force")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=6, ncol=2)
+    if two:
+        ax = axes[1, 0]
+        ax.plot(rpm, g.dynamic_factor[mesh], "C0", label="dynamic factor K_v = max W / W_s")
+        ax.plot(rpm, g.contact_margin[mesh], "C1", lw=0.8, label="contact margin min W / W_s")
+        ax.axhline(1.0, color="0.5", lw=0.6)
+        ax.axhline(0.0, color="C3", lw=0.6)
+        ax.set(
+            ylabel="W / W_s",
+            title=f"W_s = {g.static_force[mesh]:.4g} N ({g.torque:.4g} N m on the driving gear)",
+        )
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    axes[-1, 0].set_xlabel("driver speed (rpm)")
+    axis_margins(fig, hspace=0.5)
+    return fig
+
+
+def bearing_force_curves(g: GearResults) -> Figure:
+    """The exact largest force ``max_t |F(t)|`` (N) of each bearing on its support against
+    driver speed, every harmonic included (unbalances, runouts, transmission errors)."""
+    plt = lazy_pyplot()
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    rpm = units.rad_s_to_rpm(g.speeds)
+    for label, f in g.bearing_force.items():
+        ax.plot(rpm, f, lw=1, label=label)
+    ax.set(
+        xlabel="driver speed (rpm)",
+        ylabel="max_t |F| (N)",
+        title="bearing forces with the gear excitations",
+    )
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    axis_margins(fig)
+    return fig
+
+
+def orbit_harmonics(
+    g: GearResults, probes: Sequence[Any], revolutions: float = 1.0, per_period: int = 24
+) -> Figure:
+    """Orbits at the rated speed with every harmonic (the shafts' 1x and the tooth-mesh
+    harmonics) over ``revolutions`` of the driver, sampled ``per_period`` times per period of
+    the fastest harmonic, with the exact ``r_max`` circle (the phase-locked groups' worst case,
+    ``GearResponse.max_radius``)."""
+    plt = lazy_pyplot()
+    ncol = min(4, len(probes))
+    nrow = int(np.ceil(len(probes) / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(3.2 * ncol, 3.2 * nrow), squeeze=False)
+    top = max(float(np.max(g.ratios)), 1.0)
+    n = int(np.ceil(revolutions * top * per_period))
+    th = 2 * np.pi * revolutions * np.arange(n + 1) / n  # driver angle
+    ang = np.linspace(0, 2 * np.pi, 200)
+    for ax, p in zip(axes.flat, probes, strict=False):
+        c = g.rated_coefficients[p.name]  # (n_h, 2, 2)
+        t = np.outer(th, g.ratios)  # (n, n_h)
+        q = np.einsum("kij,nkj->ni", c, np.stack([np.cos(t), np.sin(t)], -1))
+        ax.plot(units.m_to_um(q[:, 0]), units.m_to_um(q[:, 1]), lw=0.5)
+        r = units.m_to_um(0.5 * g.rated_pp[p.name])
+        ax.plot(r * np.cos(ang), r * np.sin(ang), "k--", lw=0.8, label="exact r_max")
+        ax.set_aspect("equal")
+        ax.set_title(p.name, fontsize=9)
+        ax.set_xlabel("horizontal (µm)", fontsize=7)
+        ax.set_ylabel("vertical (µm)", fontsize=7)
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[len(probes) :]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=6)
+    fig.suptitle(
+        f"Orbits at the rated speed with the gear excitations ({len(g.labels)} harmonics, "
+        f"{revolutions:g} driver revolution(s))",
+        fontsize=10,
+    )
+    axis_margins(fig, left=0.7, right=0.15, bottom=0.5, top=0.55, wspace=0.45, hspace=0.45)
+    return fig
+
+
+def report_gear_figures(res: Any) -> dict[str, Figure]:
+    """The gear figures of a report (``jaxrotor.report.Results`` with ``gears``), by file name:
+    the Campbell diagram with the tooth-mesh lines, the mesh force (and dynamic factor) of each
+    excited mesh, the bearing forces and the orbits at the rated speed."""
+    g = res.gears
+    if g is None or not g.meshes:
+        return {}
+    ex = res.model.gear_excitations
+    figs = {}
+    if ex.transmission_errors:
+        tes = ex.transmission_errors
+        figs["gear_campbell"] = campbell_mesh(res.campbell, res.model.system, tes)
+    for j in g.meshes:
+        figs[f"gear_mesh_force_{j}"] = mesh_force_curves(g, j)
+    if g.bearing_force:
+        figs["gear_bearing_forces"] = bearing_force_curves(g)
+    if res.model.probes:
+        figs["gear_orbits_rated"] = orbit_harmonics(g, res.model.probes)
+    return figs

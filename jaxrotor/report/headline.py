@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from .gear_results import gear_headline
 from .results import Results
 from .summary import summary_dict
 
@@ -11,8 +12,10 @@ from .summary import summary_dict
 def headline(res: Results, summary: dict[str, Any] | None = None) -> str:
     """The few numbers an engineer looks at first, as a short aligned text table (what
     ``jaxrotor run`` and ``demo`` print before the report path): the model, the first
-    torsional natural frequencies, the critical speeds in the range, and per probe the peak
-    p-p response with the speed where it occurs and the radii at the rated speed."""
+    torsional natural frequencies, the critical speeds in the range, with gear excitations one
+    line per excited mesh (the largest dynamic mesh force and dynamic factor) and per
+    mesh-stiffness variation (listed), and per probe the peak p-p
+    response with the speed where it occurs and the radii at the rated speed."""
     summary = summary or summary_dict(res)
     m = res.model
     lo, hi = summary["speed_range_rpm"]
@@ -41,6 +44,8 @@ def headline(res: Results, summary: dict[str, Any] | None = None) -> str:
         lines.append(f"undamped critical speeds (driver rpm): {shown}{more}")
     else:
         lines.append("undamped critical speeds: none in the speed range")
+    if res.gears is not None:
+        lines += gear_headline(res.gears)
     probes = summary["probes"]
     if not probes:
         lines.append("no probes in the model: no response table")

@@ -8,6 +8,7 @@ import pathlib
 from typing import Any
 
 from .. import units
+from .gear_results import gear_markdown
 from .results import SAMPLES_PER_REV, Results
 
 
@@ -103,6 +104,8 @@ def markdown(res: Results, summary: dict[str, Any], figs: list[str]) -> str:
             "comparable the overshoot stays as a floor, as in the paper's "
             "pinion-side bearing row.",
         ]
+    if res.gears is not None:
+        lines += gear_markdown(res.gears)
     lines += ["", "## Figures", ""] + [f"![{f}]({f}.png)" for f in figs]
     lines.append("")
     return "\n".join(lines)

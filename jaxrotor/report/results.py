@@ -12,7 +12,10 @@ What is computed, for every probe of the model:
 * torsional natural frequencies: of the damped coupled model at the rated speed (the bearings'
   damping holds the gear centres, so this is where the response bump appears), of the undamped
   coupled model, and of the torsion-only model (gear centres fixed); the Campbell diagram and the
-  undamped critical speeds in the range.
+  undamped critical speeds in the range;
+* when the model has gear excitations (``Model.gear_excitations``): the dynamic mesh force, the
+  dynamic factor, the bearing forces and the orbits with every harmonic
+  (``jaxrotor.report.gear_results``).
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ from ..analysis.modal import (
 from ..analysis.modal.eigen import load_host_lapack
 from ..model.case import Model
 from ..model.system import System
+from .gear_results import GearResults, analyse_gears
 
 SAMPLES_PER_REV = (10, 100, 1000)
 
@@ -62,6 +66,7 @@ class Results:
     criticals: list[CriticalSpeed]
     period_revolutions: int
     solver: str = "dense"  # Response.solver of the coupled sweep (see harmonic.choose_solver)
+    gears: GearResults | None = None  # Model.gear_excitations' results (report.gear_results)
 
 
 def _period(ratio: float, max_den: int = 1000) -> int:
@@ -213,6 +218,10 @@ def analyse(
     job = Job(_modal_analyses, system, rated, (lo, hi), n_campbell, name="jaxrotor-modal")
     try:
         forced = _forced_response(model, system, unbalances, speeds, grid, say)
+        gears = None
+        if model.gear_excitations is not None:
+            say("[3/5] gear excitations: runout and transmission-error harmonics")
+            gears = analyse_gears(model, speeds, rated)
         say("[4/5] torsional natural frequencies, Campbell diagram, critical speeds")
         tors, camp, crit = job.result()
     except BaseException:
@@ -234,6 +243,7 @@ def analyse(
         crit,
         period,
         solver=resp.solver,
+        gears=gears,
     )
 
 

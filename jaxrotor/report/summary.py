@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from .. import units
+from .gear_results import gear_summary
 from .results import Results
 
 
@@ -49,6 +50,15 @@ def check_finite_arrays(res: Results) -> None:
     for name, v in res.pp_harmonic.items():
         if not np.all(np.isfinite(v)):
             bad.append(f"p-p of each harmonic at probe {name!r}")
+    g = res.gears
+    if g is not None:
+        for label, d in (
+            ("dynamic mesh force of mesh", g.mesh_force_harmonics),
+            ("contact margin of mesh", g.contact_margin),
+            ("bearing force of", g.bearing_force),
+            ("p-p with the gear excitations at probe", g.pp),
+        ):
+            bad += [f"{label} {k!r}" for k, v in d.items() if not np.all(np.isfinite(v))]
     if bad:
         _raise_non_finite(res, bad)
 
@@ -102,6 +112,8 @@ def summary_dict(res: Results) -> dict[str, Any]:
         "probes": probes,
         "assumptions": list(m.assumptions),
     }
+    if res.gears is not None:
+        out["gear_excitations"] = gear_summary(res.gears)
     bad = non_finite(out, "summary")
     if bad:
         _raise_non_finite(res, bad)

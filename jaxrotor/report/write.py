@@ -12,10 +12,11 @@ import numpy as np
 
 from .. import _atomic, units
 from . import pages
+from .gear_results import write_gear_csv
 from .results import Results
 from .summary import check_finite_arrays, summary_dict
 
-_REPORT_FILES = {"summary.json", "response.csv", "report.md", "report.html"}
+_REPORT_FILES = {"summary.json", "response.csv", "gear_response.csv", "report.md", "report.html"}
 _FIGURE = re.compile(r"[\w.\- ]+\.png")
 
 
@@ -70,6 +71,8 @@ def write_report(
     with _atomic.folder(out) as tmp:
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
         _write_csv(res, tmp / "response.csv")
+        if res.gears is not None and res.gears.meshes:
+            write_gear_csv(res.gears, tmp / "gear_response.csv")
         figs = plot.report_figures(res)
         names = []
         try:

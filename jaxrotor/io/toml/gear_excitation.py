@@ -1,10 +1,12 @@
-"""The gear-excitation tables of a model file: runouts and transmission errors beside the model.
+"""The gear-excitation tables of a model file: runouts, transmission errors and mesh-stiffness
+variations beside the model (``Model.gear_excitations``).
 
+The model reader (``load``) reads them into ``Model.gear_excitations`` and the writer (``dumps``,
+``save``) writes them back, exactly (``loads(dumps(m))`` equals ``m``, gear tables included).
 ``load_gear_excitations(path)`` / ``loads_gear_excitations(text)`` -> ``(Model,
-GearExcitations)``; ``dumps_gear_excitations(ex)`` writes the tables (append them to
-``dumps(model)``; ``loads_gear_excitations(dumps(model) + dumps_gear_excitations(ex))`` gives
-both back exactly). The model reader (``load``) accepts the tables and checks their keys, so a
-file with them is still an ordinary model file. Tables::
+GearExcitations)`` give them apart (an empty ``GearExcitations`` where the file has none);
+``dumps_gear_excitations(ex)`` writes the tables alone (append them to ``dumps(model)`` of a
+model without gear excitations). Tables::
 
     [gear_excitation]              # one table, optional
     torque = 1675.0                # N m on each mesh's driving gear: W_s = T / r_b1 (K_v)
@@ -17,28 +19,42 @@ file with them is still an ordinary model file. Tables::
 
     [[transmission_error]]         # static TE of one mesh (jaxrotor.TransmissionError)
     mesh = 0
-    teeth = 142                    # z_1, the driving gear's tooth count
+    teeth = 142                    # optional: z_1, the driving gear's tooth count; default
+                                   # the [[gear]]'s driving_teeth (both given: must agree)
     amplitudes_um = [0.5, 0.15]    # zero to peak, harmonics n = 1..N of z_1 |Omega_1|
     phases_deg = [0.0, 30.0]       # optional (default 0)
+
+    [[mesh_stiffness_variation]]   # k_m(t) = k_m + sum k_n cos(n z_1 theta_1 + phi_n), one per
+    mesh = 0                       # mesh (jaxrotor.analysis.mesh_variation)
+    teeth = 142                    # optional, as above
+    amplitudes = [8.0e7]           # k_n (N/m, SI)
+    phases_deg = [0.0]             # optional (default 0)
 """
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ... import units
 from ...model.case import Model
-from ...model.excitations import GearRunout, TransmissionError
+from ...model.excitations import (
+    GearExcitations,
+    GearRunout,
+    MeshStiffnessVariation,
+    TransmissionError,
+    with_mesh_teeth,
+)
 from .fields import TableReader
-from .locate import Locator, ModelFileError
-from .read import decode_toml, loads
 from .sections import register_tables
-from .write import Writer, toml_float, toml_quote
+from .write import Writer, gear_table_lines, report_inexact
 
+if TYPE_CHECKING:
+    from ...model.system import System
+
+_SERIES = {"mesh": ("int", True), "teeth": ("int", False), "phases_deg": ("nums", False)}
 TABLES: dict[str, tuple[bool, dict[str, tuple[str, bool]]]] = {
     "gear_excitation": (False, {"torque": ("num", False)}),
     "gear_runout": (
@@ -50,138 +66,121 @@ TABLES: dict[str, tuple[bool, dict[str, tuple[str, bool]]]] = {
             "angle_deg": ("num", False),
         },
     ),
-    "transmission_error": (
-        True,
-        {
-            "mesh": ("int", True),
-            "teeth": ("int", True),
-            "amplitudes_um": ("nums", True),
-            "phases_deg": ("nums", False),
-        },
-    ),
+    "transmission_error": (True, {**_SERIES, "amplitudes_um": ("nums", True)}),
+    "mesh_stiffness_variation": (True, {**_SERIES, "amplitudes": ("nums", True)}),
 }
 register_tables(TABLES)
 
-
-class GearExcitations(NamedTuple):
-    """The gear excitations of a model file (SI): inputs of ``jaxrotor.gear_response``."""
-
-    runouts: tuple[GearRunout, ...] = ()
-    transmission_errors: tuple[TransmissionError, ...] = ()
-    torque: float | None = None  #: N m on the driving gears (``GearResponse.dynamic_factor``)
+#: The series tables: (table, amplitude key, its unit label, to SI, the class).
+_SERIES_TABLES = (
+    ("transmission_error", "amplitudes_um", "um", units.um_to_m, TransmissionError),
+    ("mesh_stiffness_variation", "amplitudes", "N/m", float, MeshStiffnessVariation),
+)
 
 
 def load_gear_excitations(path: str | Path) -> tuple[Model, GearExcitations]:
     """``(Model, GearExcitations)`` of a model file (``ModelFileError`` naming the file, line,
-    table and key on a mistake)."""
-    p = Path(path)
-    try:
-        data = p.read_bytes()
-    except OSError as exc:
-        raise ModelFileError(f"cannot read the file: {exc.strerror or exc}.", path=str(p)) from None
-    return loads_gear_excitations(decode_toml(data, str(p)), path=str(p))
+    table and key on a mistake); the ``GearExcitations`` is empty where the file has none."""
+    from .read import load  # here: read imports this module
+
+    model = load(path)
+    return model, model.gear_excitations or GearExcitations()
 
 
 def loads_gear_excitations(text: str, *, path: str = "<string>") -> tuple[Model, GearExcitations]:
     """``(Model, GearExcitations)`` from the text of a model file."""
+    from .read import loads  # here: read imports this module
+
     model = loads(text, path=path)
-    doc = tomllib.loads(text.removeprefix("\ufeff"))
-    return model, _Reader(doc, Locator(text, path), model).read()
+    return model, model.gear_excitations or GearExcitations()
 
 
-class _Reader(TableReader):
-    def __init__(self, doc: dict[str, Any], ctx: Locator, model: Model) -> None:
-        super().__init__(doc, ctx)
-        self.n_mesh = len(model.system.gears)
+def _mesh(reader: TableReader, table: str, i: int, e: dict, n_mesh: int) -> int:
+    j = reader.get(table, i, e, "mesh")
+    if not 0 <= j < n_mesh:
+        reader.fail(
+            table,
+            i,
+            "mesh",
+            f"{j} is not a [[gear]] index 0..{n_mesh - 1} (file order, from 0)."
+            if n_mesh
+            else f"{j}: the model has no [[gear]] mesh; gear excitations need one.",
+        )
+    return j
 
-    def mesh(self, table: str, i: int, e: dict) -> int:
-        j = self.get(table, i, e, "mesh")
-        if not 0 <= j < self.n_mesh:
-            self.fail(
-                table,
-                i,
-                "mesh",
-                f"{j} is not a [[gear]] index 0..{self.n_mesh - 1} (file order, from 0).",
-            )
-        return j
 
-    def read(self) -> GearExcitations:
-        torque = None
-        for e in self.entries("gear_excitation"):
-            torque = self.get("gear_excitation", None, e, "torque")
-            if torque is not None:
-                self.positive("gear_excitation", None, "torque", torque, unit="N m")
-        runouts = []
-        for i, e in enumerate(self.entries("gear_runout")):
-            j = self.mesh("gear_runout", i, e)
-            ecc = self.get("gear_runout", i, e, "eccentricity_um")
-            self.positive("gear_runout", i, "eccentricity_um", ecc, allow_zero=True, unit="um")
-            ang = self.get("gear_runout", i, e, "angle_deg", 0.0)
-            with self.wrapping("gear_runout", i):
-                runouts.append(
-                    GearRunout(
-                        j,
-                        self.get("gear_runout", i, e, "gear"),
-                        float(units.um_to_m(ecc)),
-                        float(units.deg_to_rad(ang)),
-                    )
+def read_gear_tables(reader: TableReader, system: System) -> GearExcitations | None:
+    """The gear-excitation tables of a parsed model file (keys already checked by the model
+    reader), validated against ``system`` (mesh indices, tooth counts); None if there are none.
+    Every mistake raises ``ModelFileError`` at its table and key."""
+    n_mesh = len(system.gears)
+    torque = None
+    for e in reader.entries("gear_excitation"):
+        torque = reader.get("gear_excitation", None, e, "torque")
+        if torque is not None:
+            reader.positive("gear_excitation", None, "torque", torque, unit="N m")
+    runouts = []
+    for i, e in enumerate(reader.entries("gear_runout")):
+        j = _mesh(reader, "gear_runout", i, e, n_mesh)
+        ecc = reader.get("gear_runout", i, e, "eccentricity_um")
+        reader.positive("gear_runout", i, "eccentricity_um", ecc, allow_zero=True, unit="um")
+        ang = reader.get("gear_runout", i, e, "angle_deg", 0.0)
+        with reader.wrapping("gear_runout", i):
+            runouts.append(
+                GearRunout(
+                    j,
+                    reader.get("gear_runout", i, e, "gear"),
+                    float(units.um_to_m(ecc)),
+                    float(units.deg_to_rad(ang)),
                 )
-        tes = []
-        for i, e in enumerate(self.entries("transmission_error")):
-            j = self.mesh("transmission_error", i, e)
-            amps = self.get("transmission_error", i, e, "amplitudes_um")
-            self.positive("transmission_error", i, "amplitudes_um", amps, allow_zero=True)
-            ph = self.get("transmission_error", i, e, "phases_deg")
+            )
+    series: dict[str, list[Any]] = {}
+    for table, amp_key, unit, to_si, cls in _SERIES_TABLES:
+        out, seen = [], {}
+        for i, e in enumerate(reader.entries(table)):
+            j = _mesh(reader, table, i, e, n_mesh)
+            if cls is MeshStiffnessVariation and j in seen:
+                reader.fail(
+                    table,
+                    i,
+                    "mesh",
+                    f"mesh {j} already has a [[{table}]] (the {seen[j] + 1}. one); give one per "
+                    f"mesh, with all its harmonics in it.",
+                )
+            seen[j] = i
+            amps = reader.get(table, i, e, amp_key)
+            reader.positive(table, i, amp_key, amps, allow_zero=True, unit=unit)
+            ph = reader.get(table, i, e, "phases_deg")
             if ph is not None and len(ph) != len(amps):
-                self.fail(
-                    "transmission_error",
+                reader.fail(
+                    table,
                     i,
                     "phases_deg",
                     f"has {len(ph)} entries; give one phase per amplitude ({len(amps)}).",
                 )
-            with self.wrapping("transmission_error", i):
-                tes.append(
-                    TransmissionError(
-                        j,
-                        self.get("transmission_error", i, e, "teeth"),
-                        units.um_to_m(np.asarray(amps, dtype=np.float64)),
-                        None if ph is None else units.deg_to_rad(np.asarray(ph, np.float64)),
-                    )
+            with reader.wrapping(table, i):
+                item = cls(
+                    j,
+                    reader.get(table, i, e, "teeth"),
+                    np.asarray([to_si(a) for a in amps], dtype=np.float64),
+                    None if ph is None else units.deg_to_rad(np.asarray(ph, np.float64)),
                 )
-        return GearExcitations(tuple(runouts), tuple(tes), torque)
+                out.append(with_mesh_teeth(system, item, f"[[{table}]] mesh {j}"))
+        series[table] = out
+    ex = GearExcitations(
+        tuple(runouts),
+        tuple(series["transmission_error"]),
+        torque,
+        tuple(series["mesh_stiffness_variation"]),
+    )
+    return None if ex.empty else ex
 
 
-def dumps_gear_excitations(ex: GearExcitations) -> str:
-    """The tables of ``ex`` (append to ``dumps(model)``); floats written so that they read back
-    bit for bit (as ``dumps``)."""
-    w = Writer(strict=False)
-    um = (units.m_to_um, units.um_to_m)
-    deg = (units.rad_to_deg, units.deg_to_rad)
-
-    def num(x, conv, where):
-        return toml_float(w.eng(x, conv[0], conv[1], where))
-
-    lines = []
-    if ex.torque is not None:
-        lines += ["", "[gear_excitation]", f"torque = {toml_float(float(ex.torque))}"]
-    for r in ex.runouts:
-        lines += [
-            "",
-            "[[gear_runout]]",
-            f"mesh = {r.mesh}",
-            f"gear = {toml_quote(r.gear)}",
-            f"eccentricity_um = {num(r.magnitude, um, 'eccentricity_um')}",
-            f"angle_deg = {num(r.angle, deg, 'angle_deg')}",
-        ]
-    for t in ex.transmission_errors:
-        amps = ", ".join(num(a, um, "amplitudes_um") for a in np.asarray(t.amplitudes))
-        phs = ", ".join(num(p, deg, "phases_deg") for p in np.asarray(t.phases))
-        lines += [
-            "",
-            "[[transmission_error]]",
-            f"mesh = {t.mesh}",
-            f"teeth = {t.teeth}",
-            f"amplitudes_um = [{amps}]",
-            f"phases_deg = [{phs}]",
-        ]
+def dumps_gear_excitations(ex: GearExcitations, *, strict: bool = False) -> str:
+    """The tables of ``ex`` alone (append to ``dumps(model)`` of a model without gear
+    excitations; ``dumps`` of a model with them writes them itself); floats written so that
+    they read back bit for bit (as ``dumps``, whose ``strict`` this takes)."""
+    w = Writer(strict)
+    lines = gear_table_lines(w, ex)
+    report_inexact(w, strict, "dumps_gear_excitations")
     return "\n".join(lines) + "\n"

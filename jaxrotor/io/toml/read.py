@@ -16,8 +16,10 @@ from ..._validate import FieldError
 from ...elements import kinds
 from ...model.case import Model, Probe
 from ...model.components import Material, Shaft, Unbalance
+from ...model.excitations import GearExcitations
 from ...model.system import SpeedPlanError, System
 from .fields import TableReader, describe, is_number
+from .gear_excitation import read_gear_tables
 from .locate import Locator, ModelFileError, nesting_line
 from .sections import FORMAT_VERSION, MATERIAL_KEYS, suggest, table_header, tables
 
@@ -158,7 +160,8 @@ class ModelReader(TableReader):
         system = self.read_system()
         unbalances = self.read_unbalances()
         probes = self.read_probes()
-        return self.read_settings(system, unbalances, probes)
+        gears = read_gear_tables(self, system)
+        return self.read_settings(system, unbalances, probes, gears)
 
     def read_materials(self) -> None:
         self.materials: dict[str, Material] = {}
@@ -335,7 +338,11 @@ class ModelReader(TableReader):
         return out
 
     def read_settings(
-        self, system: System, unbalances: list[Unbalance], probes: list[Probe]
+        self,
+        system: System,
+        unbalances: list[Unbalance],
+        probes: list[Probe],
+        gear_excitations: GearExcitations | None = None,
     ) -> Model:
         e = self.entries("model")[0]
 
@@ -378,6 +385,7 @@ class ModelReader(TableReader):
                 rated_speed=rated,
                 description=description,
                 assumptions=assumptions,
+                gear_excitations=gear_excitations,
             )
         except ValueError as exc:  # Model's own checks, for what the reader did not catch
             msg = str(exc)

@@ -15,6 +15,7 @@ import numpy as np
 from ... import _atomic, units
 from ...model.case import Model
 from ...model.components import STEEL, Material
+from ...model.excitations import GearExcitations
 from .sections import FORMAT_VERSION, MATERIAL_KEYS
 
 #: A unit conversion (``jaxrotor.units``): a float to a float.
@@ -246,19 +247,73 @@ def dumps(model: Model, *, strict: bool = False) -> str:
         w.kv("shaft", p.shaft)
         w.kv("node", int(p.node))
 
-    if w.inexact:
-        msg = (
-            f"dumps: {len(w.inexact)} SI value(s) have no engineering-unit value that converts "
-            f"back to them exactly; they are written to the nearest double (relative change "
-            f"< 2.3e-16): " + "; ".join(w.inexact[:8]) + ("; ..." if len(w.inexact) > 8 else "")
-        )
-        if strict:
-            raise ValueError(
-                msg + ". Give these values in engineering units (e.g. "
-                "jaxrotor.units.mm_to_m(50.0)) or pass strict=False."
-            )
-        warnings.warn(msg, stacklevel=2)
+    if model.gear_excitations is not None:
+        w.lines += gear_table_lines(w, model.gear_excitations, s.gears)
+    report_inexact(w, strict, "dumps", stacklevel=3)
     return "\n".join(w.lines) + "\n"
+
+
+def report_inexact(w: Writer, strict: bool, who: str, stacklevel: int = 3) -> None:
+    """Warn (or with ``strict`` raise ``ValueError``) about the values ``w`` wrote inexactly."""
+    if not w.inexact:
+        return
+    msg = (
+        f"{who}: {len(w.inexact)} SI value(s) have no engineering-unit value that converts "
+        f"back to them exactly; they are written to the nearest double (relative change "
+        f"< 2.3e-16): " + "; ".join(w.inexact[:8]) + ("; ..." if len(w.inexact) > 8 else "")
+    )
+    if strict:
+        raise ValueError(
+            msg + ". Give these values in engineering units (e.g. "
+            "jaxrotor.units.mm_to_m(50.0)) or pass strict=False."
+        )
+    warnings.warn(msg, stacklevel=stacklevel)
+
+
+def gear_table_lines(w: Writer, ex: GearExcitations, gears: Any = ()) -> list[str]:
+    """The ``[gear_excitation]``, ``[[gear_runout]]``, ``[[transmission_error]]`` and
+    ``[[mesh_stiffness_variation]]`` tables of ``ex`` (``jaxrotor.io.toml.gear_excitation``),
+    each value in its file unit, exact as ``dumps``. A tooth count equal to its mesh's
+    (``gears``: ``System.gears``) is left out: the reader takes the mesh's."""
+    um = (units.m_to_um, units.um_to_m)
+    deg = (units.rad_to_deg, units.deg_to_rad)
+
+    def num(x: Any, conv: tuple[Convert, Convert] | None, where: str) -> str:
+        return toml_float(float(x) if conv is None else w.eng(x, conv[0], conv[1], where))
+
+    def nums(xs: Any, conv: tuple[Convert, Convert] | None, where: str) -> str:
+        vals = np.asarray(xs, dtype=np.float64).reshape(-1)
+        return "[" + ", ".join(num(x, conv, f"{where}[{j}]") for j, x in enumerate(vals)) + "]"
+
+    lines = []
+    if ex.torque is not None:
+        lines += ["", "[gear_excitation]", f"torque = {toml_float(float(ex.torque))}"]
+    for i, r in enumerate(ex.runouts):
+        where = f"gear_excitations.runouts[{i}]"
+        lines += [
+            "",
+            "[[gear_runout]]",
+            f"mesh = {r.mesh}",
+            f"gear = {toml_quote(r.gear)}",
+            f"eccentricity_um = {num(r.magnitude, um, where + '.magnitude')}",
+            f"angle_deg = {num(r.angle, deg, where + '.angle')}",
+        ]
+    series = (
+        ("transmission_error", "amplitudes_um", um, ex.transmission_errors),
+        ("mesh_stiffness_variation", "amplitudes", None, ex.variations),
+    )
+    for table, key, conv, items in series:
+        for i, t in enumerate(items):
+            where = f"gear_excitations.{table}[{i}]"
+            lines += ["", f"[[{table}]]", f"mesh = {t.mesh}"]
+            own = gears[t.mesh].driving_teeth if t.mesh < len(gears) else None
+            if t.teeth is not None and t.teeth != own:
+                lines.append(f"teeth = {t.teeth}")
+            lines += [
+                f"{key} = {nums(t.amplitudes, conv, where + '.amplitudes')}",
+                f"phases_deg = {nums(t.phases, deg, where + '.phases')}",
+            ]
+    return lines
 
 
 def save(model: Model, path: str | Path, *, strict: bool = False) -> None:
