@@ -36,7 +36,9 @@ def _trig_max(c: jax.Array, orders: np.ndarray, n_grid: int = 32, n_newton: int 
     vals = f(th[None, :] if cs.ndim == 1 else th, cs[..., None, :])
     t = th[jnp.argmax(vals, axis=-1)]
     best = jnp.max(vals, axis=-1)
-    for _ in range(n_newton):
+
+    def newton(_, state):  # a loop, not unrolled: a third of the compile time, same values
+        t, best = state
         e = jnp.exp(1j * m * t[..., None])
         d1 = jnp.sum(jnp.real(1j * m * cs * e), axis=-1)
         d2 = jnp.sum(jnp.real(-(m**2) * cs * e), axis=-1)
@@ -44,7 +46,9 @@ def _trig_max(c: jax.Array, orders: np.ndarray, n_grid: int = 32, n_newton: int 
         step = jnp.clip(step, -jnp.pi / n_pts, jnp.pi / n_pts)
         v = f(t + step, cs)
         better = v > best
-        t, best = jnp.where(better, t + step, t), jnp.where(better, v, best)
+        return jnp.where(better, t + step, t), jnp.where(better, v, best)
+
+    t, _ = lax.fori_loop(0, n_newton, newton, (t, best))
     return f(lax.stop_gradient(t), c)
 
 
