@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import EPS, replace_leaf
+from helpers import EPS, POST_EPS, SCE_FACTOR, replace_leaf
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
@@ -239,6 +239,8 @@ def test_harmonic_balance_converges_in_the_order_to_time_integration(pair):
             _variation(tg),
             unbalances=ex["unbalances"],
             runouts=ex["runouts"],
+            # with the TE ladders at order 1: the same program as the TE test's (compiled once)
+            transmission_errors=ex["transmission_errors"] if order == 1 else (),
             order=order,
             stability=False,  # (the next test covers it)
             throw=False,
@@ -304,3 +306,100 @@ def test_parametric_instability_is_raised_and_matches_the_monodromy(pair):
         sigma_hill,
         sigma_mono,
     )
+
+
+def _numpy_te_ladder(tg, system, var, order, n):
+    """The ladder of TE harmonic n (base w = n w_m) in numpy, with its rung p = -n at frequency
+    exactly 0: ``(A, rhs, ps)``. A is singular there (the free twist)."""
+    M, K, C, G = (np.asarray(x) for x in jr.assemble(system, tg.SPEED))
+    _, hv, mesh, _ = tg._geometry(system)
+    N = M.shape[0]
+    h = np.zeros(N)
+    h[mesh] = hv
+    H = np.outer(h, h)
+    kap = 0.5 * np.asarray(var.amplitudes) * np.exp(1j * np.asarray(var.phases))
+    w_m = tg.Z1 * tg.SPEED
+    w = n * w_m
+    eps = -tg.TE_AMPS[n - 1] * np.exp(1j * tg.TE_PHASES[n - 1])
+    L = 2 * order + 1
+    ps = np.arange(-order, order + 1)
+    A = np.zeros((L * N, L * N), complex)
+    rhs = np.zeros((L, N), complex)
+    for i, p in enumerate(ps):
+        nu = 0.0 if p == -n else w + p * w_m
+        A[i * N : (i + 1) * N, i * N : (i + 1) * N] = K - nu**2 * M + 1j * nu * (C + G)
+        for d in range(1, len(kap) + 1):
+            for kk, j in ((kap[d - 1], i - d), (np.conj(kap[d - 1]), i + d)):
+                if 0 <= j < L:
+                    A[i * N : (i + 1) * N, j * N : (j + 1) * N] += kk * H
+        if p == 0:
+            rhs[i] = -(tg.KM + 1j * w * tg.CM) * eps * h
+        elif abs(p) <= len(kap):
+            rhs[i] = -(kap[p - 1] if p > 0 else np.conj(kap[-p - 1])) * eps * h
+    return A, rhs.ravel(), h
+
+
+def test_transmission_error_under_a_varying_stiffness_matches_the_minimum_norm_solve():
+    """TE harmonics n = 1, 2 of the geared pair under the stiffness variation, order 1: the
+    ladder of n = 1 holds a rung at frequency 0 where K is singular (the pair's free twist;
+    nothing holds it in torsion). Reference: numpy's SVD least squares of the ladder, whose
+    minimum-norm solution is the zero-mean-rotation one (the null space is the twist at that
+    rung alone); for n = 2 (no zero rung, A regular) it is the ordinary solution.
+
+    Error model: the reference is backward stable on the singular system, its forward error in
+    the complement of the null space ``<= 2 N cond_eff eps`` (``cond_eff = s_1 / s_{N-1}``, N the
+    ladder size, 2: the SVD's and the product's roundings); jaxrotor's lateral DOFs agree to
+    its error estimates plus that; every DOF (torsion included) to ``2 N cond_eff eps`` each
+    (the shifted matrix has the singular values of A but the null one, which becomes
+    ``||K||_2``, within them). The load's projection on the twist and K's residual on it are at
+    rounding level (``twist_check``), and the mean rotation is zero to the forward error."""
+    import test_gear_excitation as tg
+
+    system = tg.geared_pair()
+    var = _variation(tg)
+    order = 1  # TE harmonic 1's ladder holds the zero rung (p = -1), harmonic 2's does not
+    ex = tg.excitations()
+    tes = ex["transmission_errors"]
+    resp = mv.parametric_response(
+        system,
+        [tg.SPEED],
+        var,
+        unbalances=ex["unbalances"],
+        runouts=ex["runouts"],
+        transmission_errors=tes,
+        order=order,
+        stability=False,
+        throw=False,
+    )
+    n_s = len(system.shafts)
+    assert np.all(np.asarray(resp.status)[0, n_s:] == jr.solve.status.OK)
+    z = np.asarray(resp.amplitudes)[0]  # (n_h, L, N)
+    assert np.asarray(resp.ratios)[n_s:].tolist() == [tg.Z1, 2 * tg.Z1]
+    _, phi, _ = mv.rigid_modes(system, tg.SPEED)
+    assert phi.shape[1] == 1  # one free twist
+    lat = np.flatnonzero(system.dof_mask("translational"))
+    for k, n in enumerate((1, 2)):
+        A, rhs, h = _numpy_te_ladder(tg, system, var, order, n)
+        sv = np.linalg.svd(A, compute_uv=False)
+        if n <= order:
+            assert sv[-1] < 1e-12 * sv[0] < sv[-2]  # singular, by one
+        ref = np.linalg.lstsq(A, rhs, rcond=None)[0].reshape(z.shape[1:])
+        got = z[n_s + k]
+        scale = np.abs(ref).max()
+        cond_eff = sv[0] / (sv[-2] if n <= order else sv[-1])
+        bound = 2 * A.shape[0] * cond_eff * EPS
+        err = float(np.asarray(resp.error_estimate)[0, n_s + k])
+        assert np.abs(got - ref)[:, lat].max() <= (SCE_FACTOR * err + bound + POST_EPS) * scale
+        assert np.abs(got - ref).max() <= 2 * bound * scale
+        check = float(np.asarray(resp.twist_check)[0, n_s + k])
+        if n <= order:  # the zero rung: a static mesh deflection, no mean rotation
+            zero = order - n
+            assert np.abs(h @ ref[zero]) > 1e-3 * np.abs(h @ ref[order])
+            assert np.abs(phi[:, 0] @ got[zero]) <= bound * scale
+            assert 0 < check <= mv.TWIST_TOL
+        else:
+            assert sv[-1] > 1e-9 * sv[0] and check == 0.0
+    # a TE of another tooth count than the variation's is refused
+    other = MeshStiffnessVariation(0, tg.Z1 + 1, [1e6])
+    with pytest.raises(ValueError, match="only the varying mesh's own transmission error"):
+        mv.parametric_response(system, [tg.SPEED], other, transmission_errors=tes)

@@ -29,9 +29,29 @@ part is a parametric instability: the periodic harmonic-balance solution exists 
 what the machine does (the motion grows). ``parametric_response`` computes it per speed and
 raises ``ParametricInstabilityError`` naming the speeds (``throw=False``: ``unstable``).
 
-Not covered: the transmission error's own harmonics under a varying stiffness (their ladder
-contains w = 0, where the free twist of the gears makes ``K`` singular), frequency-dependent
-elements (a ``ValueError``).
+Transmission error under the varying stiffness (``transmission_errors``, of the varying mesh):
+harmonic n of the TE is one more base harmonic, ``w = n w_m``, forced by ``-(k_bar + i w c_m)
+E_n h`` at p = 0 and modulated like a runout (``-kappa_p E_n h``). Its ladder holds the rung
+p = -n, of frequency exactly 0 (the product of the stiffness variation and the TE has a mean:
+a static mesh deflection), where ``D(0) = K`` is singular: the gear train's free twist, a rigid
+rotation ``phi`` of the shafts in the ratio of their base radii that deflects no mesh (``h . phi =
+0``), has no stiffness. The block matrix ``A`` of that ladder then has the null vector ``phi``
+at rung -n (and zero elsewhere: ``K phi = 0``, and the coupling ``H phi = h (h . phi) = 0``
+sends nothing from it to the other rungs), and the load is orthogonal to it (every force acts
+through ``h``: ``phi^T h = 0``): the ladder has solutions, unique but for a mean rotation
+``c phi`` that carries no mesh, bearing or lateral force. We take the one with zero mean rotation,
+``phi^T Z_-n = 0``, by solving ``(A + sigma psi phi^T) Z = rhs`` at that rung (a rank-r shift
+with the right and left null vectors ``phi``, ``psi`` of ``K``, from its SVD at the first speed,
+``rigid_modes``; ``sigma = ||K||_2`` keeps the conditioning of the rest): a solution of ``A Z =
+rhs`` with ``phi^T Z = 0`` solves it, and it is nonsingular, so that is the one it gives. The
+free twist is checked per speed (``twist_check``: the larger of ``|psi^H rhs| / |rhs|`` at the
+zero rung, the load's projection on it, and ``max(|K phi|, |psi^H K|) / ||K||_2``, that it is
+still K's null space at this speed; ``parametric_response`` raises above ``TWIST_TOL``). The
+same zero-mean solution is the minimum-norm solution of the singular ladder (its null space is
+``phi`` at that rung), which the tests compare against (numpy's SVD least squares).
+
+Not covered: a transmission error of another mesh than the varying one (its frequencies are not
+commensurate with the ladder), frequency-dependent elements (a ``ValueError``).
 """
 
 from __future__ import annotations
@@ -49,7 +69,12 @@ from .. import solve
 from .._pytree import pytree_dataclass
 from .._validate import any_traced
 from ..assembly import bearing_matrices, combine, constant_matrices, frequency_kinds
-from ..model.excitations import GearRunout, MeshStiffnessVariation, with_mesh_teeth
+from ..model.excitations import (
+    GearRunout,
+    MeshStiffnessVariation,
+    TransmissionError,
+    with_mesh_teeth,
+)
 from ..model.system import System
 from ..solve import Dense, dynamic_stiffness, grid, linear_solve, stiffness_bound
 from .gear_excitation import check_excitations, excitation, mesh_data
@@ -77,9 +102,38 @@ def _shift(L: int, d: int) -> np.ndarray:
     return np.eye(L, k=-d)
 
 
-def _ladder(system, forces, defl, var, order, speed, tol):
+#: Largest ``twist_check``: the relative projection ``|psi^H rhs| / |rhs|`` of a zero-frequency
+#: rung's load on the free twist, and the relative residuals ``|K phi| / ||K||``, ``|psi^H K| /
+#: ||K||`` at each speed. All are zero in exact arithmetic (the load acts through h, and h . phi =
+#: 0; phi is K's null space); computed, they are the SVD's error in phi (``~ n eps ||K|| /
+#: s_gap``: ~1e-13 where the smallest elastic singular value is above 1e-3 of the largest) and
+#: the products' rounding. A load that drives the free twist (a torque on the train at w = 0), or
+#: a twist that K holds at another speed, gives O(1e-3) or more.
+TWIST_TOL = 1e-8
+#: Singular values of K below ``RIGID_RTOL n eps ||K||_2`` are its free twists (``rigid_modes``):
+#: computed, a true zero comes out at ~ eps ||K||_2; the elastic ones of a rotor train are above
+#: 1e-8 ||K||_2 (a shaft's torsion against its bearings' stiffness).
+RIGID_RTOL = 1e3
+
+
+def rigid_modes(system: System, speed: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """``(psi (n, r), phi (n, r), ||K||_2)``: the left and right null vectors of ``K`` at
+    ``speed`` (on the host, by SVD; singular values below ``RIGID_RTOL n eps ||K||_2``),
+    orthonormal: the gear train's free twists (one per set of shafts that gears join and nothing
+    holds in torsion)."""
+    from ..assembly import assemble
+
+    K = np.asarray(assemble(system, float(speed)).K)
+    u, sv, vh = np.linalg.svd(K)
+    null = sv <= RIGID_RTOL * K.shape[0] * np.finfo(float).eps * sv[0]
+    return u[:, null], vh[null].conj().T, float(sv[0])
+
+
+def _ladder(system, forces, defl, var, order, speed, tol, zero_rung, rigid):
     """The harmonic-balance solves of every base harmonic at one speed: ``(Z (n_h, L, n),
-    backward error, error estimate, status (n_h,))``."""
+    backward error, error estimate, status, twist check (n_h,))``. ``zero_rung`` (n_h,): the rung of
+    frequency 0 of each base harmonic (-1: none), where ``rigid = (psi, phi, sigma)`` shifts the
+    free twist (module docstring)."""
     L = 2 * order + 1
     n = system.n_dof
     speed = jnp.asarray(speed, jnp.float64)
@@ -100,37 +154,71 @@ def _ladder(system, forces, defl, var, order, speed, tol):
             coupling = coupling + jnp.kron(s, kap * H)
             coupling_abs = coupling_abs + jnp.kron(s, jnp.abs(kap) * jnp.abs(H))
     coupling_abs = jax.lax.stop_gradient(coupling_abs)
+    psi, phi, sigma = (jax.lax.stop_gradient(jnp.asarray(x)) for x in rigid)
+    twist = sigma * psi @ phi.conj().T  # (n, n): the rank-r shift of the free twist
+    k_abs = jnp.where(sigma > 0, sigma, 1.0)
+    residual = jax.lax.stop_gradient(
+        jnp.maximum(
+            jnp.max(jnp.abs(mats.K @ phi), initial=0.0),
+            jnp.max(jnp.abs(psi.T @ mats.K), initial=0.0),
+        )
+        / k_abs
+    )
 
-    def one(rho, f0, f1, f2, e):
+    def one(rho, f0, f1, f2, e, zr):
         w = rho * speed
-        nus = w + p * w_m
+        at_zero = jnp.arange(L) == zr  # (L,): the rung of frequency 0 (none: all False)
+        nus = jnp.where(at_zero, 0.0, w + p * w_m)
         d = jax.vmap(lambda nu: dynamic_stiffness(mats, nu))(nus)  # (L, n, n)
         b = jax.vmap(lambda nu: stiffness_bound(mats, jnp.abs(nu)))(nus)
-        a = jax.scipy.linalg.block_diag(*[d[i] for i in range(L)]) + coupling
-        bound = jax.scipy.linalg.block_diag(*[b[i] for i in range(L)]) + coupling_abs
+        shift = at_zero.astype(jnp.float64)
+        a = (
+            jax.scipy.linalg.block_diag(*[d[i] for i in range(L)])
+            + coupling
+            + jnp.kron(jnp.diag(shift), twist)
+        )
+        bound = (
+            jax.scipy.linalg.block_diag(*[b[i] for i in range(L)])
+            + coupling_abs
+            + jnp.kron(jnp.diag(shift), jnp.abs(twist))
+        )
         rhs = jnp.zeros((L, n), jnp.complex128).at[order].set(f0 + w * f1 + w**2 * f2)
         for dd in range(1, var.n_harmonics + 1):
             if dd > order:
                 break
             rhs = rhs.at[order + dd].add(-kappa[dd - 1] * e * h)
             rhs = rhs.at[order - dd].add(-jnp.conj(kappa[dd - 1]) * e * h)
+        r0 = jnp.sum(jnp.where(at_zero[:, None], rhs, 0.0), axis=0)  # the zero rung's load
+        scale = jnp.max(jnp.abs(rhs))
+        leak = jnp.max(jnp.abs(psi.conj().T @ r0), initial=0.0) / jnp.where(scale > 0, scale, 1)
+        leak = jnp.where(jnp.any(at_zero), jnp.maximum(leak, residual), 0.0)
         sol = linear_solve(Dense(), a, rhs.reshape(-1)[:, None], bound, lateral, tol)
         z = sol.value[:, 0].reshape(L, n)
-        return z, sol.backward_error[0], sol.error_estimate[0], sol.status[0]
+        return z, sol.backward_error[0], sol.error_estimate[0], sol.status[0], leak
 
     e = defl[:, var.mesh]
-    return jax.vmap(one)(forces.ratios, forces.static, forces.rate, forces.inertial, e)
+    args = (forces.ratios, forces.static, forces.rate, forces.inertial, e, zero_rung)
+    return jax.vmap(one)(*args)
 
 
-def _sweep(system, unbalances, runouts, var, speeds, order, tol):
-    forces, defl = excitation(system, unbalances, runouts, ())
-    n_s = len(system.shafts)
-    forces = solve.Harmonics(*(x[:n_s] for x in forces))
-    out = jax.lax.map(lambda s: _ladder(system, forces, defl[:n_s], var, order, s, tol), speeds)
+def _sweep(system, unbalances, runouts, tes, var, speeds, order, tol, zero_rung, rigid):
+    forces, defl = excitation(system, unbalances, runouts, tes)
+    out = jax.lax.map(
+        lambda s: _ladder(system, forces, defl, var, order, s, tol, zero_rung, rigid), speeds
+    )
     return out, forces.ratios
 
 
 _sweep_jit = jax.jit(_sweep, static_argnames=("order",))
+
+
+def _zero_rungs(system: System, tes: tuple, order: int) -> np.ndarray:
+    """(n_h,) the ladder index of the frequency-0 rung of each base harmonic, -1 for none: TE
+    harmonic n (base ``n w_m``) has it at p = -n when n <= order."""
+    rungs = [-1] * len(system.shafts)
+    for te in tes:
+        rungs += [order - n if n <= order else -1 for n in range(1, te.n_harmonics + 1)]
+    return np.asarray(rungs, dtype=np.int32)
 
 
 @pytree_dataclass(meta=("order",))
@@ -139,7 +227,8 @@ class ParametricResponse:
 
     Attributes:
       system: the system; speeds: (S,) driving speeds (rad/s).
-      ratios: (n_h,) base frequency per unit speed of each base harmonic (the shafts' 1x).
+      ratios: (n_h,) base frequency per unit speed of each base harmonic (the shafts' 1x, then
+        each transmission error's ``n z_1 |r_1|``).
       tooth_ratio: ``z_1 |r_1|``: the mesh frequency per unit driving speed.
       amplitudes: complex (S, n_h, 2P+1, n_dof): ``q = Re sum_k sum_p Z_kp e^{i (w_k + p w_m) t}``.
       error_estimate, status: (S, n_h) of each ladder solve (``jaxrotor.solve``).
@@ -147,6 +236,8 @@ class ParametricResponse:
       max_real_exponent: (S,) the largest real part of the trusted Floquet exponents (1/s), or
         None where not computed; unstable: (S,) where it is positive.
       order: P.
+      twist_check: (S, n_h) of each ladder with a zero-frequency rung (0 without one; module
+        docstring, ``TWIST_TOL``): at rounding level where the free twist is unloaded and free.
     """
 
     system: System
@@ -160,6 +251,7 @@ class ParametricResponse:
     max_real_exponent: Any = None
     unstable: Any = None
     order: int = 1
+    twist_check: Any = None
 
     def frequencies(self) -> jax.Array:
         """(S, n_h, 2P+1) the frequency (rad/s, signed) of each ladder harmonic."""
@@ -224,18 +316,24 @@ def parametric_response(
     *,
     unbalances: Iterable[Any] = (),
     runouts: Iterable[GearRunout] = (),
+    transmission_errors: Iterable[TransmissionError] = (),
     order: int = 2,
     stability: bool = True,
     throw: bool = True,
     singular_tol: float = 1e-6,
     truncation_tol: float = 1e-6,
 ) -> ParametricResponse:
-    """Response to unbalances and runouts with the mesh stiffness varying (module docstring).
+    """Response to unbalances, runouts and transmission errors with the mesh stiffness varying
+    (module docstring).
 
     Args:
       system, speeds: as ``gear_response`` (speeds > 0).
       variation: the ``MeshStiffnessVariation`` of one mesh.
-      unbalances, runouts: the excitations (at the shafts' speeds).
+      unbalances, runouts: the excitations at the shafts' speeds.
+      transmission_errors: the static TE of the varying mesh (its tooth count that of the
+        variation): base harmonics ``n w_m``, whose ladders hold a zero-frequency rung solved
+        with zero mean rotation of the free twist (module docstring; needs a concrete system:
+        the free twist is found on the host).
       order: P >= 1, harmonics ``w + p w_m`` for ``|p| <= P``.
       stability: compute the Floquet exponents per speed (host, QZ of size ``2 n (2P+1)``).
       throw: raise on a failed solve (``SingularResponseError``), a truncation above
@@ -257,15 +355,43 @@ def parametric_response(
     unbalances = tuple(unbalances)
     if unbalances:
         unbalances = check_unbalances(system, unbalances)
-    runouts, _ = check_excitations(system, runouts, ())
+    runouts, tes = check_excitations(system, runouts, transmission_errors)
     variation = with_mesh_teeth(system, variation)  # the mesh index; teeth=None: the mesh's
-    if not (unbalances or runouts):
-        raise ValueError("parametric_response: give unbalances or runouts.")
+    for te in tes:
+        if (te.mesh, te.teeth) != (variation.mesh, variation.teeth):
+            raise ValueError(
+                f"parametric_response: a TransmissionError of mesh {te.mesh} with {te.teeth} "
+                f"teeth under the variation of mesh {variation.mesh} ({variation.teeth} teeth): "
+                f"only the varying mesh's own transmission error is supported (its harmonics "
+                f"are multiples of the mesh frequency); solve the other one with gear_response."
+            )
+    if not (unbalances or runouts or tes):
+        raise ValueError("parametric_response: give unbalances, runouts or transmission errors.")
     speeds = grid.check_grid(system, speeds, "parametric_response", traced_ok=False)
     if np.any(speeds <= 0):
         raise ValueError("parametric_response: speeds must be > 0 rad/s.")
-    (z, _, err, code), ratios = _sweep_jit(
-        system, unbalances, runouts, variation, jnp.asarray(speeds), order, singular_tol
+    zero_rung = _zero_rungs(system, tes, order)
+    n = system.n_dof
+    rigid = (np.zeros((n, 0)), np.zeros((n, 0)), 0.0)
+    if np.any(zero_rung >= 0):
+        if any_traced(system):
+            raise ValueError(
+                "parametric_response: a transmission error under a varying stiffness needs the "
+                "train's free twist, found on the host (SVD of K): call it with a concrete "
+                "system (not under jax.grad or jax.jit of its parameters)."
+            )
+        rigid = rigid_modes(system, float(speeds[0]))
+    (z, _, err, code, leak), ratios = _sweep_jit(
+        system,
+        unbalances,
+        runouts,
+        tes,
+        variation,
+        jnp.asarray(speeds),
+        order,
+        singular_tol,
+        jnp.asarray(zero_rung),
+        rigid,
     )
     lat = system.dof_mask("translational")
     za = np.abs(np.asarray(z)[..., lat])  # (S, n_h, L, n_lat)
@@ -295,6 +421,7 @@ def parametric_response(
         max_real_exponent=max_re,
         unstable=unstable,
         order=order,
+        twist_check=leak,
     )
     if throw and concrete:
         solve.status.raise_if_failed(
@@ -312,6 +439,15 @@ def parametric_response(
                 f"{np.round(speeds[bad], 3).tolist()[:8]} rad/s: the periodic response does not "
                 f"exist there (the motion grows). Add damping, reduce the stiffness variation, "
                 f"or move the speed; throw=False returns the values with `unstable`."
+            )
+        bad = np.flatnonzero(np.asarray(leak).max(axis=1) > TWIST_TOL)
+        if bad.size:
+            raise ValueError(
+                f"parametric_response: the free twist of the train is loaded at a zero-frequency "
+                f"rung, or K holds it at another speed (twist_check "
+                f"{np.asarray(leak)[bad].max():.2e} > TWIST_TOL {TWIST_TOL:.0e}) at {bad.size} "
+                f"speed(s) {np.round(speeds[bad], 3).tolist()[:8]} rad/s: the zero-mean static "
+                f"response is not defined there. Check what loads or holds the gears' torsion."
             )
         bad = np.flatnonzero(trunc > truncation_tol)
         if bad.size:
