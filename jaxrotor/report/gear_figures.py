@@ -48,7 +48,8 @@ def campbell_mesh(
 ) -> Figure:
     """Damped natural frequencies (Hz) against driver speed with the shafts' 1x lines and the
     tooth-mesh lines ``n z_1 |Omega_1|``: crossings of a mesh line are the speeds where the
-    transmission error excites a mode."""
+    transmission error excites a mode. The frequency axis ends at the highest mode of ``camp``
+    (compute it with enough ``n_modes`` to reach the mesh frequencies)."""
     plt = lazy_pyplot()
     fig, ax = plt.subplots(figsize=(8, 5))
     rpm = units.rad_s_to_rpm(np.asarray(camp.speeds))
@@ -66,7 +67,11 @@ def campbell_mesh(
         )
     ax.plot([], [], "o", color="C0", ms=3, label="lateral mode")
     ax.plot([], [], "s", color="C3", ms=3, label="torsional mode")
+    # up to the highest computed mode: above it the diagram would show lines crossing nothing
+    # only because those modes were not computed (campbell's n_modes)
     top = max(r for _, r in lines) * s[-1] / (2 * np.pi)
+    if np.any(np.isfinite(f)):
+        top = min(top, float(np.nanmax(f)))
     ax.set(
         xlabel="driver speed (rpm)",
         ylabel="frequency (Hz)",
@@ -175,7 +180,7 @@ def bearing_force_curves(g: GearResults) -> Figure:
     ax.set(
         xlabel="driver speed (rpm)",
         ylabel="max_t |F| (N)",
-        title="bearing forces with the gear excitations",
+        title="dynamic bearing forces, every harmonic (static loads not included)",
     )
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
@@ -233,7 +238,8 @@ def report_gear_figures(res: Any) -> dict[str, Figure]:
     figs = {}
     if ex.transmission_errors:
         tes = ex.transmission_errors
-        figs["gear_campbell"] = campbell_mesh(res.campbell, res.model.system, tes)
+        camp = g.campbell if g.campbell is not None else res.campbell
+        figs["gear_campbell"] = campbell_mesh(camp, res.model.system, tes)
     for j in g.meshes:
         figs[f"gear_mesh_force_{j}"] = mesh_force_curves(g, j)
     if g.bearing_force:

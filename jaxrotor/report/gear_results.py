@@ -11,6 +11,8 @@ transmission error's ``n z_1 |Omega_1|``) gives:
 * per bearing: the exact largest force ``max_t |F(t)|`` on its support;
 * per probe: the exact peak-to-peak orbit with all harmonics (``GearResponse.peak_to_peak``) and
   its coefficients at the rated speed (the orbit figure);
+* with a transmission error, a Campbell diagram of more modes (``mesh_campbell_modes``) for the
+  tooth-mesh lines, computed by the modal half of ``analyse``;
 * a mesh-stiffness variation (``MeshStiffnessVariation``) is listed, not analysed: its
   stability check (``mesh_variation.stability_margin``) is a QZ eigen-solve of size
   ``2 n (2P + 1)`` per speed (about 10 s for 70 DOFs at P = 2, minutes for the turbo-chiller),
@@ -52,6 +54,8 @@ class GearResults:
         2)}; rated_pp: {probe: m}.
       variations: {mesh: {"amplitudes_N_per_m": [k_n], "teeth": z_1}} of the given variations
         (not analysed; module docstring).
+      campbell: a ``Campbell`` of ``mesh_campbell_modes`` modes (set by ``analyse``, whose
+        modal half computes it), or None: the modes the tooth-mesh lines cross.
     """
 
     speeds: np.ndarray
@@ -71,11 +75,28 @@ class GearResults:
     rated_coefficients: dict[str, np.ndarray]
     rated_pp: dict[str, float]
     variations: dict[int, dict[str, Any]]
+    campbell: Any = None  # the Campbell diagram of the tooth-mesh lines (mesh_campbell_modes)
 
     @property
     def meshes(self) -> tuple[int, ...]:
         """The meshes with an excitation (runout or transmission error)."""
         return tuple(self.mesh_force_peak)
+
+
+#: Most modes of the tooth-mesh Campbell diagram (a host eigen-solve per speed gives them all;
+#: this bounds the figure and the memory, n_speeds x n_modes^2 MAC values).
+MESH_CAMPBELL_MODES = 100
+
+
+def mesh_campbell_modes(model: Model) -> int:
+    """How many modes the tooth-mesh Campbell diagram shows: 0 without a transmission error,
+    else half the DOFs (the lower half of the spectrum: the FE model's upper modes are not
+    resolved), at most ``MESH_CAMPBELL_MODES``. The report's own Campbell diagram has 16, far
+    below the mesh frequency (the turbo-chiller's 16th mode is at 840 Hz, its mesh at 8 kHz)."""
+    ex = model.gear_excitations
+    if ex is None or not ex.transmission_errors:
+        return 0
+    return max(1, min(model.system.n_dof // 2, MESH_CAMPBELL_MODES))
 
 
 def bearing_label(system: Any, index: int) -> str:

@@ -43,7 +43,7 @@ from ..analysis.modal import (
 from ..analysis.modal.eigen import load_host_lapack
 from ..model.case import Model
 from ..model.system import System
-from .gear_results import GearResults, analyse_gears
+from .gear_results import GearResults, analyse_gears, mesh_campbell_modes
 
 SAMPLES_PER_REV = (10, 100, 1000)
 
@@ -158,8 +158,11 @@ def _forced_response(model: Model, system, unbalances, speeds, grid, say):
     return resp, pp, ppu, pph, eq26, rated_out, rated_coef, ratios, period
 
 
-def _modal_analyses(system, rated: float, speed_range: tuple[float, float], n_campbell: int):
-    """The modal half of ``analyse``: torsional frequencies, Campbell diagram, critical speeds
+def _modal_analyses(
+    system, rated: float, speed_range: tuple[float, float], n_campbell: int, mesh_modes: int = 0
+):
+    """The modal half of ``analyse``: torsional frequencies, Campbell diagram, critical speeds,
+    and with ``mesh_modes`` a Campbell diagram of that many modes for the tooth-mesh lines
     (host eigen-solves only, so it can run in a background thread)."""
     lo, hi = speed_range
     damped = modal(system, rated)
@@ -173,7 +176,12 @@ def _modal_analyses(system, rated: float, speed_range: tuple[float, float], n_ca
     }
     camp = campbell(system, np.linspace(lo, hi, n_campbell), n_modes=16)
     crit = critical_speeds(system, (lo, hi), n_grid=n_campbell, n_modes=16)
-    return tors, camp, crit
+    mesh = (
+        campbell(system, np.linspace(lo, hi, n_campbell), n_modes=mesh_modes)
+        if mesh_modes
+        else None
+    )
+    return tors, camp, crit, mesh
 
 
 def analyse(
@@ -215,7 +223,15 @@ def analyse(
     # Nothing may be imported in the worker thread (an import there while this thread imports
     # can deadlock on Python's module locks): load the host LAPACK entry points here first.
     load_host_lapack()
-    job = Job(_modal_analyses, system, rated, (lo, hi), n_campbell, name="jaxrotor-modal")
+    job = Job(
+        _modal_analyses,
+        system,
+        rated,
+        (lo, hi),
+        n_campbell,
+        mesh_campbell_modes(model),
+        name="jaxrotor-modal",
+    )
     try:
         forced = _forced_response(model, system, unbalances, speeds, grid, say)
         gears = None
@@ -223,7 +239,9 @@ def analyse(
             say("[3/5] gear excitations: runout and transmission-error harmonics")
             gears = analyse_gears(model, speeds, rated)
         say("[4/5] torsional natural frequencies, Campbell diagram, critical speeds")
-        tors, camp, crit = job.result()
+        tors, camp, crit, camp_mesh = job.result()
+        if gears is not None:
+            gears.campbell = camp_mesh
     except BaseException:
         job.cancel()
         raise
