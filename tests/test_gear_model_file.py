@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 from helpers import SMALL_TEETH, small_gear_excitations, small_geared_system, small_toothed_system
 
@@ -205,3 +206,24 @@ def test_shipped_turbo_chiller_gears_file_is_build_exactly(capsys):
     assert model_toml.differences(load_example("turbo-chiller-gears"), built) == []
     assert cli.main(["examples"]) == 0
     assert "turbo-chiller-gears" in capsys.readouterr().out.split()
+
+
+def test_a_variation_alone_is_listed_not_analysed():
+    """A model whose only gear excitation is a mesh-stiffness variation: the report's gear part
+    lists it (no sweep, nothing compiled; its stability check is a large eigen-solve)."""
+    from jaxrotor.report import gear_results
+
+    ex = GearExcitations(variations=(MeshStiffnessVariation(0, None, [8e7, 2e7]),))
+    m = dataclasses.replace(gear_model(), gear_excitations=ex)
+    assert m.gear_excitations.variations[0].teeth == Z1
+    g = gear_results.analyse_gears(m, np.linspace(*m.speed_range, 4), m.rated_speed)
+    assert g.meshes == () and g.variations == {0: {"amplitudes_N_per_m": [8e7, 2e7], "teeth": Z1}}
+    assert gear_results.mesh_campbell_modes(m) == 0  # no transmission error: no mesh lines
+    (line,) = gear_results.gear_headline(g)
+    assert line.startswith("mesh 0 stiffness variation (2 harmonic(s)): not analysed here")
+    assert gear_results.gear_summary(g)["mesh_stiffness_variations"]["0"]["teeth"] == Z1
+    assert any("k_n = 8e+07, 2e+07 N/m" in ln for ln in gear_results.gear_markdown(g))
+    # nothing at all: no gear part
+    bare = dataclasses.replace(m, gear_excitations=None)
+    assert gear_results.analyse_gears(bare, np.zeros(2), 1.0) is None
+    assert gear_results.mesh_campbell_modes(gear_model()) == gear_model().system.n_dof // 2
