@@ -4,9 +4,10 @@
 PNG figures and a one-page ``report.html`` (figures embedded) plus ``report.md``.
 
 Submodules: ``results`` (``analyse`` and its ``Results``: what is computed, see its docstring),
-``summary`` (the JSON summary, ``NonFiniteResultError``), ``api617`` and ``api617_figures``
-(the API 617 report: ``write_api617_report``, ``verdict_table``), ``headline`` (the text table
-that ``jaxrotor run`` prints), ``pages`` (``report.md`` and ``report.html``), ``write`` (the output
+``summary`` (the JSON summary, ``NonFiniteResultError``), ``gear_results`` and ``gear_figures``
+(the part of a report about ``Model.gear_excitations``), ``api617`` and ``api617_figures`` (the
+API 617 report: ``write_api617_report``, ``verdict_table``), ``headline`` (the text table that
+``jaxrotor run`` prints), ``pages`` (``report.md`` and ``report.html``), ``write`` (the output
 folder, ``write_report``).
 """
 
