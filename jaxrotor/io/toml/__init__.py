@@ -24,8 +24,10 @@ format and their keys, element tables from the element kinds' schemas), ``fields
 table's values), ``read`` (``load``, ``loads``, the model-level sections), ``write`` (``dumps``,
 ``save``), ``compare`` (``differences``), ``api617`` (the ``[api617]`` tables of the API 617
 analysis: ``load_api617``, ``loads_api617``, ``dumps_api617``), ``gear_excitation`` (the
-``[[gear_runout]]`` and ``[[transmission_error]]`` tables: ``load_gear_excitations``,
-``loads_gear_excitations``, ``dumps_gear_excitations``).
+``[gear_excitation]``, ``[[gear_runout]]``, ``[[transmission_error]]`` and
+``[[mesh_stiffness_variation]]`` tables, which ``load`` reads into ``Model.gear_excitations`` and
+``dumps`` writes back; ``load_gear_excitations``, ``loads_gear_excitations``,
+``dumps_gear_excitations``).
 """
 
 from __future__ import annotations
