@@ -18,8 +18,9 @@ transmission error's ``n z_1 |Omega_1|``) gives:
   ``2 n (2P + 1)`` per speed (about 10 s for 70 DOFs at P = 2, minutes for the turbo-chiller),
   too slow for a report; ``mesh_variation.parametric_response`` gives its response and stability.
 
-Compiled work: the sweep, one program for the mesh forces, one for all bearing forces and one
-for every exact radius (probes and bearings together).
+Compiled work: the sweep, per excited mesh its force and its maxima over time (two small
+programs), one program for all bearing forces and one for every exact radius (probes and
+bearings together).
 """
 
 from __future__ import annotations
