@@ -15,13 +15,14 @@ import numpy as np
 
 from .. import _atomic, units
 from . import pages
+from .gear_results import write_gear_csv
 from .results import Results
 from .summary import check_finite_arrays, summary_dict
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-_REPORT_FILES = {"summary.json", "response.csv", "report.md", "report.html"}
+_REPORT_FILES = {"summary.json", "response.csv", "gear_response.csv", "report.md", "report.html"}
 _FIGURE = re.compile(r"[\w.\- ]+\.png")
 
 
@@ -126,13 +127,19 @@ def write_report(
     summary = summary_dict(res)  # checks that every reported number is finite
     check_finite_arrays(res)
     say(f"[5/5] writing the report to {out}/")
+
+    def data(tmp: pathlib.Path) -> None:
+        _write_csv(res, tmp / "response.csv")
+        if res.gears is not None and res.gears.meshes:
+            write_gear_csv(res.gears, tmp / "gear_response.csv")
+
     return write_report_folder(
         out,
         summary,
         figures=lambda: plot.report_figures(res),
         markdown=lambda names: pages.markdown(res, summary, names),
         close=plot.close,
-        data=lambda tmp: _write_csv(res, tmp / "response.csv"),
+        data=data,
     )
 
 
