@@ -14,6 +14,7 @@ from . import units
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
+    from types import ModuleType
 
     from matplotlib.figure import Figure
 
@@ -21,7 +22,7 @@ if TYPE_CHECKING:
     from .report import Results
 
 
-def lazy_pyplot():
+def lazy_pyplot() -> ModuleType:
     import matplotlib
 
     if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
@@ -39,7 +40,15 @@ def close(fig: Figure) -> None:
     lazy_pyplot().close(fig)
 
 
-def axis_margins(fig, left=0.85, right=0.2, bottom=0.6, top=0.4, wspace=None, hspace=None) -> None:
+def axis_margins(
+    fig: Figure,
+    left: float = 0.85,
+    right: float = 0.2,
+    bottom: float = 0.6,
+    top: float = 0.4,
+    wspace: float | None = None,
+    hspace: float | None = None,
+) -> None:
     """Fixed margins (inches) around the axes, instead of ``tight_layout``: that measures every
     text's extent and leaves a layout engine on the figure, which makes ``savefig`` draw it
     twice; together about half the time of writing a report's figures."""
@@ -176,10 +185,26 @@ def orbit_grid(
 
 
 def campbell_diagram(
-    camp: Campbell, shaft_names: Sequence[str], criticals: Sequence[CriticalSpeed] = ()
+    camp: Campbell,
+    shaft_names: Sequence[str],
+    criticals: Sequence[CriticalSpeed] = (),
+    *,
+    whirl_frame: str = "shaft",
 ) -> Figure:
     """Damped natural frequencies (cpm) against driver speed, whirl and torsion marked, with the
-    1x running-speed line of every shaft."""
+    1x running-speed line of every shaft.
+
+    ``whirl_frame``: ``"shaft"`` (default) marks forward/backward against each shaft's own spin
+    (``Campbell.whirl``); ``"global"`` against the global +Z axis (``Campbell.whirl_global``,
+    ROSS's view: a counter-rotating shaft's forward whirl shows as backward)."""
+    if whirl_frame not in ("shaft", "global"):
+        raise ValueError(f"whirl_frame={whirl_frame!r}: choose 'shaft' or 'global'.")
+    whirl = camp.whirl if whirl_frame == "shaft" else camp.whirl_global
+    if whirl is None:
+        raise ValueError(
+            "whirl_frame='global': this Campbell has no whirl_global; compute it with "
+            "jaxrotor.campbell."
+        )
     plt = lazy_pyplot()
     fig, ax = plt.subplots(figsize=(8, 5))
     rpm = units.rad_s_to_rpm(camp.speeds)
@@ -190,8 +215,8 @@ def campbell_diagram(
         lateral = ~tors & np.isfinite(f[:, j])
         ax.plot(rpm[tors], f[tors, j], "s", ms=3, color="C3")
         for sel, style in (
-            (lateral & (camp.whirl[:, j] > 0), "^"),
-            (lateral & (camp.whirl[:, j] < 0), "v"),
+            (lateral & (whirl[:, j] > 0), "^"),
+            (lateral & (whirl[:, j] < 0), "v"),
         ):
             ax.plot(rpm[sel], f[sel, j], style, ms=3, color="C0")
         ax.plot(rpm, f[:, j], color="0.7", lw=0.5, zorder=0)
@@ -205,8 +230,9 @@ def campbell_diagram(
         )
     for c in criticals:
         ax.plot(units.rad_s_to_rpm(c.speed), units.rad_s_to_rpm(c.shaft_speed), "ko", mfc="none")
-    ax.plot([], [], "^", color="C0", label="forward (lateral)")
-    ax.plot([], [], "v", color="C0", label="backward (lateral)")
+    frame = "" if whirl_frame == "shaft" else ", about +Z"
+    ax.plot([], [], "^", color="C0", label=f"forward (lateral{frame})")
+    ax.plot([], [], "v", color="C0", label=f"backward (lateral{frame})")
     ax.plot([], [], "s", color="C3", label="torsional")
     top = np.nanmax(f) if np.isfinite(np.nanmax(f)) else 1.0
     ax.set(
@@ -247,7 +273,8 @@ def eq26_vs_exact(res: Results) -> Figure:
 def report_figures(res: Results) -> dict[str, Figure]:
     """The figures of a report by file name (without ``.png``): the response curves of every
     shaft with probes, the cross response (several shafts), the orbits at the rated speed, the
-    Campbell diagram and Eq. (26) against the exact maximum (two-harmonic models)."""
+    Campbell diagram and Eq. (26) against the exact maximum (two-harmonic models); with gear
+    excitations, the gear figures (``jaxrotor.report.gear_figures.report_gear_figures``)."""
     shafts = [s.name for s in res.model.system.shafts]
     figs = {}
     for s in shafts:
@@ -260,4 +287,8 @@ def report_figures(res: Results) -> dict[str, Figure]:
     figs["campbell"] = campbell_diagram(res.campbell, shafts, res.criticals)
     if res.eq26_pp:
         figs["eq26_vs_exact"] = eq26_vs_exact(res)
+    if getattr(res, "gears", None) is not None:
+        from .report.gear_figures import report_gear_figures
+
+        figs.update(report_gear_figures(res))
     return figs

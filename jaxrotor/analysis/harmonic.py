@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Iterable, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -324,6 +324,46 @@ def uncoupled(system: System) -> System:
     return out
 
 
+class Prepared(NamedTuple):
+    """The checked inputs of an unbalance-response entry point (``prepare_response``)."""
+
+    system: System
+    unbalances: tuple[Unbalance, ...]
+    speeds: Any
+    solver: str
+    throw: bool
+    probes: tuple[tuple[str, int], ...] | None
+
+
+def prepare_response(
+    system: System,
+    unbalances: Iterable[Unbalance],
+    speeds: ArrayLike,
+    owner: str,
+    coupled: bool = True,
+    solver: str = "auto",
+    throw: bool = True,
+    check: bool | None = None,
+    *,
+    traced_ok: bool = True,
+    probes: Any = None,
+) -> Prepared:
+    """The checks every unbalance-response entry point (``unbalance_response``, the sweep
+    drivers of ``jaxrotor.analysis.sweeps``) starts with, in this order: ``throw`` (``check``,
+    its former name, wins when given), the system solved (``uncoupled`` for ``coupled=False``),
+    the unbalances (``check_unbalances``), the speed grid (``jaxrotor.solve.check_grid``: numpy
+    unless traced; a traced grid raises unless ``traced_ok``), the probes if given
+    (``jaxrotor.solve.probe_keys``, ``((shaft, node), ...)``) and the solver
+    (``choose_solver``). Raises ``ValueError`` naming ``owner`` and the field."""
+    throw = throw if check is None else check
+    if not coupled:
+        system = uncoupled(system)
+    unbalances = check_unbalances(system, unbalances)
+    speeds = grid.check_grid(system, speeds, owner, traced_ok=traced_ok)
+    keys = None if probes is None else solve.probe_keys(system, probes, owner)[0]
+    return Prepared(system, unbalances, speeds, choose_solver(system, solver), throw, keys)
+
+
 def unbalance_response(
     system: System,
     unbalances: Iterable[Unbalance],
@@ -377,54 +417,25 @@ def unbalance_response(
         >>> round(float(abs(z)) * 1e6, 3), round(float(-np.angle(z, deg=True)), 3)
         (133.286, 178.472)
     """
-    if check is not None:
-        throw = check
-    if not coupled:
-        system = uncoupled(system)
-    unbalances = check_unbalances(system, unbalances)
-    traced = is_traced(speeds)
-    speeds = grid.check_grid(system, speeds, "unbalance_response")  # numpy unless traced
-    n_h = len(system.shafts)
-    solver = choose_solver(system, solver)
-    layout = solve.blocktri.block_layout(system) if solver == "block" else None
-    if batch_size is None:
-        batch_size = default_batch_size(system.n_dof, n_h, layout=layout)
-    n = speeds.shape[0]
-    if traced:  # the shape is fixed by the caller's trace: no padding needed
-        padded, batch_size = speeds, equal_batches(n, int(batch_size))
-    else:  # pad to a bucket size, so that nearby grid lengths share one compiled sweep
-        n_pad = grid_bucket(n)
-        padded = grid.pad_rows(speeds, n_pad)
-        batch_size = bucket_batch(n_pad, int(batch_size))
-    concrete = not traced and not any_traced((system, unbalances))
-    out = _sweep_jit(
-        system,
-        unbalances,
-        jnp.asarray(padded, jnp.float64),
-        batch_size=batch_size,
-        solver=solver,
-        fallback=solver == "block" and not concrete,
-        singular_tol=singular_tol,
+    system, unbalances, speeds, solver, throw, _ = prepare_response(
+        system, unbalances, speeds, "unbalance_response", coupled, solver, throw, check
     )
-    label = solver
-    if not concrete:
-        out = SpeedSolution(*(x[:n] for x in out))
-    else:
-        # On the host, so that a fresh process compiles nothing after the sweep: slicing a JAX
-        # array, and jnp.asarray of a numpy one, each compile a small program per shape.
-        out = SpeedSolution(*(np.asarray(x)[:n] for x in out))
-        if solver == "block":
-            out, label = solve.redo_dense(
-                system,
-                lambda: force_vectors(system, unbalances),
-                speeds,
-                out,
-                batch_size,
-                singular_tol,
-                BLOCK_BACKWARD_TOL,
-            )
-        out = SpeedSolution(*(jax.device_put(x) for x in out))
-    speeds = speeds if traced else jax.device_put(speeds)
+
+    def run(padded, **static):
+        return _sweep_jit(system, unbalances, padded, **static, singular_tol=singular_tol), None
+
+    out, label, speeds, _, concrete = solve.grid_sweep(
+        system,
+        speeds,
+        run,
+        lambda _: force_vectors(system, unbalances),
+        inputs=unbalances,
+        solver=solver,
+        n_harmonics=len(system.shafts),
+        batch_size=batch_size,
+        singular_tol=singular_tol,
+        backward_tol=BLOCK_BACKWARD_TOL,  # read at call time (tests set it)
+    )
     resp = Response.from_solution(system, speeds, out, label)
     if throw and concrete:
         raise_if_singular(resp, singular_tol)

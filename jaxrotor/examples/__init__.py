@@ -1,21 +1,27 @@
 """Shipped example models. Each module has ``build(**options) -> jaxrotor.model.case.Model``.
 
-``load_example(name)`` builds one by name (``"turbo-chiller"``, ``"jeffcott"``, ``"dual-spool"``);
+``load_example(name)`` builds one by name (``"turbo-chiller"``, ``"turbo-chiller-gears"``,
+``"jeffcott"``, ``"dual-spool"``);
 modules are imported only when asked for.
 """
 
 from __future__ import annotations
 
 import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ..model.case import Model
 
 EXAMPLES = {
     "turbo-chiller": "jaxrotor.examples.turbo_chiller",
+    "turbo-chiller-gears": "jaxrotor.examples.turbo_chiller_gears",
     "jeffcott": "jaxrotor.examples.jeffcott",
     "dual-spool": "jaxrotor.examples.dual_spool",
 }
 
 
-def load_example(name: str, **options):
+def load_example(name: str, **options: Any) -> Model:
     """Build the shipped example ``name`` (see ``EXAMPLES``)."""
     if name not in EXAMPLES:
         raise ValueError(f"unknown example {name!r}; the examples are {sorted(EXAMPLES)}.")
