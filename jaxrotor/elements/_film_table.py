@@ -13,7 +13,9 @@ from ._film_models import model_of
 from .bearing import Bearing
 
 
-def tabulate_fluid_film(system: Any, speeds: Any, *, clamp: bool = False) -> Any:
+def tabulate_fluid_film(
+    system: Any, speeds: Any, *, clamp: bool = False, interpolation: str = "linear"
+) -> Any:
     """``system`` with every ``FluidFilmBearing`` replaced by a tabulated ``Bearing``: the
     tabulated mode (see the module docstring).
 
@@ -22,7 +24,9 @@ def tabulate_fluid_film(system: Any, speeds: Any, *, clamp: bool = False) -> Any
     ``jaxrotor.bearings.coefficients`` per bearing, in the shaft's frame of rotation). With
     concrete inputs, a speed or load the film cannot carry raises ``ValueError`` naming it.
     Called inside a differentiated function, the tables are differentiable functions of the
-    geometry. ``clamp``: the tables' ``clamp`` (hold the end values outside them).
+    geometry. ``clamp``: the tables' ``clamp`` (hold the end values outside them);
+    ``interpolation``: the tables' ``interpolation`` (``"linear"`` or ``"spline"``, see
+    ``jaxrotor.Bearing``).
     """
     from .. import bearings
     from .fluid_film_bearing import FLUID_FILM_BEARING
@@ -55,7 +59,9 @@ def tabulate_fluid_film(system: Any, speeds: Any, *, clamp: bool = False) -> Any
             for a, i in enumerate("xy")
             for c, j in enumerate("xy")
         }
-        out.append(Bearing(b.shaft, b.node, speeds=own, clamp=clamp, **coeffs))
+        out.append(
+            Bearing(b.shaft, b.node, speeds=own, clamp=clamp, interpolation=interpolation, **coeffs)
+        )
     return system.replace_components(
         {"fluid_film_bearing": (), "bearing": (*system.bearings, *out)}
     )

@@ -1,6 +1,7 @@
 """Shipped example models. Each module has ``build(**options) -> jaxrotor.model.case.Model``.
 
-``load_example(name)`` builds one by name (``"turbo-chiller"``, ``"jeffcott"``, ``"dual-spool"``);
+``load_example(name)`` builds one by name (``"turbo-chiller"``, ``"turbo-chiller-fluid-film"``,
+``"jeffcott"``, ``"dual-spool"``);
 modules are imported only when asked for.
 """
 
@@ -10,6 +11,7 @@ import importlib
 
 EXAMPLES = {
     "turbo-chiller": "jaxrotor.examples.turbo_chiller",
+    "turbo-chiller-fluid-film": "jaxrotor.examples.turbo_chiller_fluid_film",
     "jeffcott": "jaxrotor.examples.jeffcott",
     "dual-spool": "jaxrotor.examples.dual_spool",
 }
