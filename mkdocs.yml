@@ -45,6 +45,7 @@ nav:
       - Sensitivities: tutorials/02_sensitivity.ipynb
       - Fitting to measurements: tutorials/03_fit_mesh_and_bearings.ipynb
       - Unbalance tolerance: tutorials/04_unbalance_tolerance.ipynb
+      - Bearings from geometry: tutorials/05_bearings_from_geometry.ipynb
       - API 617 lateral analysis: tutorials/06_api617.ipynb
       - Transients: tutorials/07_transients.ipynb
       - Uncertainty: tutorials/08_uncertainty.ipynb
