@@ -22,7 +22,7 @@ given in a frame in which that shaft spins from X towards Y (the frame of bearin
 with X along the global x: for the driven shaft (spinning about -Z) the global coefficients are
 ``S K S``, ``S = diag(1, -1)`` (``table2_target``). Read in global axes instead (as
 ``turbo_chiller.build()`` does), a counter-rotating plain journal cannot reproduce them
-(normwise misfit of K above 100 %, against 10-20 % in the shaft's own frame).
+(normwise misfit of K about 100 %, against 11-17 % in the shaft's own frame).
 
 **The fit** (``fit_bearings``, run offline by ``python -m
 jaxrotor.examples.turbo_chiller_fluid_film``, which writes ``TOML_PATH`` and the fit record
@@ -44,12 +44,15 @@ the viscosity ends on its search bound on three bearings. That direction hardly 
 coefficients at other speeds either (they depend on the same combination), so the
 speed-dependent model does not hinge on it.
 
-**Modes.** ``build()`` returns the tabulated mode (``tabulate_fluid_film``: one compiled
-coefficient table per bearing over ``N_TABLE`` = 81 speeds of the model's range, linear
-interpolation between rows 46 rpm apart): the case study then runs at about the cost of the
-constant-coefficient model. ``build(tabulated=False)``
-(or ``jaxrotor.io.load(TOML_PATH)``) keeps the in-sweep mode: exact at every speed and
-differentiable with respect to the geometry, slower per sweep.
+**Modes.** ``build()`` (the example ``turbo-chiller-fluid-film`` of ``jaxrotor run``) returns the
+tabulated mode (``tabulate_fluid_film``: one compiled coefficient table per bearing over
+``N_TABLE`` = 81 speeds of the model's range, linear interpolation between rows 46 rpm apart;
+at the rated speed the exact radii differ from the in-sweep mode's by 0.1 % at most): a first
+``jaxrotor run`` took 52 s against 35 s for the constant-coefficient ``turbo-chiller`` (cold
+compilation cache, 600 speeds, 2 cores at load 7; the tables take the difference).
+``build(tabulated=False)``, or ``jaxrotor run`` of the file ``TOML_PATH`` itself, keeps the
+in-sweep mode: exact at every speed and differentiable with respect to the geometry, slower
+(107 s for 40 speeds at load 6).
 """
 
 from __future__ import annotations
