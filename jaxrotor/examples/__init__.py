@@ -1,7 +1,7 @@
 """Shipped example models. Each module has ``build(**options) -> jaxrotor.model.case.Model``.
 
 ``load_example(name)`` builds one by name (``"turbo-chiller"``, ``"turbo-chiller-gears"``,
-``"jeffcott"``, ``"dual-spool"``);
+``"turbo-chiller-fluid-film"``, ``"jeffcott"``, ``"dual-spool"``);
 modules are imported only when asked for.
 """
 
@@ -16,6 +16,7 @@ if TYPE_CHECKING:
 EXAMPLES = {
     "turbo-chiller": "jaxrotor.examples.turbo_chiller",
     "turbo-chiller-gears": "jaxrotor.examples.turbo_chiller_gears",
+    "turbo-chiller-fluid-film": "jaxrotor.examples.turbo_chiller_fluid_film",
     "jeffcott": "jaxrotor.examples.jeffcott",
     "dual-spool": "jaxrotor.examples.dual_spool",
 }
