@@ -25,6 +25,16 @@ from typing import Any
 
 _LOCAL = threading.local()
 
+#: Held around a compiled call that may run beside another thread's compiled call
+#: (``Host.matrices`` in the job, and in ``report.analyse`` the forced half where its
+#: assembly calls LAPACK): XLA's CPU runtime runs both programs on its thread pool (as many
+#: threads as cores), and a LAPACK kernel over a batch (``jaxlib``'s ``ParallelBatchMap``) waits
+#: on its pool thread for batch work queued on the same pool; two such kernels at once on a
+#: 2-core machine leave no thread to run that work and both wait for ever (seen with jaxlib
+#: 0.10.2: ``jaxrotor run`` on a model with spline bearing tables hung in step 4). The host
+#: eigen-solves (LAPACK through ctypes, outside XLA) still run beside compiled code.
+XLA_LOCK = threading.Lock()
+
 
 class Cancelled(Exception):
     """Raised in a background job whose result is no longer wanted."""

@@ -360,6 +360,19 @@ def assemble(
     return _assemble_jit(system, speed, None, None, w)
 
 
+def assembly_uses_lapack(system: System, frequency: ArrayLike | str | None = None) -> bool:
+    """Whether the compiled program of ``assemble(system, speed, frequency)`` calls LAPACK
+    kernels (XLA custom calls ``lapack_*``: a fluid-film bearing's Newton solves, a spline
+    table's moments). Two such programs running at once from two threads can deadlock XLA's
+    CPU thread pool on a machine with few cores (each waits, on one of the pool's threads, for
+    batch work queued behind the other; seen with jaxlib 0.10), so ``report.analyse`` keeps
+    them apart (``jaxrotor._background.XLA_LOCK``). Lowers the program (traced once; the
+    trace is shared with the call that follows)."""
+    w = frequency_argument(system, frequency, "assemble")
+    args = (system, 0.0) if w is None else (system, 0.0, None, None, w)
+    return "@lapack_" in _assemble_jit.lower(*args).as_text()
+
+
 def dynamic_stiffness_unjitted(system: System, speed: ArrayLike, frequency: ArrayLike) -> jax.Array:
     from .solve.stiffness import dynamic_stiffness as form  # the one place D is formed
 

@@ -60,3 +60,45 @@ def test_cancel_stops_the_job_at_its_next_check():
     assert len(calls) < 10_000
     with pytest.raises(bg.Cancelled):
         job.result()
+
+
+def _spline_system(interpolation):
+    import numpy as np
+
+    import jaxrotor as jr
+
+    sp = np.linspace(10.0, 500.0, 12)
+    kxx = 1e7 + 1e4 * sp
+    bearings = [
+        jr.Bearing("rotor", n, speeds=sp, kxx=kxx, kyy=kxx, cxx=1e3 + sp, cyy=1e3 + sp,
+                   interpolation=interpolation)
+        for n in (0, 4)
+    ]  # fmt: skip
+    shaft = jr.Shaft("rotor", lengths=[0.2] * 4, outer_diameters=[0.05] * 4)
+    return jr.System(shafts=[shaft], bearings=bearings)
+
+
+def test_lapack_in_the_assembly_keeps_compiled_calls_apart(monkeypatch):
+    """A spline table's moments are a LAPACK solve inside the assembly, a linear table has none
+    (``assembly_uses_lapack`` reads the lowered program). Where there is one, the modal half's
+    ``Host.matrices`` and the forced half of ``report.analyse`` take ``XLA_LOCK`` (two batched
+    LAPACK kernels at once deadlocked XLA's 2-thread pool: ``jaxrotor._background``)."""
+    from jaxrotor.analysis.modal import one_speed
+    from jaxrotor.assembly import assembly_uses_lapack
+
+    spline, linear = _spline_system("spline"), _spline_system("linear")
+    assert assembly_uses_lapack(spline, "synchronous")
+    assert not assembly_uses_lapack(linear, "synchronous")
+
+    held = []
+
+    class Recording:
+        def __enter__(self):
+            held.append(threading.current_thread().name)
+
+        def __exit__(self, *exc):
+            return False
+
+    monkeypatch.setattr(one_speed, "XLA_LOCK", Recording())
+    one_speed.Host(spline).matrices(20.0)
+    assert held == [threading.current_thread().name]

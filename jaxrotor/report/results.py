@@ -20,6 +20,7 @@ What is computed, for every probe of the model:
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import fractions
 import sys
@@ -29,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from .. import dofs
-from .._background import Job
+from .._background import XLA_LOCK, Job
 from ..analysis import orbits
 from ..analysis.harmonic import Unbalance, unbalance_response
 from ..analysis.modal import (
@@ -41,6 +42,7 @@ from ..analysis.modal import (
     torsional_pair,
 )
 from ..analysis.modal.eigen import load_host_lapack
+from ..assembly import assembly_uses_lapack
 from ..model.case import Model
 from ..model.system import System
 from .gear_results import GearResults, analyse_gears, mesh_campbell_modes
@@ -223,6 +225,11 @@ def analyse(
     # Nothing may be imported in the worker thread (an import there while this thread imports
     # can deadlock on Python's module locks): load the host LAPACK entry points here first.
     load_host_lapack()
+    # Where the modal half's assembly calls LAPACK, the compiled calls of this half do not run
+    # beside it (they would both wait on XLA's thread pool: jaxrotor._background.XLA_LOCK); the
+    # host eigen-solves still overlap them. The check lowers the assembly, whose trace the
+    # modal half's first call then reuses.
+    apart = XLA_LOCK if assembly_uses_lapack(system, "synchronous") else contextlib.nullcontext()
     job = Job(
         _modal_analyses,
         system,
@@ -233,11 +240,12 @@ def analyse(
         name="jaxrotor-modal",
     )
     try:
-        forced = _forced_response(model, system, unbalances, speeds, grid, say)
-        gears = None
-        if model.gear_excitations is not None:
-            say("[3/5] gear excitations: runout and transmission-error harmonics")
-            gears = analyse_gears(model, speeds, rated)
+        with apart:
+            forced = _forced_response(model, system, unbalances, speeds, grid, say)
+            gears = None
+            if model.gear_excitations is not None:
+                say("[3/5] gear excitations: runout and transmission-error harmonics")
+                gears = analyse_gears(model, speeds, rated)
         say("[4/5] torsional natural frequencies, Campbell diagram, critical speeds")
         tors, camp, crit, camp_mesh = job.result()
         if gears is not None:

@@ -11,7 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..._background import check_cancelled
+from ..._background import XLA_LOCK, check_cancelled
 from ...assembly import assemble, assemble_unjitted, frequency_kinds
 from ...model.system import System
 from .eigen import eigen_host, eigen_traced, rigid_torsion
@@ -89,12 +89,13 @@ class Host:
         without such elements). Each eigen-solve starts here, so a cancelled background
         analysis (``jaxrotor._background``) stops here."""
         check_cancelled()
-        if not self.by_frequency:
-            mats = assemble(self.system, float(speed))
-        else:
-            w = "synchronous" if frequency is None else float(frequency)
-            mats = assemble(self.system, float(speed), frequency=w)
-        return tuple(np.asarray(x) for x in (mats.M, mats.K, mats.C, mats.G))
+        with XLA_LOCK:  # never beside another thread's assembly (jaxrotor._background)
+            if not self.by_frequency:
+                mats = assemble(self.system, float(speed))
+            else:
+                w = "synchronous" if frequency is None else float(frequency)
+                mats = assemble(self.system, float(speed), frequency=w)
+            return tuple(np.asarray(x) for x in (mats.M, mats.K, mats.C, mats.G))
 
 
 def solve_host(
