@@ -2,7 +2,8 @@
 its coefficients inside the compiled assembly against ``jaxrotor.bearings.coefficients`` of the
 same ``TiltingPad`` (the synchronously reduced K and C: pad tilts condensed at the journal's own
 speed), on a shaft spinning about +Z and, against a hand-mirrored geometry, on one spinning about
--Z; the model file round trip; and the errors (a key of the other type, the static analysis).
+-Z; the model file round trip; and the errors (a key of the other type). The static analysis with
+tilting pads: test_statics_tilting.
 
 Error model (``FILM_NOISE``, as in test_fluid_film_element): two compiled computations of the
 same film coefficients (the element's kernel inside the assembly, ``coefficients`` in its own
@@ -18,7 +19,6 @@ geometries (the same tree structure).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import jax
@@ -122,11 +122,3 @@ def test_model_file_round_trip_and_errors(system, tmp_path):
         with pytest.raises(io.ModelFileError, match=words) as e:
             io.loads(bad, path="tp.toml")
         assert (e.value.table, e.value.index, e.value.key) == ("fluid_film_bearing", 0, key)
-
-
-def test_static_analysis_names_the_tilting_pad_bearing(system):
-    free = system.with_items(
-        {"fluid_film_bearing": tuple(dataclasses.replace(b, load=None) for b in system.elements)}
-    )
-    with pytest.raises(jr.FieldError, match="plain fluid-film bearings only"):
-        jr.static_analysis(free, SPEEDS[0])

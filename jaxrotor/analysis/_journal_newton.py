@@ -28,18 +28,17 @@ def solve_journals(system: System, speed: Any, ratios: Any, S: Any, g: Any) -> t
     ``speed`` (``ratios``: ``system.speed_ratios()``; ``S``, ``g``: the structure condensed onto
     the journals' DOFs): ``(u, p, last, F, F_ok, spin)`` with ``u = p
     / c``, the last Newton step (clearances), the film forces (n_b, 2) at the solution, whether
-    every film solve converged there, and each journal's spin (+-1); ``journal_state`` gives
+    each film solve converged there (n_b,), and each journal's spin (+-1); ``journal_state`` gives
     their eccentricities, attitudes and the status."""
     films = system.items(FLUID_FILM_BEARING)
     for b in films:
         if model_of(b.geometry).film_force is None:
             raise FieldError(
                 f"static_analysis: {FLUID_FILM_BEARING.owner(b)} is a {type(b.geometry).__name__}"
-                f" ({model_of(b.geometry).name!r}); the static analysis solves the journals of "
-                f"plain fluid-film bearings only (a tilting-pad journal's static force needs "
-                f"its pads' tilt equilibria, not part of the static solve). Give its static "
-                f"load (field 'load', N), e.g. from a static analysis with a linear support "
-                f"(jaxrotor.Bearing) in its place.",
+                f" ({model_of(b.geometry).name!r}), a bearing type without a static film "
+                f"force (FilmModel.film_force): the static analysis cannot solve its journal. "
+                f"Give its static load (field 'load', N), e.g. from a static analysis with a "
+                f"linear support (jaxrotor.Bearing) in its place.",
                 field="load",
             )
     spins = dict(zip(system.topology.shaft_names, system.topology.spin, strict=True))
@@ -51,16 +50,18 @@ def solve_journals(system: System, speed: Any, ratios: Any, S: Any, g: Any) -> t
     groups = {key: np.array(js) for key, js in groups.items()}
     geoms = {key: stack([films[j].geometry for j in js]) for key, js in groups.items()}
     clear = jnp.stack([b.geometry.clearance for b in films])
+    # tilting pads: the pivots (global frame), whose gaps ``1 - e_phi . u`` limit the steps
+    pads = [(j, b.geometry.pivots()) for j, b in enumerate(films) if hasattr(b.geometry, "pivots")]
 
     def forces(pp):  # (n_b, 2) -> film forces (n_b, 2) and converged
         out = [None] * len(films)
-        oks = []
+        oks = []  # (bearing, converged)
         for key, js in groups.items():
             Fg, okg = jax.vmap(film_force)(geoms[key], speeds[js], pp[js], spin[js])
-            oks.append(jnp.all(okg))
-            for j, Fj in zip(js, Fg, strict=True):
+            for j, Fj, okj in zip(js, Fg, okg, strict=True):
                 out[j] = Fj
-        return jnp.stack(out), jnp.all(jnp.stack(oks))
+                oks.append((j, okj))
+        return jnp.stack(out), jnp.stack([ok for _, ok in sorted(oks, key=lambda t: t[0])])
 
     def residual(u):  # u = p / c, (n_b, 2)
         pp = u * clear[:, None]
@@ -81,14 +82,24 @@ def solve_journals(system: System, speed: Any, ratios: Any, S: Any, g: Any) -> t
 
         def body(state):
             u, _, k = state
-            J = jax.jacfwd(lambda v: f_(v.reshape(-1, 2)).reshape(-1))(u.reshape(-1))
-            du = -jnp.linalg.solve(J, f_(u).reshape(-1)).reshape(-1, 2)
+
+            def flat(v):
+                r = f_(v.reshape(-1, 2)).reshape(-1)
+                return r, r
+
+            J, r = jax.jacfwd(flat, has_aux=True)(u.reshape(-1))  # the residual with it
+            du = -jnp.linalg.solve(J, r).reshape(-1, 2)
             radius = jnp.sqrt(jnp.sum(u * u, axis=1))
             new = jnp.sqrt(jnp.sum((u + du) ** 2, axis=1))
             limit = 0.5 * (1.0 + radius)
             alpha = jnp.where(
                 new > limit, (limit - radius) / jnp.maximum(new - radius, 1e-300), 1.0
             )
+            for j, piv in pads:  # no pivot gap falls below half its value
+                e_phi = jnp.stack([jnp.cos(piv), jnp.sin(piv)], axis=-1)
+                gap, approach = 1.0 - e_phi @ u[j], e_phi @ du[j]
+                reach = 0.5 * gap / jnp.where(approach > 0, approach, 1.0)
+                alpha = alpha.at[j].set(jnp.min(jnp.where(approach > 0, reach, 1.0)))
             alpha = jnp.clip(jnp.min(alpha), 0.0, 1.0)
             step = alpha * jnp.max(jnp.sqrt(jnp.sum(du * du, axis=1)))
             step = jnp.where(jnp.isfinite(step), step, jnp.inf)
@@ -110,15 +121,19 @@ def solve_journals(system: System, speed: Any, ratios: Any, S: Any, g: Any) -> t
 
 def journal_state(
     system: System, u: Any, p: Any, last: Any, film_F: Any, film_ok: Any, spin: Any
-) -> tuple[Any, Any, Any]:
+) -> tuple[Any, Any, Any, Any]:
     """Eccentricities and attitudes (n_b,), in each shaft's sense of rotation, of the journals
     solved by ``solve_journals``, and whether Newton and every film solve converged with the
-    eccentricities below the bearings' ``max_eccentricity``."""
+    eccentricities below the plain journals' ``max_eccentricity`` (tilting pads: every loaded
+    pad's film above ``min_film``, in the film solve's status), and that status per bearing
+    (its film solve converged, the eccentricity below the limit)."""
     films = system.items(FLUID_FILM_BEARING)
     ecc = jnp.sqrt(jnp.sum(u * u, axis=1))
     load = -film_F
     ang = jnp.arctan2(spin * p[:, 1], p[:, 0]) - jnp.arctan2(spin * load[:, 1], load[:, 0])
     att = jnp.mod(ang + jnp.pi, 2 * jnp.pi) - jnp.pi
-    max_e = jnp.asarray([b.geometry.max_eccentricity for b in films])
-    ok = (lax.stop_gradient(last) <= NEWTON_STEP_TOL) & film_ok & jnp.all(ecc < max_e)
-    return ecc, att, ok
+    # tilting pads: no eccentricity limit (their pads' films are checked against min_film)
+    max_e = jnp.asarray([getattr(b.geometry, "max_eccentricity", np.inf) for b in films])
+    each = film_ok & (ecc < max_e)
+    ok = (lax.stop_gradient(last) <= NEWTON_STEP_TOL) & jnp.all(each)
+    return ecc, att, ok, each

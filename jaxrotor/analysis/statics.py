@@ -28,7 +28,11 @@ are left out: statically, a free twist carries the mesh torque)::
   separating component ``F_r = F_n sin(alpha) = F_t tan(alpha)`` (along the line of centres,
   pushing the gears apart). Spur gears: no tilting moment.
 * ``F_b``: the film force of each fluid-film bearing (``jaxrotor.elements.fluid_film_bearing``)
-  at the journal's position ``P_b q`` (its node's ``u, v``), at its own shaft's speed.
+  at the journal's position ``P_b q`` (its node's ``u, v``), at its own shaft's speed; for a
+  tilting-pad bearing with every pad at its tilt equilibrium at that position
+  (``jaxrotor.bearings.tilting.static_film_force``: the tilts by their own Newton's method,
+  differentiated implicitly), so its load-eccentricity relation is that of
+  ``jaxrotor.bearings.coefficients``.
 
 **Solution.** Let ``p`` be the journal positions (2 per fluid-film bearing) and ``i`` the other
 lateral DOFs. Eliminating ``i`` (the structure is linear there)::
@@ -40,8 +44,11 @@ determinate shaft (two supports) ``S = 0`` and each journal carries the lever-ru
 shaft; on three or more supports the load shares depend on the bearings' nonlinear load-eccentricity
 relations, and the coupled system is solved by Newton's method on ``r(p) = S p - g - F(p)``
 (Jacobian ``S + K_film(p)``, the films' exact stiffness), started at each journal's short-bearing
-(Ocvirk) equilibrium under its pinned load, each step shortened to stay half-way inside every
-clearance circle; stop after a step of at most ``NEWTON_STEP_TOL`` clearances. The solution is
+(Ocvirk) equilibrium under its pinned load (a tilting-pad journal: a tenth of the clearance
+along it), each step shortened to stay half-way inside every clearance circle (tilting pads:
+no pivot's gap ``c - e_phi . p`` falling below half its value; a load between pads moves the
+journal past the clearance circle); stop after a step of at most ``NEWTON_STEP_TOL``
+clearances. The solution is
 differentiated implicitly (``jax.lax.custom_root``), so derivatives of the journal loads,
 eccentricities and deflections with respect to the geometry, the masses or the power are exact.
 Without fluid-film bearings the solve is linear (``K q = f``). Reactions: the force of each
@@ -100,6 +107,9 @@ class Statics(NamedTuple):
         ``max_eccentricity`` (``static_analysis`` raises otherwise with ``throw=True``).
       supports: the supports' descriptions (``ElementKind.owner``), static.
       kinds: the supports' kind names, static.
+      film_converged: (n_supports,) each fluid-film bearing's film solve converged at the
+        solution with its eccentricity below ``max_eccentricity`` (tilting pads: each loaded
+        pad's film above ``min_film``); True for the other supports.
     """
 
     displacement: Any
@@ -113,6 +123,7 @@ class Statics(NamedTuple):
     converged: Any
     supports: tuple[str, ...] = ()
     kinds: tuple[str, ...] = ()
+    film_converged: Any = None
 
     def table(self) -> str:
         """The supports as text: load (N), its magnitude, position (µm), eccentricity."""
@@ -171,6 +182,7 @@ def static_analysis_unjitted(
         film_F = jnp.zeros((0, 2))
         ecc = att = jnp.zeros((0,))
         ok = jnp.array(True)
+        film_each = jnp.zeros((0,), dtype=bool)
     else:
         Kip = K[np.ix_(i_dofs, p_dofs)]
         Kpi, Kpp = K[np.ix_(p_dofs, i_dofs)], K[np.ix_(p_dofs, p_dofs)]
@@ -180,9 +192,9 @@ def static_analysis_unjitted(
         u, p, last, film_F, film_ok, spin = solve_journals(system, speed, ratios, S, g)
         q = q.at[p_dofs].set(p.reshape(-1))
         q = q.at[i_dofs].set(X[:, -1] - X[:, :-1] @ p.reshape(-1))
-        ecc, att, ok = journal_state(system, u, p, last, film_F, film_ok, spin)
+        ecc, att, ok, film_each = journal_state(system, u, p, last, film_F, film_ok, spin)
     # reactions of the supports, in components() order
-    reactions, positions, eccs, atts = [], [], [], []
+    reactions, positions, eccs, atts, fine = [], [], [], [], []
     for kind, items in system.components():
         if not kind.static_load:
             continue
@@ -191,6 +203,7 @@ def static_analysis_unjitted(
             positions.append(p)
             eccs.append(ecc)
             atts.append(att)
+            fine.append(film_each)
             continue
         idx, kb = blocks[kind.name]
         force = -jnp.einsum("eij,ej->ei", kb, q[idx])
@@ -205,6 +218,7 @@ def static_analysis_unjitted(
         positions.append(q[idx][rows, cols])
         eccs.append(jnp.full(len(items), jnp.nan))
         atts.append(jnp.full(len(items), jnp.nan))
+        fine.append(jnp.ones(len(items), dtype=bool))
     cat = lambda xs, shape: jnp.concatenate(xs) if xs else jnp.zeros(shape)  # noqa: E731
     reaction = cat(reactions, (0, 2))
     result = Statics(
@@ -217,6 +231,7 @@ def static_analysis_unjitted(
         eccentricity=cat(eccs, (0,)),
         attitude=cat(atts, (0,)),
         converged=ok,
+        film_converged=cat(fine, (0,)),
         supports=tuple(
             k.owner(it) for k, its in system.components() if k.static_load for it in its
         ),
@@ -321,14 +336,25 @@ def static_analysis(
         result = result._replace(supports=names, kinds=kinds_)
         if throw and not bool(result.converged):
             films = [j for j, k in enumerate(kinds_) if k == FLUID_FILM_BEARING.name]
-            detail = ", ".join(
-                f"{names[j]}: eccentricity {float(result.eccentricity[j]):.3g}" for j in films
+            failed = [j for j in films if not bool(result.film_converged[j])]
+            detail = "; ".join(
+                f"{names[j]}: load {np.round(result.journal_load[j], 1).tolist()} N, "
+                f"eccentricity {float(result.eccentricity[j]):.3g}"
+                for j in (failed or films)
+            )
+            what = (
+                f"the film of {', '.join(names[j] for j in failed)} cannot carry its share of "
+                f"the load there ({detail}; the film solve failed or, for a plain journal, the "
+                f"eccentricity passed max_eccentricity; for a tilting-pad bearing a pad's film "
+                f"fell below min_film or a pad found no tilt equilibrium)"
+                if failed
+                else f"Newton's method did not converge ({detail})"
             )
             raise FieldError(
                 f"static_analysis: no static equilibrium found at speed {float(sp):.6g} rad/s "
-                f"(last Newton step {float(last):.3g} clearances; {detail}): a fluid film cannot "
-                f"carry its share of the load there. Raise the speed or the bearings' capacity "
-                f"(viscosity, length, diameter; smaller clearance), or lower the load.",
+                f"(last Newton step {float(last):.3g} clearances): {what}. Raise the speed or "
+                f"the bearings' capacity (viscosity, length, diameter; smaller clearance), or "
+                f"lower the load.",
                 field="speed",
             )
     return result

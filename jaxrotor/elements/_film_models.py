@@ -37,9 +37,10 @@ class FilmModel(NamedTuple):
         the geometry's angles for ``spin = -1`` (traced, arithmetic in ``spin``).
       operating_point: ``(geometry, speed, load) -> jaxrotor.bearings.Equilibrium`` at one
         speed (rad/s > 0), traceable and differentiable.
-      film_force: ``(geometry, speed, s) -> (F (2,), converged)``, the film force on the
-        journal at ``s = (x, y, xdot, ydot)`` (SI) in the solver's frame; ``None`` for a type
-        the static analysis does not solve (its ``load`` must be given).
+      film_force: ``(geometry, speed, s) -> (F (2,), converged)``, the static film force on
+        the journal at ``s = (x, y, xdot, ydot)`` (SI) in the solver's frame (tilting pads: each
+        pad at its tilt equilibrium); ``None`` for a type the static analysis does not solve
+        (its ``load`` must be given).
       start: ``(geometry, speed, load) -> (x, y)`` (m, solver's frame): a closed-form estimate
         of the equilibrium (a start for Newton's method); ``None`` with ``film_force``.
     """
@@ -86,7 +87,12 @@ MODELS: dict[str, FilmModel] = {
         journal.equilibrium_start,
     ),
     "tilting": FilmModel(
-        "tilting", TiltingPad, _tilting_rotation_frame, tilting.operating_point, None, None
+        "tilting",
+        TiltingPad,
+        _tilting_rotation_frame,
+        tilting.operating_point,
+        tilting.static_film_force,
+        tilting.equilibrium_start,
     ),
 }
 

@@ -51,8 +51,8 @@ shaft's speed (``TiltingEquilibrium.K``, ``C``), at every speed of a sweep and f
 harmonic. For an excitation at another frequency (the harmonic of another shaft) the exact
 condensation differs (``jaxrotor.bearings.frequency_coefficients``); it is not used here, since
 the element kind is not frequency-dependent (its plain journals do not depend on the
-frequency). The static analysis solves plain journals only: give a tilting-pad bearing's
-``load``.
+frequency). The static analysis (``jaxrotor.analysis.statics``) solves the journals of both
+types (tilting pads: each pad at its tilt equilibrium, ``jaxrotor.bearings.tilting``).
 """
 
 from __future__ import annotations

@@ -85,3 +85,5 @@ from ._equilibrium import NEWTON_MAX_STEPS as NEWTON_MAX_STEPS
 from ._equilibrium import NEWTON_STEP_TOL as NEWTON_STEP_TOL
 from ._geometry import TiltingEquilibrium as TiltingEquilibrium
 from ._geometry import TiltingPad as TiltingPad
+from ._static import equilibrium_start as equilibrium_start
+from ._static import static_film_force as static_film_force
