@@ -235,6 +235,49 @@ def frequency_kinds(system: System) -> tuple[ElementKind, ...]:
     return tuple(kind for kind, _ in system.components() if kind.frequency_dependent)
 
 
+def corrected_kinds(system: System) -> tuple[ElementKind, ...]:
+    """The speed-dependent kinds with a group of elements in ``system`` that is
+    ``ElementKind.frequency_corrected`` (static): their synchronous matrices are in
+    ``bearing_matrices``, their change at another excitation frequency in
+    ``frequency_matrices``."""
+    return tuple(
+        kind
+        for kind, items in system.components()
+        if not kind.frequency_dependent
+        and any(kind.frequency_corrected(kind.group(it)) for it in items)
+    )
+
+
+def harmonic_kinds(system: System) -> tuple[ElementKind, ...]:
+    """The kinds ``frequency_matrices`` evaluates per harmonic (``frequency_kinds`` and
+    ``corrected_kinds``; static)."""
+    return frequency_kinds(system) + corrected_kinds(system)
+
+
+def _correction_matrices(system: System, kind: ElementKind, ratios, speed, out, frequency):
+    """``frequency_correction`` of the ``frequency_corrected`` groups of one kind, scattered."""
+    items = system.items(kind)
+    spin = dict(zip(system.topology.shaft_names, system.topology.spin, strict=True))
+    groups: dict = {}
+    for i, it in enumerate(items):
+        if kind.frequency_corrected(kind.group(it)):
+            groups.setdefault(kind.group(it), []).append(i)
+    rows = [element_dof_indices(system, kind, i, it) for i, it in enumerate(items)]
+    by_group = []
+    for group, members in groups.items():
+        ps = [{**kind.params(items[i]), **kind.constants(items[i], spin)} for i in members]
+        stacked = {k: jnp.stack([jnp.asarray(p[k], dtype=jnp.float64) for p in ps]) for k in ps[0]}
+        owners = np.array(
+            [[system.shaft_index(s) for s in kind.speed_shafts(items[i])] for i in members]
+        )
+
+        def call(p, r, g=group):
+            return kind.frequency_correction(p, r, speed, g, frequency=frequency)
+
+        by_group.append((members, jax.vmap(call)(stacked, ratios[owners])))
+    return _scatter_groups(out, rows, by_group)
+
+
 def frequency_matrices(
     system: System,
     speed: ArrayLike,
@@ -248,6 +291,11 @@ def frequency_matrices(
 
     ``frequency=None``: each element at its synchronous frequency
     (``ElementKind.synchronous_ratio`` times ``speed``), the modal analyses' default.
+
+    With a ``frequency``, also the ``frequency_correction`` of the speed-dependent kinds'
+    ``frequency_corrected`` elements (``corrected_kinds``: tilting-pad bearings, whose
+    synchronous K and C are in ``bearing_matrices``): their change from the synchronous
+    frequency to ``frequency``, exactly zero at the synchronous one.
     """
     speed = jnp.asarray(speed, dtype=jnp.float64)
     if frequency is not None:
@@ -257,6 +305,9 @@ def frequency_matrices(
     acc: dict = {}
     for kind in frequency_kinds(system):
         _accumulate(acc, _kind_matrices(system, kind, ratios, speed, out, frequency))
+    if frequency is not None:  # at the synchronous frequencies the corrections vanish
+        for kind in corrected_kinds(system):
+            _accumulate(acc, _correction_matrices(system, kind, ratios, speed, out, frequency))
     if "G" in acc:
         acc["G"] = speed * acc["G"]
     return acc

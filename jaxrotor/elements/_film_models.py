@@ -153,6 +153,35 @@ def film_state(geometry: Any, speed: Any, load: Any, spin: Any) -> FilmState:
     return FilmState(K, C, eq.x, spin * eq.y, eq.eccentricity, eq.attitude, ok)
 
 
+def frequency_correction(
+    geometry: TiltingPad, speed: Any, load: Any, spin: Any, frequency: Any
+) -> tuple[jax.Array, jax.Array]:
+    """``(K(w) - K(speed), C(w) - C(speed))`` (global frame) of ONE tilting-pad bearing: its
+    pad tilts condensed at the excitation frequency ``w`` = ``frequency`` (rad/s) instead of
+    its journal's ``speed`` (``tilting.condense`` of the full matrices at the equilibrium;
+    traceable). Exactly zero where ``w == speed`` (``film_state``'s K, C stand: the synchronous
+    case is unchanged) and at ``w = 0`` (a static harmonic, solved at rest); pinned pads: zero
+    (no pad DOFs); NaN where the film has no solution."""
+    zero = jnp.zeros((2, 2))
+    if geometry.pinned:
+        return zero, zero
+    model = model_of(geometry)
+    spin = jnp.asarray(spin, dtype=jnp.float64)
+    s = jnp.stack([jnp.ones_like(spin), spin])
+    moving = speed > 0
+    safe = jnp.where(moving, speed, 1.0)
+    eq = model.operating_point(model.rotation_frame(geometry, spin), safe, s * load)
+    other = (frequency != speed) & (frequency > 0)
+    w = jnp.where(other, frequency, safe)
+    K_w, C_w = tilting.condense(eq.K_full, eq.C_full, w, geometry.pad_inertia)
+    K_s, C_s = tilting.condense(eq.K_full, eq.C_full, safe, geometry.pad_inertia)
+    ok = moving & eq.converged
+    mirror = s[:, None] * s[None, :]
+    dK = jnp.where(other, (K_w - K_s) * mirror, zero)
+    dC = jnp.where(other, (C_w - C_s) * mirror, zero)
+    return jnp.where(ok, dK, jnp.nan), jnp.where(ok, dC, jnp.nan)
+
+
 def film_force(geometry: Any, speed: Any, xy: Any, spin: Any) -> tuple[jax.Array, jax.Array]:
     """The static film force (N, (2,), global) on the journal at centre ``xy`` (m, global) and
     whether the film solve converged (traceable; ``speed`` > 0)."""

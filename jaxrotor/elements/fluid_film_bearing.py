@@ -45,14 +45,17 @@ capacity grows with speed: the Sommerfeld number is proportional to it).
 **Bearing types.** ``geometry`` holds a ``jaxrotor.bearings.PlainJournal`` (model-file
 ``type = "plain"``) or a ``jaxrotor.bearings.TiltingPad`` (``type = "tilting"``); a type is one
 entry of ``MODELS`` (its geometry class, its frame mirror, its ``operating_point`` and
-``film_force``; ``jaxrotor.elements._film_models``). A tilting-pad bearing gives its
-*synchronously reduced* coefficients: the pad tilts condensed at the frequency of its own
-shaft's speed (``TiltingEquilibrium.K``, ``C``), at every speed of a sweep and for every
-harmonic. For an excitation at another frequency (the harmonic of another shaft) the exact
-condensation differs (``jaxrotor.bearings.frequency_coefficients``); it is not used here, since
-the element kind is not frequency-dependent (its plain journals do not depend on the
-frequency). The static analysis (``jaxrotor.analysis.statics``) solves the journals of both
-types (tilting pads: each pad at its tilt equilibrium, ``jaxrotor.bearings.tilting``).
+``film_force``; ``jaxrotor.elements._film_models``). A tilting-pad bearing's assembled K and C
+are its *synchronously reduced* coefficients: the pad tilts condensed at the frequency of its
+own shaft's speed (``TiltingEquilibrium.K``, ``C``; the modal analyses and the transient use
+these). In a harmonic response, a harmonic at another frequency w (another shaft's, a gear
+harmonic, a runout or transmission-error harmonic) gets K(w), C(w), the pad tilts condensed at
+w (``jaxrotor.bearings.frequency_coefficients``): the kind is ``frequency_corrected`` for
+tilting-pad groups, and ``assembly.frequency_matrices`` adds ``K(w) - K(speed)``, ``C(w) -
+C(speed)`` per harmonic (exactly zero at the synchronous frequency, so the synchronous
+response is unchanged; plain journals do not depend on the frequency). The static analysis
+(``jaxrotor.analysis.statics``) solves the journals of both types (tilting pads: each pad at
+its tilt equilibrium, ``jaxrotor.bearings.tilting``).
 """
 
 from __future__ import annotations
@@ -76,6 +79,7 @@ from ._film_models import film_force as film_force
 from ._film_models import film_start as film_start
 from ._film_models import film_state as film_state
 from ._film_models import film_state_jit as film_state_jit
+from ._film_models import frequency_correction as pad_tilt_correction
 from ._film_models import geometry_from_file
 from ._film_models import model_of as model_of
 from ._film_table import tabulate_fluid_film as tabulate_fluid_film
@@ -290,6 +294,21 @@ class FluidFilmBearingKind(ElementKind):
         )
         st = film_state(geometry, self.table_speed(ratios) * speed, p["load"], p["spin"])
         return {"K": st.K, "C": st.C}
+
+    def frequency_corrected(self, group: Hashable) -> bool:
+        """Tilting pads: K(w), C(w) at a harmonic's frequency (``frequency_correction``)."""
+        return group[0] == "tilting"
+
+    def frequency_correction(
+        self, p: Mapping[str, Any], ratios: Any, speed: Any, group: Hashable, frequency: Any
+    ) -> dict:
+        _, treedef, shapes = group
+        geometry = jax.tree_util.tree_unflatten(
+            treedef, [p[f"geometry_{i}"] for i in range(len(shapes))]
+        )
+        own = self.table_speed(ratios) * speed
+        dK, dC = pad_tilt_correction(geometry, own, p["load"], p["spin"], frequency)
+        return {"K": dK, "C": dC}
 
     def check_speeds(self, item: FluidFilmBearing, speeds: np.ndarray, ratios: np.ndarray) -> None:
         """Zero speed, or a load the film cannot carry at the lowest shaft speed: ``FieldError``

@@ -201,6 +201,23 @@ class ElementKind:
         """
         raise NotImplementedError
 
+    def frequency_corrected(self, group: Hashable) -> bool:
+        """Whether the elements of ``group`` of a ``speed_dependent`` (not
+        ``frequency_dependent``) kind also depend on the excitation frequency, about their
+        synchronous values (a tilting-pad bearing: its pad tilts condensed at the harmonic's
+        frequency): the harmonic solves then add ``frequency_correction`` per harmonic
+        (``assembly.frequency_matrices``); default False. Static."""
+        return False
+
+    def frequency_correction(
+        self, p: Mapping[str, Any], ratios: Any, speed: Any, group: Hashable, frequency: Any
+    ) -> dict:
+        """For a ``frequency_corrected`` group: the change of the element's ``K`` and ``C``
+        (a dict, (m, m) each, as ``kernel``) from ``kernel``'s values at ``speed`` (the
+        synchronous frequency of its own shaft) to those at the excitation ``frequency``
+        (rad/s, traced), exactly zero at the synchronous frequency."""
+        raise NotImplementedError
+
     def synchronous_ratio(self, ratios: Any) -> Any:
         """A ``frequency_dependent`` element's synchronous excitation frequency per unit driving
         speed, from its ``speed_shafts`` ratios: ``|r|`` of its first (own) shaft. The modal

@@ -173,8 +173,8 @@ def solve_at_speed(
         bearing_matrices,
         combine,
         constant_matrices,
-        frequency_kinds,
         frequency_matrices,
+        harmonic_kinds,
     )
 
     layout = getattr(solver, "layout", None)
@@ -199,7 +199,8 @@ def solve_at_speed(
         pad = jnp.asarray(layout.padding_identity())
         to_storage, from_storage = layout.to_blocks, layout.from_blocks
     lateral = lateral_mask(system, layout)
-    by_frequency = bool(frequency_kinds(system))  # static: without them, nothing is traced
+    # static: without them (frequency-dependent kinds, tilting pads), nothing is traced
+    by_frequency = bool(harmonic_kinds(system))
 
     def one(wk, *fk):
         mats_k, code = mats, None
