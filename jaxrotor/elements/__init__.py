@@ -30,6 +30,12 @@ A kind is a subclass of ``jaxrotor.elements.protocol.ElementKind``, registered o
   (speed, harmonic) at the harmonic's frequency (``assembly.frequency_matrices``), the modal
   analyses by their ``frequency`` rule (``synchronous_ratio``: its synchronous frequency per
   unit driving speed).
+* **a frequency correction** (``frequency_corrected``, ``frequency_correction``): a
+  speed-dependent kind assembled at its synchronous frequency (in ``bearing_matrices``, as the
+  modal analyses and the transient see it) whose harmonic responses at other frequencies need
+  other values (the fluid-film kind's tilting pads) gives the change of its ``K``, ``C`` from
+  the synchronous frequency to a harmonic's, added per harmonic by
+  ``assembly.frequency_matrices``; exactly zero at the synchronous frequency.
 * **DOFs of its own** (``own_dofs``, optional): the DOFs an element adds beyond its nodes' (a
   pedestal mass's ``u, v``), by local name of ``jaxrotor.dofs.NAMES`` (which gives their kind);
   ``System`` numbers them after the node DOFs (``System.own_dofs``) and ``element_dofs`` then
