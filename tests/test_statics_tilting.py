@@ -29,6 +29,7 @@ from helpers import EPS, assert_matches_central_difference, within
 import jaxrotor as jr
 from jaxrotor.analysis import statics
 from jaxrotor.bearings import TiltingPad, coefficients
+from jaxrotor.elements.fluid_film_bearing import FLUID_FILM_BEARING
 
 FILM_NOISE = 1e-11
 G0 = statics.STANDARD_GRAVITY
@@ -63,24 +64,25 @@ def _copy(obj, **changes):
     return out
 
 
-def _outputs(params):
+def _outputs(params, speed):
     """Journal loads (N), positions (um) and eccentricities of the two bearings as functions of
-    (first bearing's clearance, disk mass); aux: them and converged."""
-    st, _ = statics.static_analysis_unjitted(
-        _system(params[0], params[1]), SPEED, jnp.zeros(0), jnp.array([0.0, -G0])
+    (first bearing's clearance, disk mass) at driving ``speed``; aux: them, and the statics
+    (arrays) with the last Newton step."""
+    st, last = statics.static_analysis_unjitted(
+        _system(params[0], params[1]), speed, jnp.zeros(0), jnp.array([0.0, -G0])
     )
     out = jnp.concatenate([st.journal_load.ravel(), 1e6 * st.position.ravel(), st.eccentricity])
-    return out, (out, st.converged)
+    return out, (out, st._replace(supports=(), kinds=()), last)
 
 
 _jac = jax.jit(jax.jacfwd(_outputs, has_aux=True))
+P0 = np.array([GEOMETRY["clearance"], MASS])
 
 
 @pytest.fixture(scope="module")
 def solved():
-    p0 = np.array([GEOMETRY["clearance"], MASS])
-    jac, (value, ok) = _jac(jnp.asarray(p0))
-    return p0, np.asarray(jac), np.asarray(value), bool(ok)
+    jac, (value, st, _) = _jac(jnp.asarray(P0), SPEED)
+    return P0, np.asarray(jac), np.asarray(value), bool(st.converged)
 
 
 def test_determinate_shaft_on_tilting_pads(solved):
@@ -123,7 +125,7 @@ def test_gradients_through_the_tilting_pad_statics(solved):
     live = np.array([1, 3, 5, 6, 7, 8, 9])
 
     def f(p):  # the value from the same compiled program as the derivatives
-        return np.asarray(_jac(jnp.asarray(p))[1][0])[live]
+        return np.asarray(_jac(jnp.asarray(p), SPEED)[1][0])[live]
 
     for j, name in enumerate(["clearance", "mass"]):
         d = np.zeros((1, 2))
@@ -143,10 +145,19 @@ def test_impossible_load_names_the_bearing():
     """At 2.5 rad/s the first bearing cannot carry its share (its pads' films fall below
     min_film; ``bearings.coefficients`` says so under that load) while the second still
     carries its own (eccentricity 1.22: a load between pads moves the journal past the
-    clearance circle, towards the corner of the pivots' square): the public entry raises
-    naming the first bearing."""
+    clearance circle, towards the corner of the pivots' square): the check of the public entry
+    (``statics.check_converged``, on this program's result) raises naming the first bearing."""
+    _, (_, st, last) = _jac(jnp.asarray(P0), 2.5)
+    system = _system()
+    st = jax.tree_util.tree_map(np.asarray, st)
+    st = st._replace(
+        supports=tuple(FLUID_FILM_BEARING.owner(b) for b in system.elements),
+        kinds=(FLUID_FILM_BEARING.name,) * 2,
+    )
+    assert not st.converged and st.film_converged.tolist() == [False, True]
     with pytest.raises(jr.FieldError, match="no static equilibrium") as e:
-        statics.static_analysis(_system(), 2.5)
+        statics.check_converged(st, 2.5, float(last))
     msg = str(e.value)
     assert "the film of FluidFilmBearing(shaft='rotor', node=0) cannot carry" in msg, msg
     assert "node=4) cannot" not in msg
+    assert e.value.field == "speed"

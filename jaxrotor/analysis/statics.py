@@ -334,30 +334,39 @@ def static_analysis(
     if concrete:
         result = jax.tree_util.tree_map(np.asarray, result)
         result = result._replace(supports=names, kinds=kinds_)
-        if throw and not bool(result.converged):
-            films = [j for j, k in enumerate(kinds_) if k == FLUID_FILM_BEARING.name]
-            failed = [j for j in films if not bool(result.film_converged[j])]
-            detail = "; ".join(
-                f"{names[j]}: load {np.round(result.journal_load[j], 1).tolist()} N, "
-                f"eccentricity {float(result.eccentricity[j]):.3g}"
-                for j in (failed or films)
-            )
-            what = (
-                f"the film of {', '.join(names[j] for j in failed)} cannot carry its share of "
-                f"the load there ({detail}; the film solve failed or, for a plain journal, the "
-                f"eccentricity passed max_eccentricity; for a tilting-pad bearing a pad's film "
-                f"fell below min_film or a pad found no tilt equilibrium)"
-                if failed
-                else f"Newton's method did not converge ({detail})"
-            )
-            raise FieldError(
-                f"static_analysis: no static equilibrium found at speed {float(sp):.6g} rad/s "
-                f"(last Newton step {float(last):.3g} clearances): {what}. Raise the speed or "
-                f"the bearings' capacity (viscosity, length, diameter; smaller clearance), or "
-                f"lower the load.",
-                field="speed",
-            )
+        if throw:
+            check_converged(result, float(sp), float(last))
     return result
+
+
+def check_converged(result: Statics, speed: float, last: float) -> None:
+    """Raise ``FieldError`` (naming the fluid-film bearings whose film cannot carry their share
+    of the load, else Newton's method) if the concrete ``result`` of ``static_analysis`` at
+    driving ``speed`` (rad/s; ``last``: its last Newton step, clearances) did not converge."""
+    if bool(result.converged):
+        return
+    films = [j for j, k in enumerate(result.kinds) if k == FLUID_FILM_BEARING.name]
+    failed = [j for j in films if not bool(result.film_converged[j])]
+    detail = "; ".join(
+        f"{result.supports[j]}: load {np.round(result.journal_load[j], 1).tolist()} N, "
+        f"eccentricity {float(result.eccentricity[j]):.3g}"
+        for j in (failed or films)
+    )
+    what = (
+        f"the film of {', '.join(result.supports[j] for j in failed)} cannot carry its share of "
+        f"the load there ({detail}; the film solve failed or, for a plain journal, the "
+        f"eccentricity passed max_eccentricity; for a tilting-pad bearing a pad's film "
+        f"fell below min_film or a pad found no tilt equilibrium)"
+        if failed
+        else f"Newton's method did not converge ({detail})"
+    )
+    raise FieldError(
+        f"static_analysis: no static equilibrium found at speed {speed:.6g} rad/s "
+        f"(last Newton step {last:.3g} clearances): {what}. Raise the speed or "
+        f"the bearings' capacity (viscosity, length, diameter; smaller clearance), or "
+        f"lower the load.",
+        field="speed",
+    )
 
 
 def with_static_loads(system: System, statics: Statics) -> System:

@@ -34,6 +34,14 @@ def static_film_force(bearing: TiltingPad, speed: Any, state: Any) -> tuple[jax.
     the rates are ignored: the pads at rest at their tilt equilibria) and whether every pad's
     tilt and film solve converged with each loaded pad's film above ``min_film`` (traceable,
     differentiable; ``speed`` > 0 rad/s; pinned pads: at zero tilt)."""
+    speed = jnp.asarray(speed, dtype=jnp.float64)
+    return _static_film_force(bearing, speed, jnp.asarray(state, dtype=jnp.float64))
+
+
+@jax.jit
+def _static_film_force(bearing: TiltingPad, speed: Any, state: Any):
+    """``static_film_force`` as a compiled unit: traced once per program however often a
+    static solve calls it (its Newton iterations, their Jacobians, the force at the solution)."""
     state = jnp.asarray(state, dtype=jnp.float64)
     X = state[:2] / bearing.clearance
     phi, e_phi, e_perp = pad_frames(bearing)
