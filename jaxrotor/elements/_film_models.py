@@ -153,6 +153,11 @@ def film_state(geometry: Any, speed: Any, load: Any, spin: Any) -> FilmState:
     return FilmState(K, C, eq.x, spin * eq.y, eq.eccentricity, eq.attitude, ok)
 
 
+#: The tilting-pad equilibrium as a compiled unit for the corrections: traced once per program
+#: however many harmonic solves (and storages) ask for them.
+_tilting_point = jax.jit(tilting.operating_point)
+
+
 def frequency_correction(
     geometry: TiltingPad, speed: Any, load: Any, spin: Any, frequency: Any
 ) -> tuple[jax.Array, jax.Array]:
@@ -170,7 +175,7 @@ def frequency_correction(
     s = jnp.stack([jnp.ones_like(spin), spin])
     moving = speed > 0
     safe = jnp.where(moving, speed, 1.0)
-    eq = model.operating_point(model.rotation_frame(geometry, spin), safe, s * load)
+    eq = _tilting_point(model.rotation_frame(geometry, spin), safe, s * load)
     other = (frequency != speed) & (frequency > 0)
     w = jnp.where(other, frequency, safe)
     K_w, C_w = tilting.condense(eq.K_full, eq.C_full, w, geometry.pad_inertia)
