@@ -38,9 +38,10 @@ class FilmModel(NamedTuple):
         the geometry's angles for ``spin = -1`` (traced, arithmetic in ``spin``).
       operating_point: ``(geometry, speed, load) -> jaxrotor.bearings.Equilibrium`` at one
         speed (rad/s > 0), traceable and differentiable.
-      film_force: ``(geometry, speed, s) -> (F (2,), converged)``, the film force on the
-        journal at ``s = (x, y, xdot, ydot)`` (SI) in the solver's frame; ``None`` for a type
-        the static analysis does not solve (its ``load`` must be given).
+      film_force: ``(geometry, speed, s) -> (F (2,), converged)``, the static film force on
+        the journal at ``s = (x, y, xdot, ydot)`` (SI) in the solver's frame (tilting pads: each
+        pad at its tilt equilibrium); ``None`` for a type the static analysis does not solve
+        (its ``load`` must be given).
       start: ``(geometry, speed, load) -> (x, y)`` (m, solver's frame): a closed-form estimate
         of the equilibrium (a start for Newton's method); ``None`` with ``film_force``.
     """
@@ -87,7 +88,12 @@ MODELS: dict[str, FilmModel] = {
         journal.equilibrium_start,
     ),
     "tilting": FilmModel(
-        "tilting", TiltingPad, _tilting_rotation_frame, tilting.operating_point, None, None
+        "tilting",
+        TiltingPad,
+        _tilting_rotation_frame,
+        tilting.operating_point,
+        tilting.static_film_force,
+        tilting.equilibrium_start,
     ),
 }
 
@@ -146,6 +152,40 @@ def film_state(geometry: Any, speed: Any, load: Any, spin: Any) -> FilmState:
     K = jnp.where(ok, eq.K * mirror, jnp.nan)
     C = jnp.where(ok, eq.C * mirror, jnp.nan)
     return FilmState(K, C, eq.x, spin * eq.y, eq.eccentricity, eq.attitude, ok)
+
+
+#: The tilting-pad equilibrium as a compiled unit for the corrections: traced once per program
+#: however many harmonic solves (and storages) ask for them.
+_tilting_point = jax.jit(tilting.operating_point)
+
+
+def frequency_correction(
+    geometry: TiltingPad, speed: Any, load: Any, spin: Any, frequency: Any
+) -> tuple[jax.Array, jax.Array]:
+    """``(K(w) - K(speed), C(w) - C(speed))`` (global frame) of ONE tilting-pad bearing: its
+    pad tilts condensed at the excitation frequency ``w`` = ``frequency`` (rad/s) instead of
+    its journal's ``speed`` (``tilting.condense`` of the full matrices at the equilibrium;
+    traceable). Exactly zero where ``w == speed`` (``film_state``'s K, C stand: the synchronous
+    case is unchanged) and at ``w = 0`` (a static harmonic, solved at rest); pinned pads: zero
+    (no pad DOFs); NaN where the film has no solution."""
+    zero = jnp.zeros((2, 2))
+    if geometry.pinned:
+        return zero, zero
+    model = model_of(geometry)
+    spin = jnp.asarray(spin, dtype=jnp.float64)
+    s = jnp.stack([jnp.ones_like(spin), spin])
+    moving = speed > 0
+    safe = jnp.where(moving, speed, 1.0)
+    eq = _tilting_point(model.rotation_frame(geometry, spin), safe, s * load)
+    other = (frequency != speed) & (frequency > 0)
+    w = jnp.where(other, frequency, safe)
+    K_w, C_w = tilting.condense(eq.K_full, eq.C_full, w, geometry.pad_inertia)
+    K_s, C_s = tilting.condense(eq.K_full, eq.C_full, safe, geometry.pad_inertia)
+    ok = moving & eq.converged
+    mirror = s[:, None] * s[None, :]
+    dK = jnp.where(other, (K_w - K_s) * mirror, zero)
+    dC = jnp.where(other, (C_w - C_s) * mirror, zero)
+    return jnp.where(ok, dK, jnp.nan), jnp.where(ok, dC, jnp.nan)
 
 
 def film_force(geometry: Any, speed: Any, xy: Any, spin: Any) -> tuple[jax.Array, jax.Array]:
