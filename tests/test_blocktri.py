@@ -371,14 +371,23 @@ def test_check_catches_a_singular_schur_complement_and_dense_redo_fixes_it():
     system, w_star = _end_segment_case()
     unb = [jr.Unbalance("rotor", 8, 1e-4)]
     speeds = np.array([0.5 * w_star, w_star, 1.3 * w_star])
+    # the raw block sweep, without the host's redo: the very program (arguments, static ones and
+    # grid padding) that unbalance_response(..., solver="block", batch_size=4) runs below, so it
+    # compiles once; the grid is padded to grid_bucket(3) = 4 speeds with its last one
     raw = harmonic._sweep_jit(
-        system, unb, jnp.asarray(speeds), batch_size=3, solver="block", fallback=False
+        system,
+        harmonic.check_unbalances(system, unb),
+        jnp.asarray(np.append(speeds, speeds[-1]), jnp.float64),
+        batch_size=4,
+        solver="block",
+        fallback=False,
+        singular_tol=1e-6,
     )
-    resid = np.asarray(raw[1])[:, 0]
+    resid = np.asarray(raw[1])[:3, 0]
     assert resid[1] > harmonic.BLOCK_BACKWARD_TOL, resid  # the block LU breaks down there
     assert resid[0] <= harmonic.BLOCK_BACKWARD_TOL and resid[2] <= harmonic.BLOCK_BACKWARD_TOL
     dense = jr.unbalance_response(system, unb, speeds, solver="dense")
-    block = jr.unbalance_response(system, unb, speeds, solver="block")
+    block = jr.unbalance_response(system, unb, speeds, solver="block", batch_size=4)
     assert block.solver == "block+dense:1"
     np.testing.assert_allclose(block.amplitudes, dense.amplitudes, rtol=1e-9, atol=0)
     # inside jit (traced), the redo happens in the compiled code
@@ -391,8 +400,9 @@ def test_check_catches_a_singular_schur_complement_and_dense_redo_fixes_it():
 def test_monte_carlo_block_equals_dense_per_sample():
     from jaxrotor.analysis import sweeps
 
+    # the whole grid of CASES (its dense sweep is the one test_block_equals_dense compiled), in
+    # chunks of 9: several chunks and a padded last one
     system, unb, speeds = CASES["turbo_chiller"]
-    speeds = speeds[:9]
     rng = np.random.default_rng(7)
     mags = np.array([float(u.magnitude) for u in unb]) * rng.uniform(0.2, 2.0, (3, len(unb)))
     angs = rng.uniform(-np.pi, np.pi, (3, len(unb)))
@@ -411,16 +421,18 @@ def test_host_redo_paths_when_every_block_solve_fails(monkeypatch):
     """With a check nothing passes, every host-side path redoes the solves densely."""
     from jaxrotor.analysis import sweeps
 
+    # the whole grid of CASES: its block and dense sweeps are the ones test_block_equals_dense
+    # compiled (the check is read on the host, after the compiled sweep)
     system, unb, speeds = CASES["geared_rig"]
-    speeds = speeds[:5]
+    n = len(speeds)
     dense = jr.unbalance_response(system, unb, speeds, solver="dense")
     monkeypatch.setattr(harmonic, "BLOCK_BACKWARD_TOL", -1.0)
     block = jr.unbalance_response(system, unb, speeds, solver="block")
-    assert block.solver == "block+dense:5"
+    assert block.solver == f"block+dense:{n}"
     # the host redo runs the same dense program on the same speeds: bitwise the same
     np.testing.assert_array_equal(block.amplitudes, dense.amplitudes)
     chunked = sweeps.chunked_unbalance_response(system, unb, speeds, chunk=3, solver="block")
-    assert chunked.solver == "block+dense:5"
+    assert chunked.solver == f"block+dense:{n}"
     # other chunk shapes: the same equations, rounded in another order
     e_c, e_d = np.asarray(chunked.error_estimate), np.asarray(dense.error_estimate)
     assert_close_by_estimate(chunked.amplitudes, dense.amplitudes, e_c, e_d, "redo chunked")
