@@ -155,6 +155,16 @@ def gradient(method: str):
 
 
 def value(params, method: str) -> np.ndarray:
+    """The peaks, for finite differences: every value of one difference comes from one compiled
+    program (one rounding model). The smooth maxima (pnorm, lse) by the public forward function
+    (its program skips the reverse pass: a fifth of the CPU of the value and gradient program,
+    paid by 4 values in each of 28 tests, for one compile); grid and refine by the value and
+    gradient program (refine's search dominates either program, and test_sensitivity, which
+    imports this helper, compiles no forward program of its own)."""
+    if method in ("pnorm", "lse"):
+        return np.asarray(
+            ob.peak_radius(*params, SPEEDS, PROBES, method=method, temperature=TEMPERATURE[method])
+        )
     return np.asarray(
         ob.peak_radius_grad(
             *params, SPEEDS, PROBES, method=method, temperature=TEMPERATURE[method]
