@@ -274,11 +274,12 @@ def test_status_near_singular_and_throw(monkeypatch):
         r = jr.unbalance_response(model.system, unb, jnp.asarray(speeds[[0, 2]]), throw=False)
         return r.max_radius("rotor", 0)[0], r.status
 
-    # jitted: one program, not one per operation of an eager (op-by-op) gradient
-    (g, code_g) = jax.jit(jax.grad(radius, has_aux=True))(1e-4)
+    # jitted: one program, not one per operation of an eager (op-by-op) gradient; the value
+    # comes from the same program (an eager call would compile a sweep of its own)
+    ((r0, code_g), g) = jax.jit(jax.value_and_grad(radius, has_aux=True))(1e-4)
     assert np.all(np.asarray(code_g) == st.OK)
     # the radius is linear in the unbalance: d r / d m = r / m exactly (to rounding)
-    r0 = float(radius(1e-4)[0])
+    r0 = float(r0)
     within(abs(float(g) - r0 / 1e-4), 1e-12 * r0 / 1e-4, "grad under throw=False")
 
 
@@ -322,14 +323,15 @@ def test_objectives_throw_and_status_under_jit_vmap_grad():
         unb = [jr.Unbalance(u0.shaft, u0.node, mag, u0.angle)]
         return objectives.peak_radius(damped.system, unb, good, probe, throw=False)
 
-    value, code = jax.jit(peak)(1e-4)
+    # value, status and gradient under jit, in one program (one compile, not one for the value
+    # and one for the gradient; jitted: not one program per operation of an eager gradient)
+    ((value, code), dv) = jax.jit(jax.value_and_grad(peak, has_aux=True))(1e-4)
     assert int(code) == st.OK and np.isfinite(float(value))
     values, codes = jax.vmap(peak)(jnp.asarray([1e-4, 2e-4]))
     assert np.all(np.asarray(codes) == st.OK)
     # the peak radius is linear in the unbalance: ratio 2 to rounding (a few eps)
     within(abs(float(values[1]) / float(values[0]) - 2.0), 8 * EPS, "vmap, linear")
-    # jitted: one program, not one per operation of an eager (op-by-op) gradient
-    dv, dcode = jax.jit(jax.grad(lambda m: peak(m)[0]))(1e-4), peak(1e-4)[1]
+    dcode = peak(1e-4)[1]
     # d peak / d m = peak / m exactly (linear), to a few roundings
     within(abs(float(dv) - float(value) / 1e-4), 8 * EPS * float(value) / 1e-4, "grad")
     # central difference of a linear function: no truncation, rounding ~ eps peak / h
