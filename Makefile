@@ -26,7 +26,9 @@ ISA_MODULES := tests/test_harmonic.py tests/test_objectives.py tests/test_sweeps
 	tests/test_element_dofs.py tests/test_fluid_film_element.py tests/test_statics.py \
 	tests/test_api617.py tests/test_transient.py tests/test_gear_excitation.py \
 	tests/test_mesh_variation.py tests/test_bearing_tables.py tests/test_ross_gears.py \
-	tests/test_uncertainty.py tests/test_fit_bearing_geometry.py
+	tests/test_uncertainty.py tests/test_fit_bearing_geometry.py tests/test_statics_tilting.py \
+	tests/test_tilting_harmonics.py tests/test_ross_coupling.py \
+	tests/test_turbo_chiller_fluid_film.py tests/test_background.py
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)

@@ -66,6 +66,8 @@ HEAVY_FIRST = (
     "test_transient.py",
     "test_sweeps.py",
     "test_mesh_variation.py",
+    "test_statics_tilting.py",
+    "test_tilting_harmonics.py",
     "test_fluid_film_tilting.py",
     "test_gear_excitation.py",
     "test_uncertainty.py",
