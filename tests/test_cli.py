@@ -22,6 +22,7 @@ from jaxrotor.analysis import gear_excitation
 from jaxrotor.io import toml as model_toml
 from jaxrotor.model.case import Model
 from jaxrotor.report import check_out_dir
+from jaxrotor.report.gear_results import analyse_gears
 
 TORQUE = 1000.0  # N m on the driving gear (the gear excitations' static mesh force)
 N_SPEEDS = 16
@@ -202,6 +203,7 @@ def test_gear_report_files_and_headline(report):
         "gear_mesh_force_0.png",
         "gear_bearing_forces.png",
         "gear_orbits_rated.png",
+        "gear_waterfall.png",
     ):
         assert (report / name).stat().st_size > 0, name
     md = (report / "report.md").read_text()
@@ -255,6 +257,13 @@ def test_gear_report_numbers_are_the_gear_response(report):
     )
     got = s["bearings"]["bearing 2 (pinion node 0)"]["max_force_N"]
     np.testing.assert_allclose(got, ref[:-1].max(), rtol=1e-12)
+    # the waterfall's amplitudes: each harmonic's larger semi-axis at the first probe, from the
+    # same compiled sweep on the same speeds (so equal bit for bit) and numpy's SVD
+    g = analyse_gears(m, grid[:-1], m.rated_speed)
+    c = np.asarray(resp.response.coefficients("pinion", 5))[:-1]
+    np.testing.assert_array_equal(
+        g.harmonic_amplitude["pinion end"], np.linalg.svd(c, compute_uv=False)[..., 0]
+    )
     data = np.genfromtxt(report / "gear_response.csv", delimiter=",", skip_header=1)
     assert data.shape[0] == N_SPEEDS
     np.testing.assert_allclose(data[:, 2], kv[:-1], rtol=5e-10)  # 10 significant digits

@@ -110,25 +110,39 @@ def dynamic_factor(resp: GearResponse, torque: float, mesh: int = 0) -> Figure:
 def waterfall(resp: GearResponse, shaft: str, node: int) -> Figure:
     """Amplitude of each harmonic (µm, the larger semi-axis of its ellipse) at a node against
     driver speed and frequency: a waterfall of the steady states."""
-    plt = lazy_pyplot()
-    fig, ax = plt.subplots(figsize=(8, 5))
     c = np.asarray(resp.response.coefficients(shaft, node))  # (S, H, 2, 2)
     amp = np.linalg.svd(c, compute_uv=False)[..., 0]  # (S, H)
     freq = np.asarray(resp.frequencies) / (2 * np.pi)
     rpm = units.rad_s_to_rpm(np.asarray(resp.speeds))
+    return _waterfall(rpm, freq, amp, resp.labels, f"'{shaft}' node {node}")
+
+
+def probe_waterfall(g: GearResults, probe: str) -> Figure:
+    """The report's waterfall of ``probe``: each harmonic's amplitude (``g.harmonic_amplitude``)
+    at its frequency (``|ratio| x`` driver speed) against driver speed."""
+    freq = np.abs(np.asarray(g.ratios))[None, :] * g.speeds[:, None] / (2 * np.pi)
+    rpm = units.rad_s_to_rpm(g.speeds)
+    return _waterfall(rpm, freq, g.harmonic_amplitude[probe], g.labels, f"probe {probe}")
+
+
+def _waterfall(rpm: np.ndarray, freq: np.ndarray, amp: np.ndarray, labels: Any, where: str):
+    """Bars of height ``amp`` (S, H) at ``freq`` (S, H; Hz) on the rows ``rpm`` (S,): at most
+    40 rows, the tallest bar three rows high; a dotted line traces each harmonic."""
+    plt = lazy_pyplot()
+    fig, ax = plt.subplots(figsize=(8, 5))
     top = max(float(amp.max()), 1e-30)
     rows = np.linspace(0, len(rpm) - 1, min(len(rpm), 40)).astype(int)
     step = (rpm[-1] - rpm[0]) / max(len(rows), 1) if len(rpm) > 1 else 1.0
     for i in rows[::-1]:
         y = rpm[i] + 3.0 * step * amp[i] / top
         ax.vlines(freq[i], rpm[i], y, color="C0", lw=1.2)
-    for k, label in enumerate(resp.labels):
+    for k, label in enumerate(labels):
         ax.plot(freq[:, k], rpm, ":", lw=0.6, color="0.5")
         ax.text(freq[-1, k], rpm[-1], f" {label}", fontsize=6, rotation=60)
     ax.set(
         xlabel="frequency (Hz)",
         ylabel="driver speed (rpm); bars: amplitude",
-        title=f"waterfall at '{shaft}' node {node} (3 rows of bar = {units.m_to_um(top):.3g} um)",
+        title=f"waterfall at {where} (3 rows of bar = {units.m_to_um(top):.3g} um)",
     )
     ax.grid(True, alpha=0.3)
     axis_margins(fig, top=0.6)
@@ -230,7 +244,8 @@ def orbit_harmonics(
 def report_gear_figures(res: Any) -> dict[str, Figure]:
     """The gear figures of a report (``jaxrotor.report.Results`` with ``gears``), by file name:
     the Campbell diagram with the tooth-mesh lines, the mesh force (and dynamic factor) of each
-    excited mesh, the bearing forces and the orbits at the rated speed."""
+    excited mesh, the bearing forces, the orbits at the rated speed and the waterfall of the
+    first probe."""
     g = res.gears
     if g is None or not g.meshes:
         return {}
@@ -246,4 +261,7 @@ def report_gear_figures(res: Any) -> dict[str, Figure]:
         figs["gear_bearing_forces"] = bearing_force_curves(g)
     if res.model.probes:
         figs["gear_orbits_rated"] = orbit_harmonics(g, res.model.probes)
+        first = res.model.probes[0].name
+        if first in g.harmonic_amplitude and g.speeds.size:
+            figs["gear_waterfall"] = probe_waterfall(g, first)
     return figs

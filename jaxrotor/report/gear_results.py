@@ -55,6 +55,8 @@ class GearResults:
         2)}; rated_pp: {probe: m}.
       variations: {mesh: {"amplitudes_N_per_m": [k_n], "teeth": z_1}} of the given variations
         (not analysed; module docstring).
+      harmonic_amplitude: {probe: (S, n_h)} each harmonic's amplitude at the probe (m, the
+        larger semi-axis of its ellipse): the report's waterfall.
       campbell: a ``Campbell`` of ``mesh_campbell_modes`` modes (set by ``analyse``, whose
         modal half computes it), or None: the modes the tooth-mesh lines cross.
     """
@@ -77,6 +79,7 @@ class GearResults:
     rated_pp: dict[str, float]
     variations: dict[int, dict[str, Any]]
     campbell: Any = None  # the Campbell diagram of the tooth-mesh lines (mesh_campbell_modes)
+    harmonic_amplitude: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
 
     @property
     def meshes(self) -> tuple[int, ...]:
@@ -184,6 +187,10 @@ def analyse_gears(model: Model, speeds: np.ndarray, rated: float) -> GearResults
         rated_coefficients={p.name: coef[k][-1] for k, p in enumerate(model.probes)},
         rated_pp=rated_pp,
         variations=variations,
+        harmonic_amplitude={
+            p.name: np.linalg.svd(coef[k][:-1], compute_uv=False)[..., 0]
+            for k, p in enumerate(model.probes)
+        },
     )
 
 
