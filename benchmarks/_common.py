@@ -219,7 +219,10 @@ def write_section(heading: str, text: str) -> None:
         )
         rest = "".join(lines[end:])
         new = "".join(lines[:start]) + text + ("\n" + rest if rest else "")
-    RESULTS.write_text(new)
+    # atomically: a killed benchmark never leaves RESULTS.md half written
+    tmp = RESULTS.with_name(f".{RESULTS.name}.{os.getpid()}.tmp")
+    tmp.write_text(new)
+    os.replace(tmp, RESULTS)
 
 
 def table(header: Sequence[str], rows: Sequence[Sequence[Any]], align: str | None = None) -> str:

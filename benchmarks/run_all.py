@@ -44,6 +44,9 @@ def _options(name: str, quick: bool, no_write: bool, json_path: Path) -> list[st
         return (["--quick"] if quick else []) + (["--no-write"] if quick or no_write else [])
     if name in ("bench_bearings.py", "bench_transient.py"):  # print only, write nothing
         return ["--quick"] if quick else []
+    if name == "bench_bearing_chain.py":
+        opts = ["--n-speeds", "20", "--repeats", "2"] if quick else []
+        return opts + (["--no-write"] if quick or no_write else [])
     if name == "bench_api617.py":  # writes its section only when asked
         return ["--repeats", "1"] if quick else ([] if no_write else ["--write"])
     return []
