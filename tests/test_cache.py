@@ -86,7 +86,12 @@ def test_processes_at_once_share_the_cache_and_cached_results_are_bit_identical(
     folder = pathlib.Path(warm["status"]["folder"])
     assert warm["status"]["jaxrotor_configured"] and folder.parent == tmp_path
     assert folder.name.startswith("jaxrotor-") and "_jax-" in folder.name and "_cpu-" in folder.name
-    assert all(c["misses"] > 0 for c in cold) and warm["status"]["entries"] > 0
+    # the folder starts empty, so the first of the two to compile a program misses it; the other
+    # may find it on disk if it gets there later (how the two interleave is the scheduler's: on
+    # a busy machine one may start after the other has finished), so only the sum is certain,
+    # and that each consulted the cache
+    assert sum(c["misses"] for c in cold) > 0 and all(c["hits"] + c["misses"] > 0 for c in cold)
+    assert warm["status"]["entries"] > 0
     assert warm["hits"] > 0 and warm["misses"] == 0  # everything came from the cache
     # an executable loaded from disk is the one compiled: results identical bit for bit, and
     # equal to a process without any cache
