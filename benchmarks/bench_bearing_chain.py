@@ -21,6 +21,7 @@ writes the section "## Gradient through a fluid-film bearing (`bench_bearing_cha
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -38,7 +39,7 @@ def build(clearance):
 
     shaft = jr.Shaft("rotor", lengths=[0.15] * 8, outer_diameters=[0.06] * 8)
     disk = jr.Disk("rotor", 4, mass=25.0, Ip=0.2, It=0.1)
-    weight = 9.81 * (25.0 + 7850 * 3.14159265 * 0.03**2 * 1.2)
+    weight = 9.81 * (25.0 + 7850 * math.pi * 0.03**2 * 1.2)  # disk + shaft (N)
 
     def journal(c):
         return PlainJournal(

@@ -6,7 +6,7 @@ in cpm. Each function returns a ``matplotlib.figure.Figure``.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -142,17 +142,36 @@ def cross_response(res: Results) -> Figure:
     return fig
 
 
+def orbit_panels(n: int) -> tuple[Figure, Any]:
+    """A figure of ``n`` square orbit panels, at most 4 a row (``axes``: 2-D array)."""
+    plt = lazy_pyplot()
+    ncol = min(4, n)
+    nrow = int(np.ceil(n / ncol))
+    return plt.subplots(nrow, ncol, figsize=(3.2 * ncol, 3.2 * nrow), squeeze=False)
+
+
+def style_orbit_panels(axes: Any, names: Sequence[str]) -> None:
+    """Equal axes, titles ``names`` and µm labels on the first panels, the rest blank; the
+    legend on the first."""
+    for ax, name in zip(axes.flat, names, strict=False):
+        ax.set_aspect("equal")
+        ax.set_title(name, fontsize=9)
+        ax.set_xlabel("horizontal (µm)", fontsize=7)
+        ax.set_ylabel("vertical (µm)", fontsize=7)
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[len(names) :]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=6)
+
+
 def orbit_grid(
     res: Results, n_revolutions: int | None = None, samples_per_rev: int = 200
 ) -> Figure:
     """Orbits at the rated speed with the exact r_max circle and the Eq. (26) circle."""
-    plt = lazy_pyplot()
     probes = res.model.probes
     if not probes:
         raise ValueError("orbit_grid: the model has no probes; add a probe to plot orbits.")
-    ncol = min(4, len(probes))
-    nrow = int(np.ceil(len(probes) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(3.2 * ncol, 3.2 * nrow), squeeze=False)
+    fig, axes = orbit_panels(len(probes))
     ratio = abs(res.ratios[1] / res.ratios[0]) if len(res.ratios) > 1 else 1.0
     revs = n_revolutions or min(res.period_revolutions, 50)
     th1 = 2 * np.pi * np.arange(revs * samples_per_rev) / samples_per_rev
@@ -169,14 +188,7 @@ def orbit_grid(
         if "eq26_max_radius" in res.rated[p.name]:
             r26 = units.m_to_um(res.rated[p.name]["eq26_max_radius"])
             ax.plot(r26 * np.cos(ang), r26 * np.sin(ang), "r:", lw=0.8, label="Eq. (26)")
-        ax.set_aspect("equal")
-        ax.set_title(p.name, fontsize=9)
-        ax.set_xlabel("horizontal (µm)", fontsize=7)
-        ax.set_ylabel("vertical (µm)", fontsize=7)
-        ax.tick_params(labelsize=7)
-    for ax in list(axes.flat)[len(probes) :]:
-        ax.axis("off")
-    axes.flat[0].legend(fontsize=6)
+    style_orbit_panels(axes, [p.name for p in probes])
     fig.suptitle(
         f"Orbits at the rated speed ({revs} driver revolutions, ratio {ratio:.5f})", fontsize=10
     )

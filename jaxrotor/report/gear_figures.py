@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import units
 from ..model.excitations import with_mesh_teeth
-from ..plot import axis_margins, lazy_pyplot
+from ..plot import axis_margins, lazy_pyplot, orbit_panels, style_orbit_panels
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -209,10 +209,7 @@ def orbit_harmonics(
     harmonics) over ``revolutions`` of the driver, sampled ``per_period`` times per period of
     the fastest harmonic, with the exact ``r_max`` circle (the phase-locked groups' worst case,
     ``GearResponse.max_radius``)."""
-    plt = lazy_pyplot()
-    ncol = min(4, len(probes))
-    nrow = int(np.ceil(len(probes) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(3.2 * ncol, 3.2 * nrow), squeeze=False)
+    fig, axes = orbit_panels(len(probes))
     top = max(float(np.max(g.ratios)), 1.0)
     n = int(np.ceil(revolutions * top * per_period))
     th = 2 * np.pi * revolutions * np.arange(n + 1) / n  # driver angle
@@ -224,14 +221,7 @@ def orbit_harmonics(
         ax.plot(units.m_to_um(q[:, 0]), units.m_to_um(q[:, 1]), lw=0.5)
         r = units.m_to_um(0.5 * g.rated_pp[p.name])
         ax.plot(r * np.cos(ang), r * np.sin(ang), "k--", lw=0.8, label="exact r_max")
-        ax.set_aspect("equal")
-        ax.set_title(p.name, fontsize=9)
-        ax.set_xlabel("horizontal (µm)", fontsize=7)
-        ax.set_ylabel("vertical (µm)", fontsize=7)
-        ax.tick_params(labelsize=7)
-    for ax in list(axes.flat)[len(probes) :]:
-        ax.axis("off")
-    axes.flat[0].legend(fontsize=6)
+    style_orbit_panels(axes, [p.name for p in probes])
     fig.suptitle(
         f"Orbits at the rated speed with the gear excitations ({len(g.labels)} harmonics, "
         f"{revolutions:g} driver revolution(s))",
